@@ -1,0 +1,162 @@
+//! Collision probability between a ball and a Gaussian-distributed point.
+//!
+//! `F_n(d; R, s²) = P(|X| ≤ R)` for `X ~ N(g, s² I_n)` with `|g| = d`: the
+//! probability that a robot whose centre offset to an obstacle is Gaussian
+//! (mean distance `d`, per-axis variance `s² = σ_r² + σ_i²`) lies within the
+//! combined radius `R = r_r + r_i`. It is the noncentral chi-square CDF with
+//! `n` degrees of freedom and noncentrality `d²/s²` at `R²/s²`.
+//!
+//! [`collision_probability`] returns, from one evaluation, `F`, its
+//! complement `1 − F` computed *directly* (never as `1 − F` where `F ≈ 1`)
+//! and the exact derivative `∂F/∂d = −(d/s²) Σ_j p_j t_j` (DESIGN.md §2: the
+//! paper's Eq. grad_p_tot is not this derivative). Accuracy: relative error
+//! within `max(1e-13, 8·eps·cond)` of the 50-digit reference table, tails
+//! included (see `tests/reference_table.rs`).
+//!
+//! ```
+//! use pnf_core::probability::collision_probability;
+//! // A robot 5 units from an obstacle centre, combined radius 3, s² = 4 (2-D).
+//! let value = collision_probability(2, 5.0, 3.0, 4.0).unwrap();
+//! assert!((value.probability + value.complement - 1.0).abs() < 1e-15);
+//! assert!(value.derivative < 0.0); // moving away lowers the probability
+//! ```
+
+mod series;
+pub mod special;
+
+use special::normal_cdf_pair;
+use thiserror::Error;
+
+/// `F`, `1 − F` and `∂F/∂d` at one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CollisionProbability {
+    /// `F = P(|X| ≤ R)`, in `[0, 1]`.
+    pub probability: f64,
+    /// `1 − F`, computed directly where it is the smaller of the two.
+    pub complement: f64,
+    /// `∂F/∂d`, always `≤ 0` (zero at `d = 0`).
+    pub derivative: f64,
+}
+
+/// Why a collision probability could not be evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum ProbabilityError {
+    /// The dimension must be at least 1.
+    #[error("dimension must be at least 1, got {0}")]
+    ZeroDimension(u32),
+    /// The distance must be finite and non-negative.
+    #[error("distance must be finite and >= 0, got {0}")]
+    InvalidDistance(f64),
+    /// The radius must be finite and non-negative.
+    #[error("radius must be finite and >= 0, got {0}")]
+    InvalidRadius(f64),
+    /// The variance must be finite and non-negative.
+    #[error("variance must be finite and >= 0, got {0}")]
+    InvalidVariance(f64),
+    /// The series did not converge (not observed for valid inputs; reported
+    /// rather than returning a wrong number).
+    #[error("collision-probability series did not converge (dimension {dimension}, d/s = {scaled_distance}, R/s = {scaled_radius})")]
+    NoConvergence {
+        /// Dimension of the evaluation.
+        dimension: u32,
+        /// `d/s`.
+        scaled_distance: f64,
+        /// `R/s`.
+        scaled_radius: f64,
+    },
+}
+
+/// Scaled distance or radius above which the large-argument approximation
+/// replaces the exact series (the series would need ~10⁵ terms beyond it).
+pub const LARGE_ARGUMENT: f64 = 1.0e4;
+
+/// `F_n(d; R, s²)`, `1 − F_n` and `∂F_n/∂d` for dimension `n ≥ 1`.
+///
+/// Inputs must be finite and non-negative, else an error (never a panic).
+/// Defined results at the edges:
+/// * `s² = 0` (no uncertainty): the indicator `F = 1` if `d ≤ R` else `0`,
+///   with derivative `0` (the true derivative is a Dirac delta at `d = R`);
+/// * `R = 0`: `F = 0`, `1 − F = 1`, derivative `0`;
+/// * `d = 0`: the central chi-square CDF, derivative exactly `0`;
+/// * `d/s` or `R/s` above [`LARGE_ARGUMENT`]: the large-argument form
+///   `F ≈ Φ(R/s − d/s − (n−1)/(2d/s))` (from `|X| ≈ d + Z + χ²_{n−1} s²/(2d)`),
+///   absolute error `O(n/(d/s)²) ≤ 10⁻⁷`; `F` is then exactly 0 or 1 unless
+///   `|d − R|` is within about 40 standard deviations.
+///
+/// Results are never NaN or infinite for valid inputs; values below about
+/// `1e-308` underflow to zero.
+pub fn collision_probability(
+    dimension: u32,
+    distance: f64,
+    radius: f64,
+    variance: f64,
+) -> Result<CollisionProbability, ProbabilityError> {
+    if dimension == 0 {
+        return Err(ProbabilityError::ZeroDimension(dimension));
+    }
+    if !(distance.is_finite() && distance >= 0.0) {
+        return Err(ProbabilityError::InvalidDistance(distance));
+    }
+    if !(radius.is_finite() && radius >= 0.0) {
+        return Err(ProbabilityError::InvalidRadius(radius));
+    }
+    if !(variance.is_finite() && variance >= 0.0) {
+        return Err(ProbabilityError::InvalidVariance(variance));
+    }
+    if radius == 0.0 {
+        return Ok(CollisionProbability { probability: 0.0, complement: 1.0, derivative: 0.0 });
+    }
+    if variance == 0.0 {
+        return Ok(deterministic(distance, radius));
+    }
+    let std_dev = variance.sqrt();
+    let scaled_distance = distance / std_dev;
+    let scaled_radius = radius / std_dev;
+    if scaled_distance > LARGE_ARGUMENT || scaled_radius > LARGE_ARGUMENT {
+        if !(scaled_distance.is_finite() && scaled_radius.is_finite()) {
+            return Ok(deterministic(distance, radius));
+        }
+        return Ok(large_argument(dimension, scaled_distance, scaled_radius, std_dev));
+    }
+    let h = 0.5 * dimension as f64;
+    let mu = 0.5 * (distance * distance) / variance;
+    let y = 0.5 * (radius * radius) / variance;
+    if y == 0.0 {
+        // R/s below ~1e-154: F ~ (R/s)^n underflows for n ≥ 2; treat R as 0.
+        return Ok(CollisionProbability { probability: 0.0, complement: 1.0, derivative: 0.0 });
+    }
+    let sums = series::poisson_mixture(h, mu, y).ok_or(ProbabilityError::NoConvergence {
+        dimension,
+        scaled_distance,
+        scaled_radius,
+    })?;
+    Ok(CollisionProbability {
+        probability: sums.probability.clamp(0.0, 1.0),
+        complement: sums.complement.clamp(0.0, 1.0),
+        derivative: -(distance / variance) * sums.bessel_sum,
+    })
+}
+
+/// The zero-variance limit: an indicator of `d ≤ R`.
+fn deterministic(distance: f64, radius: f64) -> CollisionProbability {
+    let inside = distance <= radius;
+    CollisionProbability {
+        probability: if inside { 1.0 } else { 0.0 },
+        complement: if inside { 0.0 } else { 1.0 },
+        derivative: 0.0,
+    }
+}
+
+/// Large-argument approximation, see [`collision_probability`].
+fn large_argument(dimension: u32, a: f64, b: f64, std_dev: f64) -> CollisionProbability {
+    let shift = if a > 0.0 { (dimension as f64 - 1.0) / (2.0 * a) } else { 0.0 };
+    let z = if a > 0.0 {
+        b - a - shift
+    } else {
+        // Central case with huge R/s: |X| ≈ s·sqrt(n) ≪ R.
+        b - (dimension as f64).sqrt()
+    };
+    let (probability, complement) = normal_cdf_pair(z);
+    let density = (-0.5 * z * z).exp() * (0.5 * std::f64::consts::FRAC_2_SQRT_PI * std::f64::consts::FRAC_1_SQRT_2);
+    CollisionProbability { probability, complement, derivative: -density / std_dev }
+}

@@ -1,0 +1,277 @@
+//! Building blocks for the collision probability, all accurate to a few ulps
+//! in *relative* terms over their whole range (this is what lets the series in
+//! [`super::series`] reach full precision in the far tails).
+//!
+//! * [`stirling_error`]: `ln Γ(x+1) − (x+½) ln x + x − ln √(2π)` for
+//!   half-integer `x` (tabulated up to 30, Stirling series beyond).
+//! * [`deviance`]: `x ln(x/m) + m − x` without cancellation (Loader's `bd0`).
+//! * [`log_poisson_like`]: `ln(e^{-m} m^x / Γ(x+1))` in Loader's saddle-point
+//!   form, for real `x ≥ 0` (the Poisson pmf when `x` is an integer).
+//! * [`lower_gamma_series`], [`upper_gamma_fraction`]: the incomplete gamma
+//!   functions relative to `e^{-y} y^a / Γ(a+1)`.
+//! * [`normal_cdf_pair`]: `Φ(z)` and `1 − Φ(z)`, each computed directly.
+
+/// `stirling_error(k/2)` for `k = 0..=60`, computed with mpmath at 40 digits
+/// (`loggamma(x+1) - (x+1/2) log x + x - log sqrt(2 pi)`); entry 0 is unused.
+const STIRLING_ERROR_HALVES: [f64; 61] = [
+0.0, // 0.0
+    0.1534264097200273452914, // 0.5
+    0.08106146679532725821967, // 1.0
+    0.05481412105191765389614, // 1.5
+    0.04134069595540929409382, // 2.0
+    0.03316287351993628748511, // 2.5
+    0.02767792568499833914879, // 3.0
+    0.02374616365629749597133, // 3.5
+    0.02079067210376509311152, // 4.0
+    0.01848845053267318523078, // 4.5
+    0.01664469118982119216319, // 5.0
+    0.01513497322191737887351, // 5.5
+    0.01387612882307074799875, // 6.0
+    0.01281046524292022692425, // 6.5
+    0.01189670994589177009506, // 7.0
+    0.01110455975820691732663, // 7.5
+    0.01041126526197209649748, // 8.0
+    0.00979941612615880329839, // 8.5
+    0.009255462182712732917729, // 9.0
+    0.008768700134139385462955, // 9.5
+    0.008330563433362871256469, // 10.0
+    0.00793411456431402054725, // 10.5
+    0.007573675487951840794972, // 11.0
+    0.007244554301320383179546, // 11.5
+    0.006942840107209529865664, // 12.0
+    0.006665247032707682442356, // 12.5
+    0.00640899418800420706844, // 13.0
+    0.006171712263039457647535, // 13.5
+    0.005951370112758847735624, // 14.0
+    0.005746216513010115682026, // 14.5
+    0.005554733551962801371039, // 15.0
+    0.005375599032926834493642, // 15.5
+    0.005207655919609640440718, // 16.0
+    0.00504988733158300204525, // 16.5
+    0.004901395948434737860717, // 17.0
+    0.004761386941714449813554, // 17.5
+    0.004629153749334028592427, // 18.0
+    0.00450406615512068589785, // 18.5
+    0.004385560249232324268288, // 19.0
+    0.004273129932103007365747, // 19.5
+    0.004166319691996922457463, // 20.0
+    0.004064718438875479005133, // 20.5
+    0.003967954218640859617288, // 21.0
+    0.003875689664528467277471, // 21.5
+    0.003787618068444434577867, // 22.0
+    0.00370345997586712107251, // 22.5
+    0.003622960224683094707381, // 23.0
+    0.00354588536187404418939, // 23.5
+    0.003472021382978766962945, // 24.0
+    0.003401171748241482835275, // 24.5
+    0.003333155636728092875807, // 25.0
+    0.003267806405762446983416, // 25.5
+    0.003204970228055038011184, // 26.0
+    0.003144504883064821991494, // 26.5
+    0.003086278682608777063256, // 27.0
+    0.003030169513639539999182, // 27.5
+    0.002976063983550408826021, // 28.0
+    0.002923856655421023235229, // 28.5
+    0.002873449362352466387552, // 29.0
+    0.002824750591511346093676, // 29.5
+    0.002777674929752693603595, // 30.0
+];
+
+/// The error of Stirling's approximation,
+/// `ln Γ(x+1) − (x + ½) ln x + x − ½ ln(2π)`, for `x > 0`.
+///
+/// Exact to rounding for `x` a multiple of ½ up to 30 (table); for larger `x`
+/// the Stirling series truncated after the `x⁻⁹` term, whose error there is
+/// below `1e-19` absolute. Other `x ≤ 30` are not needed by this crate and
+/// fall back to the series, which is accurate to `1e-13` absolute for `x ≥ 7`
+/// and rough below (documented limitation; callers pass half-integers).
+pub fn stirling_error(x: f64) -> f64 {
+    if x <= 30.0 {
+        let twice = x + x;
+        if twice == twice.floor() && twice >= 1.0 {
+            return STIRLING_ERROR_HALVES[twice as usize];
+        }
+    }
+    const S0: f64 = 1.0 / 12.0;
+    const S1: f64 = 1.0 / 360.0;
+    const S2: f64 = 1.0 / 1260.0;
+    const S3: f64 = 1.0 / 1680.0;
+    const S4: f64 = 1.0 / 1188.0;
+    let xx = x * x;
+    (S0 - (S1 - (S2 - (S3 - S4 / xx) / xx) / xx) / xx) / x
+}
+
+/// Loader's deviance term `x ln(x/m) + m − x ≥ 0` for `x ≥ 0`, `m > 0`,
+/// accurate in relative terms also when `x ≈ m` (where the naive formula
+/// cancels completely).
+pub fn deviance(x: f64, m: f64) -> f64 {
+    if x == 0.0 {
+        return m;
+    }
+    let diff = x - m;
+    if diff.abs() < 0.1 * (x + m) {
+        // x ln(x/m) + m - x = (x-m) v + 2x Σ_{j≥1} v^{2j+1}/(2j+1), v = (x-m)/(x+m)
+        let v = diff / (x + m);
+        let mut sum = diff * v;
+        let mut power = 2.0 * x * v;
+        let v2 = v * v;
+        let mut j = 1.0;
+        loop {
+            power *= v2;
+            let next = sum + power / (2.0 * j + 1.0);
+            if next == sum {
+                return next;
+            }
+            sum = next;
+            j += 1.0;
+        }
+    }
+    x * (x / m).ln() + m - x
+}
+
+/// `ln(e^{-m} m^x / Γ(x+1))` for `x ≥ 0`, `m > 0`: the log of a Poisson
+/// probability generalised to real `x`, as `−stirling_error(x) − deviance(x, m)
+/// − ½ ln(2πx)` (Loader 2000), so that the absolute error stays a few ulps
+/// of the exponent's *parts* rather than of `m` or `x ln m`.
+pub fn log_poisson_like(x: f64, m: f64) -> f64 {
+    if x == 0.0 {
+        return -m;
+    }
+    -stirling_error(x) - deviance(x, m) - 0.5 * (std::f64::consts::TAU * x).ln()
+}
+
+/// `P(a, y) / w` with `w = e^{-y} y^a / Γ(a+1)`: the series
+/// `Σ_{k≥0} y^k / ((a+1)(a+2)…(a+k))`, all terms positive.
+///
+/// Converges for every `y ≥ 0`; it is used where `y ≤ a + 1`, where it needs
+/// about `9√a` terms at worst. Returns `None` if it fails to converge in
+/// 100 000 terms (not reachable for the arguments this crate passes).
+pub fn lower_gamma_series(a: f64, y: f64) -> Option<f64> {
+    let mut term = 1.0;
+    let mut sum = 1.0;
+    let mut denominator = a;
+    for _ in 0..100_000 {
+        denominator += 1.0;
+        term *= y / denominator;
+        sum += term;
+        if term <= sum * 1e-17 {
+            return Some(sum);
+        }
+    }
+    None
+}
+
+/// `Q(a, y) / w` with `w = e^{-y} y^a / Γ(a+1)`, from the continued fraction
+/// `Q(a,y) = e^{-y} y^a/Γ(a) · 1/(y+1−a− 1(1−a)/(y+3−a− 2(2−a)/(y+5−a− …)))`
+/// evaluated by the modified Lentz method.
+///
+/// Used where `y > a + 1`, where every partial denominator is positive and
+/// the fraction converges quickly. Returns `None` if it fails to converge in
+/// 100 000 steps (not reachable for the arguments this crate passes).
+pub fn upper_gamma_fraction(a: f64, y: f64) -> Option<f64> {
+    const TINY: f64 = 1e-300;
+    let mut b = y + 1.0 - a;
+    let mut c = 1.0 / TINY;
+    let mut d = 1.0 / b;
+    let mut h = d;
+    for i in 1..100_000 {
+        let i = i as f64;
+        let an = -i * (i - a);
+        b += 2.0;
+        d = an * d + b;
+        if d.abs() < TINY {
+            d = TINY;
+        }
+        c = b + an / c;
+        if c.abs() < TINY {
+            c = TINY;
+        }
+        d = 1.0 / d;
+        let delta = d * c;
+        h *= delta;
+        if (delta - 1.0).abs() <= 1e-16 {
+            return Some(a * h);
+        }
+    }
+    None
+}
+
+/// `(Φ(z), 1 − Φ(z))` for the standard normal distribution, each computed
+/// directly from `erfc` so that neither loses relative precision in its tail.
+pub fn normal_cdf_pair(z: f64) -> (f64, f64) {
+    let lower = 0.5 * libm::erfc(-z * std::f64::consts::FRAC_1_SQRT_2);
+    let upper = 0.5 * libm::erfc(z * std::f64::consts::FRAC_1_SQRT_2);
+    (lower, upper)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The table must agree with the Stirling series where both are valid:
+    /// the first omitted series term, 691/(360360 x¹¹), is below 2.3e-16 at
+    /// x = 15 and below 1e-19 at x = 30, so the seam must match to 3e-16.
+    #[test]
+    fn stirling_table_matches_series_at_the_seam() {
+        for twice in 30..=60 {
+            let x = twice as f64 / 2.0;
+            let xx = x * x;
+            let series = (1.0 / 12.0
+                - (1.0 / 360.0 - (1.0 / 1260.0 - (1.0 / 1680.0 - 1.0 / (1188.0 * xx)) / xx) / xx) / xx)
+                / x;
+            let table = stirling_error(x);
+            assert!((series - table).abs() <= 3e-16, "x={x}: {series} vs {table}");
+        }
+    }
+
+    /// Γ(a+1) for small integers, through the Poisson form at m = 1:
+    /// ln(e^{-1}/k!) must equal -1 - ln k! to 1e-15 relative.
+    #[test]
+    fn log_poisson_like_reproduces_factorials() {
+        let mut log_factorial = 0.0f64;
+        for k in 1..=40u32 {
+            log_factorial += (k as f64).ln();
+            let expected = -1.0 - log_factorial;
+            let got = log_poisson_like(k as f64, 1.0);
+            assert!(
+                (got - expected).abs() <= 1e-15 * expected.abs().max(1.0),
+                "k={k}: {got} vs {expected}"
+            );
+        }
+    }
+
+    /// Near x = m the deviance is ~(x-m)²/(2m) and the naive formula cancels
+    /// to a few digits; the series branch must keep full relative precision.
+    /// Reference: mpmath at 40 digits, x ln(x/m) + m − x at x = 1000.5, m = 1000.
+    #[test]
+    fn deviance_is_relatively_accurate_near_the_mode() {
+        let expected = 0.000_124_979_171_873_438_020_65;
+        let got = deviance(1000.5, 1000.0);
+        assert!((got - expected).abs() <= 4.0 * f64::EPSILON * expected, "{got} vs {expected}");
+    }
+
+    /// P(1, y) = 1 - e^{-y} and Q(1, y) = e^{-y}: both ratios have closed
+    /// forms, (e^y - 1)/y and 1/y times y = ... checked to 1e-15.
+    #[test]
+    fn incomplete_gamma_ratios_match_the_exponential_case() {
+        for &y in &[0.1, 0.5, 1.0, 1.9] {
+            let expected = (y as f64).exp_m1() / y; // P(1,y)/(e^{-y} y)
+            let got = lower_gamma_series(1.0, y).expect("converges");
+            assert!((got - expected).abs() <= 2e-15 * expected, "y={y}");
+        }
+        for &y in &[2.5, 5.0, 30.0, 700.0] {
+            let expected = 1.0 / y; // Q(1,y)/(e^{-y} y) = 1/y
+            let got = upper_gamma_fraction(1.0, y).expect("converges");
+            assert!((got - expected).abs() <= 2e-15 * expected, "y={y}");
+        }
+    }
+
+    /// Φ(−40) ≈ 3.655893540915e-350 underflows; Φ(−30) = 4.906713927148187e-198
+    /// (tabulated, e.g. mpmath ncdf) must come out with full relative precision.
+    #[test]
+    fn normal_tail_is_computed_directly() {
+        let (lower, upper) = normal_cdf_pair(-30.0);
+        assert!((lower - 4.906713927148187e-198).abs() <= 1e-13 * 4.906713927148187e-198);
+        assert_eq!(upper, 1.0);
+    }
+}

@@ -1,0 +1,2 @@
+//! `pnf`: command-line front end.
+fn main() {}
