@@ -32,7 +32,10 @@ fn rows() -> Vec<Row> {
     for (index, line) in text.lines().enumerate().skip(1) {
         let c: Vec<&str> = line.split(',').collect();
         assert_eq!(c.len(), 9, "line {}", index + 1);
-        let num = |i: usize| -> f64 { c[i].parse().unwrap_or_else(|_| panic!("line {}: {}", index + 1, c[i])) };
+        let num = |i: usize| -> f64 {
+            c[i].parse()
+                .unwrap_or_else(|_| panic!("line {}: {}", index + 1, c[i]))
+        };
         out.push(Row {
             line: index + 1,
             n: c[0].parse().expect("dimension"),
@@ -54,7 +57,11 @@ fn tolerance(cond: f64) -> f64 {
 }
 
 fn relative_error(got: f64, want: f64) -> f64 {
-    if want == 0.0 { got.abs() } else { ((got - want) / want).abs() }
+    if want == 0.0 {
+        got.abs()
+    } else {
+        ((got - want) / want).abs()
+    }
 }
 
 #[test]
@@ -69,21 +76,29 @@ fn every_row_of_the_reference_table_is_within_tolerance() {
         let checks = [
             ("F", value.probability, row.f, row.cond_f),
             ("1-F", value.complement, row.one_minus_f, row.cond_1mf),
-            ("dF/dg", value.derivative, row.df_dg, row.cond_f.max(row.cond_1mf)),
+            (
+                "dF/dg",
+                value.derivative,
+                row.df_dg,
+                row.cond_f.max(row.cond_1mf),
+            ),
         ];
         for (k, (name, got, want, cond)) in checks.into_iter().enumerate() {
             // Reference values that underflow doubles (below ~1e-300) only
             // require a result that is at most 1e-300 in size.
             if want.abs() < 1e-300 {
                 if got.abs() > 1e-300 {
-                    failures.push(format!("line {} {name}: got {got:e}, want {want:e}", row.line));
+                    failures.push(format!(
+                        "line {} {name}: got {got:e}, want {want:e}",
+                        row.line
+                    ));
                 }
                 continue;
             }
             let err = relative_error(got, want);
             let tol = tolerance(cond);
             worst[k] = worst[k].max(err / tol);
-            if !(err <= tol) {
+            if err.is_nan() || err > tol {
                 failures.push(format!(
                     "line {} n={} g={} R={} s2={} {name}: got {got:e}, want {want:e}, rel err {err:.2e} > tol {tol:.2e}",
                     row.line, row.n, row.g, row.r, row.s2
@@ -91,6 +106,14 @@ fn every_row_of_the_reference_table_is_within_tolerance() {
             }
         }
     }
-    eprintln!("worst error / tolerance: F {:.3}, 1-F {:.3}, dF/dg {:.3}", worst[0], worst[1], worst[2]);
-    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+    eprintln!(
+        "worst error / tolerance: F {:.3}, 1-F {:.3}, dF/dg {:.3}",
+        worst[0], worst[1], worst[2]
+    );
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }

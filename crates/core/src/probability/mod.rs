@@ -55,7 +55,9 @@ pub enum ProbabilityError {
     InvalidVariance(f64),
     /// The series did not converge (not observed for valid inputs; reported
     /// rather than returning a wrong number).
-    #[error("collision-probability series did not converge (dimension {dimension}, d/s = {scaled_distance}, R/s = {scaled_radius})")]
+    #[error(
+        "collision-probability series did not converge (dimension {dimension}, d/s = {scaled_distance}, R/s = {scaled_radius})"
+    )]
     NoConvergence {
         /// Dimension of the evaluation.
         dimension: u32,
@@ -104,7 +106,11 @@ pub fn collision_probability(
         return Err(ProbabilityError::InvalidVariance(variance));
     }
     if radius == 0.0 {
-        return Ok(CollisionProbability { probability: 0.0, complement: 1.0, derivative: 0.0 });
+        return Ok(CollisionProbability {
+            probability: 0.0,
+            complement: 1.0,
+            derivative: 0.0,
+        });
     }
     if variance == 0.0 {
         return Ok(deterministic(distance, radius));
@@ -116,20 +122,29 @@ pub fn collision_probability(
         if !(scaled_distance.is_finite() && scaled_radius.is_finite()) {
             return Ok(deterministic(distance, radius));
         }
-        return Ok(large_argument(dimension, scaled_distance, scaled_radius, std_dev));
+        return Ok(large_argument(
+            dimension,
+            scaled_distance,
+            scaled_radius,
+            std_dev,
+        ));
     }
-    let h = 0.5 * dimension as f64;
     let mu = 0.5 * (distance * distance) / variance;
     let y = 0.5 * (radius * radius) / variance;
     if y == 0.0 {
         // R/s below ~1e-154: F ~ (R/s)^n underflows for n ≥ 2; treat R as 0.
-        return Ok(CollisionProbability { probability: 0.0, complement: 1.0, derivative: 0.0 });
+        return Ok(CollisionProbability {
+            probability: 0.0,
+            complement: 1.0,
+            derivative: 0.0,
+        });
     }
-    let sums = series::poisson_mixture(h, mu, y).ok_or(ProbabilityError::NoConvergence {
-        dimension,
-        scaled_distance,
-        scaled_radius,
-    })?;
+    let sums =
+        series::poisson_mixture(dimension, mu, y).ok_or(ProbabilityError::NoConvergence {
+            dimension,
+            scaled_distance,
+            scaled_radius,
+        })?;
     Ok(CollisionProbability {
         probability: sums.probability.clamp(0.0, 1.0),
         complement: sums.complement.clamp(0.0, 1.0),
@@ -149,7 +164,11 @@ fn deterministic(distance: f64, radius: f64) -> CollisionProbability {
 
 /// Large-argument approximation, see [`collision_probability`].
 fn large_argument(dimension: u32, a: f64, b: f64, std_dev: f64) -> CollisionProbability {
-    let shift = if a > 0.0 { (dimension as f64 - 1.0) / (2.0 * a) } else { 0.0 };
+    let shift = if a > 0.0 {
+        (dimension as f64 - 1.0) / (2.0 * a)
+    } else {
+        0.0
+    };
     let z = if a > 0.0 {
         b - a - shift
     } else {
@@ -157,6 +176,11 @@ fn large_argument(dimension: u32, a: f64, b: f64, std_dev: f64) -> CollisionProb
         b - (dimension as f64).sqrt()
     };
     let (probability, complement) = normal_cdf_pair(z);
-    let density = (-0.5 * z * z).exp() * (0.5 * std::f64::consts::FRAC_2_SQRT_PI * std::f64::consts::FRAC_1_SQRT_2);
-    CollisionProbability { probability, complement, derivative: -density / std_dev }
+    let density = (-0.5 * z * z).exp()
+        * (0.5 * std::f64::consts::FRAC_2_SQRT_PI * std::f64::consts::FRAC_1_SQRT_2);
+    CollisionProbability {
+        probability,
+        complement,
+        derivative: -density / std_dev,
+    }
 }

@@ -1,42 +1,101 @@
 //! The Poisson-mixture series for `F_n(d; R, s²)` and its complement, summed
-//! from its peak outwards with every term positive.
+//! from its peak outwards with every term positive and no special function
+//! evaluated at the start.
 //!
 //! With `h = n/2`, `μ = d²/(2s²)`, `y = R²/(2s²)`, Poisson weights
 //! `p_j = e^{-μ} μ^j / j!` and `t_j = e^{-y} y^{h+j} / Γ(h+j+1)`:
 //!
 //! * `F = Σ_j p_j P(h+j, y)` (the paper's Eq. P_total2),
 //! * `1 − F = Σ_j p_j Q(h+j, y)`,
-//! * `G = Σ_j p_j t_j = (F_n − F_{n+2})/2·…`, so that `∂F/∂d = −(d/s²) G`
-//!   (from the exact identity `∂F/∂λ = (F_{n+2} − F_n)/2`, `λ = d²/s²`).
+//! * `G = Σ_j p_j t_j`, with `∂F/∂d = −(d/s²) G` (from the exact identity
+//!   `∂F/∂λ = (F_{n+2} − F_n)/2`, `λ = d²/s²`, and `P(a,y) − P(a+1,y) = t`).
 //!
-//! The regularised gamma functions obey `P(h+j, y) = P(h+j+1, y) + t_j` and
-//! `Q(h+j+1, y) = Q(h+j, y) + t_j`. Run in the wrong direction either
+//! The regularised gamma functions satisfy `P_j = P_{j+1} + t_j` and
+//! `Q_{j+1} = Q_j + t_j` (`P_j = P(h+j, y)`). Run the wrong way either
 //! recurrence subtracts and loses everything in the tails, so each side of
-//! the peak `j₀` is rearranged into sums of positive terms only:
+//! the start index `j₀` is rearranged into sums of positive terms:
 //!
-//! * F directly (used when `y < μ + h`, where `F ≲ ½`):
-//!   `F = Σ_{j≤j₀} p_j P_j + Σ_{m>j₀} t_m S_m`, `S_m = Σ_{j₀<j≤m} p_j`,
-//!   with `P_j = P_{j+1} + t_j` accumulated downwards;
-//! * 1 − F directly (otherwise): `1 − F = Σ_{j≥j₀} p_j Q_j + Σ_{m≤j₀−2} t_m U_m
-//!   + Q(h, y) U_{−1}`, `U_m = Σ_{m<j<j₀} p_j`, with `Q_{j+1} = Q_j + t_j`
-//!   accumulated upwards.
+//! * **F directly** (used when `y < μ + h`, where `F ≲ ½`):
+//!   `F = P_{j₀} Σ_{j≤j₀} p_j + Σ_{j<j₀} p_j P̂_j + Σ_{m>j₀} t_m S_m`, with
+//!   `P̂_j = Σ_{j≤m<j₀} t_m`, `S_m = Σ_{j₀<j≤m} p_j` and the anchor
+//!   `P_{j₀} = Σ_{m≥j₀} t_m` summed by the same upward sweep;
+//! * **1 − F directly** (otherwise):
+//!   `1 − F = Q_{j₀} Σ_{j≥j₀} p_j + Σ_{j>j₀} p_j Q̂_j + Σ_{m≤j₀−2} t_m U_m
+//!   + Q(h, y) U_{−1}`, with `Q̂_j = Σ_{j₀≤m<j} t_m`, `U_m = Σ_{m<j<j₀} p_j`
+//!   and the anchor `Q_{j₀} = Q(h, y) + Σ_{m<j₀} t_m` summed by the downward
+//!   sweep. `Q(h, y)` is needed only if that sweep reaches `m = 0` before its
+//!   tail is negligible (small `j₀`); otherwise it is bounded and dropped.
 //!
 //! `j₀` is the peak of `p_j t_j` (the Bessel-series peak), near which every
-//! series here peaks too; all terms are kept relative to the term at `j₀`,
+//! series here peaks too. All terms are kept relative to `p_{j₀} t_{j₀}`,
 //! whose logarithm is formed in Loader's saddle-point form, so nothing under-
 //! or overflows while the result is representable. Every series is
-//! log-concave in its index, so once a term is smaller than its predecessor
-//! the rest is bounded by a geometric tail `term · r/(1 − r)`; summation
-//! stops when that bound is below `TOLERANCE` of the sum.
+//! log-concave in its index, so once a term is below its predecessor the
+//! rest is bounded by the geometric tail `term · r/(1 − r)`, `r` the last
+//! ratio; a series stops when that bound is below [`TOLERANCE`] of its sum (tested every
+//! [`CHECK_EVERY`] terms).
+//! The two sweeps are interleaved in one loop so that their dependency
+//! chains overlap in the processor.
 
 use super::special::{log_poisson_like, lower_gamma_series, upper_gamma_fraction};
 
-/// Relative size of the neglected tail at which a series stops.
+/// Relative size of a neglected tail at which a series stops.
 const TOLERANCE: f64 = 2e-17;
 /// Largest number of terms on either side of the peak before giving up.
 const MAX_TERMS: usize = 2_000_000;
+/// Size of the table of reciprocals `1/k` (replaces divisions in the sweeps).
+const RECIPROCAL_TABLE_SIZE: usize = 4096;
 
-/// The three sums for one evaluation.
+/// `1/k` for `k < RECIPROCAL_TABLE_SIZE` (entry 0 unused), each correctly rounded.
+static RECIPROCALS: [f64; RECIPROCAL_TABLE_SIZE] = reciprocal_table();
+
+const fn reciprocal_table() -> [f64; RECIPROCAL_TABLE_SIZE] {
+    let mut table = [0.0; RECIPROCAL_TABLE_SIZE];
+    let mut k = 1;
+    while k < RECIPROCAL_TABLE_SIZE {
+        table[k] = 1.0 / k as f64;
+        k += 1;
+    }
+    table
+}
+
+/// The upward sweep's step factors `μ/m` and `y/(h+m)` for `m = j₀+1, j₀+2, …`,
+/// from the reciprocal table while it lasts, by division after.
+#[derive(Debug, Clone, Copy)]
+struct UpwardFactors {
+    mu: f64,
+    twice_y: f64,
+    /// `m` as an index into the table.
+    m: usize,
+    /// `n + 2m`: `y/(h+m) = 2y/(n+2m)`.
+    twice_shifted: usize,
+}
+
+impl UpwardFactors {
+    fn new(dimension: u32, top: usize, mu: f64, y: f64) -> Self {
+        Self {
+            mu,
+            twice_y: 2.0 * y,
+            m: top,
+            twice_shifted: dimension as usize + 2 * top,
+        }
+    }
+
+    #[inline(always)]
+    fn next(&mut self) -> (f64, f64) {
+        self.m += 1;
+        self.twice_shifted += 2;
+        match (RECIPROCALS.get(self.m), RECIPROCALS.get(self.twice_shifted)) {
+            (Some(&inv_m), Some(&inv_shifted)) => (self.mu * inv_m, self.twice_y * inv_shifted),
+            _ => (
+                self.mu / self.m as f64,
+                self.twice_y / self.twice_shifted as f64,
+            ),
+        }
+    }
+}
+
+/// The three results of one evaluation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct MixtureSums {
     /// `F = P(|X| ≤ R)`.
@@ -47,191 +106,364 @@ pub(super) struct MixtureSums {
     pub bessel_sum: f64,
 }
 
-/// Geometric-tail test for a log-concave series past its peak.
-#[inline(always)]
-fn tail_is_negligible(term: f64, previous: f64, sum: f64) -> bool {
-    term == 0.0 || (term < previous && term * term <= TOLERANCE * sum * (previous - term))
+/// Running sum of a log-concave series with its geometric-tail stop test.
+#[derive(Debug, Clone, Copy)]
+struct LogConcaveSum {
+    sum: f64,
+    /// The last term added.
+    last: f64,
+    /// The term before it.
+    previous: f64,
 }
 
-/// Regularised `Q(a, y)` (absolute), for the lump term of the complement.
-fn upper_regularized_gamma(a: f64, y: f64) -> Option<f64> {
-    let weight = log_poisson_like(a, y).exp();
-    if y > a + 1.0 {
-        Some(weight * upper_gamma_fraction(a, y)?)
-    } else {
-        Some(1.0 - weight * lower_gamma_series(a, y)?)
+impl LogConcaveSum {
+    /// A series whose term before the first one added is `previous`
+    /// (0 for a series that starts here, the anchor term for a continuation).
+    fn new(previous: f64) -> Self {
+        Self {
+            sum: 0.0,
+            last: previous,
+            previous,
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, term: f64) {
+        self.sum += term;
+        self.previous = self.last;
+        self.last = term;
+    }
+
+    /// Whether the rest of the series is below `TOLERANCE · total`: past the
+    /// peak (last < previous) log-concavity bounds the tail by `last·r/(1−r)`,
+    /// `r = last/previous`; the test is multiplied out to avoid a division.
+    #[inline(always)]
+    fn tail_negligible(&self, total: f64) -> bool {
+        self.last == 0.0
+            || (self.last < self.previous
+                && self.last * self.last <= TOLERANCE * total * (self.previous - self.last))
     }
 }
 
-/// `scale · sum` where `scale = exp(log_scale) · factor`, without the
-/// intermediate `exp` underflowing while the product is still representable.
+/// Sweeps test convergence every `CHECK_EVERY` steps (a few extra terms are
+/// far cheaper than testing six series on every step).
+const CHECK_EVERY: usize = 4;
+
+/// `exp(log_scale) · sum` for each sum, without the `exp` underflowing while
+/// a product is still representable.
 #[inline]
-fn rescale(log_scale: f64, factor: f64, sum: f64) -> f64 {
+fn rescale(log_scale: f64, sums: [f64; 2]) -> [f64; 2] {
     if log_scale > -700.0 {
-        log_scale.exp() * factor * sum
+        let scale = log_scale.exp();
+        sums.map(|sum| scale * sum)
     } else {
-        (log_scale + (factor * sum).ln()).exp()
+        sums.map(|sum| (log_scale + sum.ln()).exp())
     }
 }
 
-/// Sums the mixture for `h = n/2 > 0`, `μ ≥ 0`, `y > 0`.
+/// `ln(p(x₁; m₁) p(x₂; m₂))` for two [`log_poisson_like`] factors, with one
+/// logarithm for both normalising square roots.
+#[inline]
+fn log_poisson_pair(x1: f64, m1: f64, x2: f64, m2: f64) -> f64 {
+    use super::special::{deviance, stirling_error};
+    let (mut log, mut product) = (0.0, 1.0);
+    for (x, m) in [(x1, m1), (x2, m2)] {
+        if x == 0.0 {
+            log -= m;
+        } else {
+            log -= stirling_error(x) + deviance(x, m);
+            product *= std::f64::consts::TAU * x;
+        }
+    }
+    log - 0.5 * product.ln()
+}
+
+/// `Q(a, y) · exp(-log_reference)`, for the lump term of the complement.
+fn scaled_upper_gamma(a: f64, y: f64, log_reference: f64) -> Option<f64> {
+    let log_weight = log_poisson_like(a, y);
+    if y > a + 1.0 {
+        Some((log_weight - log_reference).exp() * upper_gamma_fraction(a, y)?)
+    } else {
+        let weight = log_weight.exp();
+        let upper = 1.0 - weight * lower_gamma_series(a, y)?;
+        Some(upper * (-log_reference).exp())
+    }
+}
+
+/// Downward step factors `m/μ` and `(h+m)/y` for `m = j₀, j₀−1, …, 1`.
+#[derive(Debug, Clone, Copy)]
+struct DownwardFactors {
+    h: f64,
+    inv_mu: f64,
+    inv_y: f64,
+    /// The index being left (the step goes from `m` to `m − 1`).
+    m: f64,
+}
+
+impl DownwardFactors {
+    #[inline(always)]
+    fn next(&mut self) -> (f64, f64) {
+        let factors = (self.m * self.inv_mu, (self.h + self.m) * self.inv_y);
+        self.m -= 1.0;
+        factors
+    }
+
+    /// Steps left before index 0 is reached.
+    #[inline(always)]
+    fn remaining(&self) -> f64 {
+        self.m
+    }
+}
+
+/// The three series one sweep accumulates, in their roles for the caller:
+/// `single` (one weight alone), `paired` (a weight times a running sum of
+/// the other) and `bessel` (`p·t`, the derivative's series).
+#[derive(Debug, Clone, Copy)]
+struct SweepSums {
+    single: LogConcaveSum,
+    paired: LogConcaveSum,
+    bessel: LogConcaveSum,
+}
+
+impl SweepSums {
+    fn new(paired_previous: f64) -> Self {
+        Self {
+            single: LogConcaveSum::new(1.0),
+            paired: LogConcaveSum::new(paired_previous),
+            bessel: LogConcaveSum::new(1.0),
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, single: f64, paired: f64, bessel: f64) {
+        self.single.push(single);
+        self.paired.push(paired);
+        self.bessel.push(bessel);
+    }
+
+    /// All three tails negligible, `single` and `paired` relative to their
+    /// own totals (passed in), `bessel` relative to the whole Bessel sum.
+    #[inline(always)]
+    fn converged(&self, single_total: f64, paired_total: f64, bessel_total: f64) -> bool {
+        self.single.tail_negligible(single_total)
+            && self.paired.tail_negligible(paired_total)
+            && self.bessel.tail_negligible(bessel_total)
+    }
+}
+
+/// Sums the mixture for dimension `n ≥ 1`, `μ ≥ 0`, `y > 0`.
 ///
 /// Returns `None` only if a series fails to converge within `MAX_TERMS`
 /// terms, which does not happen for `μ, y ≤ 5·10⁷` (the range the caller
 /// sends here).
-pub(super) fn poisson_mixture(h: f64, mu: f64, y: f64) -> Option<MixtureSums> {
+pub(super) fn poisson_mixture(dimension: u32, mu: f64, y: f64) -> Option<MixtureSums> {
+    let h = 0.5 * dimension as f64;
     let j0 = if mu == 0.0 {
         0.0
     } else {
         (0.5 * ((h * h + 4.0 * mu * y).sqrt() - h)).round().max(0.0)
     };
-    let a0 = h + j0;
-    let log_peak = log_poisson_like(j0, mu) + log_poisson_like(a0, y); // ln(p_{j0} t_{j0})
-    let inv_mu = 1.0 / mu;
-    let inv_y = 1.0 / y;
     let top = j0 as usize;
+    let log_peak = log_poisson_pair(j0, mu, h + j0, y); // ln(p_{j0} t_{j0})
+    let mut up_factors = UpwardFactors::new(dimension, top, mu, y);
+    let mut down_factors = DownwardFactors {
+        h,
+        inv_mu: 1.0 / mu,
+        inv_y: 1.0 / y,
+        m: j0,
+    };
+    // Weights relative to p_{j0} and t_{j0}, and the sweeps' running sums.
+    let (mut p_up, mut t_up, mut acc_up) = (1.0, 1.0, 0.0);
+    let (mut p_dn, mut t_dn, mut acc_dn) = (1.0, 1.0, 0.0);
+    let mut up = SweepSums::new(0.0);
+    let mut down = SweepSums::new(0.0);
+    let mut up_done = false;
+    let mut down_done = top == 0;
+    let mut blocks = 0usize;
 
     if y < mu + h {
-        // --- F directly. Here a0 ≥ y − ½, so the lower series converges fast.
-        let rho = lower_gamma_series(a0, y)?; // P_{j0} / t_{j0}
-        let t_start = 1.0 / rho; // t_{j0} / P_{j0}
-        let mut sum_f = 1.0;
-        let mut sum_g = t_start;
-
-        // Downward: j = j0-1 … 0, terms p_j P_j and p_j t_j.
-        let (mut p, mut t, mut big_p) = (1.0, t_start, 1.0);
-        let (mut prev_f, mut prev_g) = (1.0, t_start);
-        let (mut done_f, mut done_g) = (false, false);
-        let mut j = top;
-        while j > 0 && !(done_f && done_g) {
-            let jf = j as f64; // this step goes from index j to j-1
-            p *= jf * inv_mu;
-            t *= (h + jf) * inv_y;
-            big_p += t;
-            let term_f = p * big_p;
-            let term_g = p * t;
-            sum_f += term_f;
-            sum_g += term_g;
-            done_f = tail_is_negligible(term_f, prev_f, sum_f);
-            done_g = tail_is_negligible(term_g, prev_g, sum_g);
-            prev_f = term_f;
-            prev_g = term_g;
-            j -= 1;
-        }
-
-        // Upward: m = j0+1 …, terms t_m S_m and p_m t_m.
-        let (mut p, mut t, mut partial) = (1.0, t_start, 0.0);
-        let (mut prev_f, mut prev_g) = (0.0, t_start);
-        let mut m = top;
-        let mut steps = 0usize;
-        loop {
-            m += 1;
-            let mf = m as f64;
-            p *= mu / mf;
-            t *= y / (h + mf);
-            partial += p;
-            let term_f = t * partial;
-            let term_g = p * t;
-            sum_f += term_f;
-            sum_g += term_g;
-            if tail_is_negligible(term_f, prev_f, sum_f) && tail_is_negligible(term_g, prev_g, sum_g)
-            {
-                break;
-            }
-            prev_f = term_f;
-            prev_g = term_g;
-            steps += 1;
-            if steps > MAX_TERMS {
-                return None;
-            }
-        }
-        let probability = rescale(log_peak, rho, sum_f);
-        let bessel_sum = rescale(log_peak, rho, sum_g);
-        Some(MixtureSums { probability, complement: 1.0 - probability, bessel_sum })
-    } else {
-        // --- 1 − F directly. Here a0 ≤ y + ½.
-        let sigma = if y > a0 + 1.0 {
-            upper_gamma_fraction(a0, y)?
-        } else {
-            let t0 = log_poisson_like(a0, y).exp();
-            (1.0 - t0 * lower_gamma_series(a0, y)?) / t0
-        }; // Q_{j0} / t_{j0}
-        let t_start = 1.0 / sigma;
-        let mut sum_q = 1.0;
-        let mut sum_g = t_start;
-
-        // Upward: j = j0+1 …, terms p_j Q_j and p_j t_j.
-        let (mut p, mut t, mut big_q) = (1.0, t_start, 1.0);
-        let (mut prev_q, mut prev_g) = (1.0, t_start);
-        let mut j = top;
-        let mut steps = 0usize;
-        loop {
-            j += 1;
-            let jf = j as f64;
-            big_q += t; // Q_j = Q_{j-1} + t_{j-1}
-            t *= y / (h + jf);
-            p *= mu / jf;
-            let term_q = p * big_q;
-            let term_g = p * t;
-            sum_q += term_q;
-            sum_g += term_g;
-            if tail_is_negligible(term_q, prev_q, sum_q) && tail_is_negligible(term_g, prev_g, sum_g)
-            {
-                break;
-            }
-            prev_q = term_q;
-            prev_g = term_g;
-            steps += 1;
-            if steps > MAX_TERMS {
-                return None;
-            }
-        }
-
-        // Downward: m = j0-1 … 0, terms t_m U_m and p_m t_m, then the lump.
-        let (mut p, mut t, mut partial) = (1.0, t_start, 0.0);
-        let (mut prev_q, mut prev_g) = (0.0, t_start);
-        let (mut done_q, mut done_g) = (false, false);
-        let mut m = top;
-        let mut lump_needed = top > 0;
-        while m > 0 && !(done_q && done_g) {
-            if m < top {
-                partial += p; // U_{m-1} = U_m + p_m
-            }
-            let mf = m as f64;
-            p *= mf * inv_mu; // p_{m-1}
-            t *= (h + mf) * inv_y; // t_{m-1}
-            let term_q = t * partial;
-            let term_g = p * t;
-            sum_q += term_q;
-            sum_g += term_g;
-            m -= 1;
-            if !done_q && tail_is_negligible(term_q, prev_q, sum_q) {
-                // The lump Q(h,y)·U_{-1} is bounded by t_m r/(1−r) (U_m + C_m)
-                // with r = (h+m)/y and C_m ≤ p_m/(1 − m/μ), when both ratios < 1.
-                let mf = m as f64;
-                let r = (h + mf) * inv_y;
-                if r < 1.0 && mf < mu {
-                    let poisson_below = p / (1.0 - mf * inv_mu);
-                    let lump_bound = t * r / (1.0 - r) * (partial + poisson_below);
-                    if lump_bound <= TOLERANCE * sum_q {
-                        done_q = true;
-                        lump_needed = false;
+        // ----- F directly.
+        // Upward, m > j0:   single Σ t_m (anchor tail), paired Σ t_m S_m.
+        // Downward, j < j0: single Σ p_j,              paired Σ p_j P̂_j.
+        let up_step = |p: &mut f64,
+                       t: &mut f64,
+                       acc: &mut f64,
+                       sums: &mut SweepSums,
+                       f: &mut UpwardFactors| {
+            let (ratio_p, ratio_t) = f.next();
+            *p *= ratio_p;
+            *t *= ratio_t;
+            *acc += *p; // S_m
+            sums.push(*t, *t * *acc, *p * *t);
+        };
+        let down_step = |p: &mut f64,
+                         t: &mut f64,
+                         acc: &mut f64,
+                         sums: &mut SweepSums,
+                         f: &mut DownwardFactors| {
+            let (ratio_p, ratio_t) = f.next();
+            *p *= ratio_p;
+            *t *= ratio_t;
+            *acc += *t; // P̂_j
+            sums.push(*p, *p * *acc, *p * *t);
+        };
+        while !(up_done && down_done) {
+            if !up_done && !down_done && down_factors.remaining() >= CHECK_EVERY as f64 {
+                for _ in 0..CHECK_EVERY {
+                    up_step(&mut p_up, &mut t_up, &mut acc_up, &mut up, &mut up_factors);
+                    down_step(
+                        &mut p_dn,
+                        &mut t_dn,
+                        &mut acc_dn,
+                        &mut down,
+                        &mut down_factors,
+                    );
+                }
+            } else {
+                if !up_done {
+                    for _ in 0..CHECK_EVERY {
+                        up_step(&mut p_up, &mut t_up, &mut acc_up, &mut up, &mut up_factors);
                     }
                 }
+                if !down_done && down_factors.remaining() > 0.0 {
+                    down_step(
+                        &mut p_dn,
+                        &mut t_dn,
+                        &mut acc_dn,
+                        &mut down,
+                        &mut down_factors,
+                    );
+                }
             }
-            if !done_g {
-                done_g = tail_is_negligible(term_g, prev_g, sum_g);
+            // Each tail is judged against the whole of F (or G) it feeds:
+            // F/t·p = anchor·(1 + Σp) + ΣpP̂ + ΣtS, anchor = 1 + Σt.
+            let bessel_total = 1.0 + up.bessel.sum + down.bessel.sum;
+            let anchor = 1.0 + up.single.sum;
+            let poisson = 1.0 + down.single.sum;
+            let total = anchor * poisson + down.paired.sum + up.paired.sum;
+            up_done = up_done || up.converged(total / poisson, total, bessel_total);
+            down_done = down_done
+                || down_factors.remaining() == 0.0
+                || down.converged(total / anchor, total, bessel_total);
+            blocks += 1;
+            if blocks > MAX_TERMS {
+                return None;
             }
-            prev_q = term_q;
-            prev_g = term_g;
         }
-        let mut complement = rescale(log_peak, sigma, sum_q);
-        if lump_needed && m == 0 && !done_q {
-            // U_{-1} = U_0 + p_0, scaled by p_{j0}.
-            let u_minus_one = (partial + p) * log_poisson_like(j0, mu).exp();
-            complement += upper_regularized_gamma(h, y)? * u_minus_one;
+        let anchor = 1.0 + up.single.sum; // P_{j0} / t_{j0}
+        let sum_f = anchor * (1.0 + down.single.sum) + down.paired.sum + up.paired.sum;
+        let sum_g = 1.0 + up.bessel.sum + down.bessel.sum;
+        let [probability, bessel_sum] = rescale(log_peak, [sum_f, sum_g]);
+        Some(MixtureSums {
+            probability,
+            complement: 1.0 - probability,
+            bessel_sum,
+        })
+    } else {
+        // ----- 1 − F directly.
+        // Downward, m < j0: single Σ t_m (anchor), paired Σ t_m U_m.
+        // Upward, j > j0:   single Σ p_j,          paired Σ p_j Q̂_j.
+        let down_step = |p: &mut f64,
+                         t: &mut f64,
+                         acc: &mut f64,
+                         sums: &mut SweepSums,
+                         f: &mut DownwardFactors,
+                         j0: f64| {
+            if f.m < j0 {
+                *acc += *p; // U_{m-1} = U_m + p_m
+            }
+            let (ratio_p, ratio_t) = f.next();
+            *p *= ratio_p;
+            *t *= ratio_t;
+            sums.push(*t, *t * *acc, *p * *t);
+        };
+        let up_step = |p: &mut f64,
+                       t: &mut f64,
+                       acc: &mut f64,
+                       sums: &mut SweepSums,
+                       f: &mut UpwardFactors| {
+            let (ratio_p, ratio_t) = f.next();
+            *acc += *t; // Q̂_j = Q̂_{j-1} + t_{j-1}
+            *p *= ratio_p;
+            *t *= ratio_t;
+            sums.push(*p, *p * *acc, *p * *t);
+        };
+        let lump_negligible =
+            |f: &DownwardFactors, p: f64, t: f64, u: f64, poisson: f64, total: f64| {
+                // The rest of the anchor (Σ_{i<m} t_i + Q(h,y) ≤ t_m r/(1−r), with
+                // r = (h+m)/y) enters multiplied by `poisson` = 1 + Σ_{j>j0} p_j, and
+                // Q(h,y) again times U_{-1} ≤ U_m + C_m, where the Poisson mass
+                // below is C_m ≤ p_m/(1 − m/μ); both ratios must be below one.
+                let ratio = (f.h + f.m) * f.inv_y;
+                let poisson_ratio = f.m * f.inv_mu;
+                ratio < 1.0 && poisson_ratio < 1.0 && {
+                    let below = p / (1.0 - poisson_ratio);
+                    t * ratio / (1.0 - ratio) * (u + below + poisson) <= TOLERANCE * total
+                }
+            };
+        while !(up_done && down_done) {
+            if !up_done && !down_done && down_factors.remaining() >= CHECK_EVERY as f64 {
+                for _ in 0..CHECK_EVERY {
+                    down_step(
+                        &mut p_dn,
+                        &mut t_dn,
+                        &mut acc_dn,
+                        &mut down,
+                        &mut down_factors,
+                        j0,
+                    );
+                    up_step(&mut p_up, &mut t_up, &mut acc_up, &mut up, &mut up_factors);
+                }
+            } else {
+                if !up_done {
+                    for _ in 0..CHECK_EVERY {
+                        up_step(&mut p_up, &mut t_up, &mut acc_up, &mut up, &mut up_factors);
+                    }
+                }
+                if !down_done && down_factors.remaining() > 0.0 {
+                    down_step(
+                        &mut p_dn,
+                        &mut t_dn,
+                        &mut acc_dn,
+                        &mut down,
+                        &mut down_factors,
+                        j0,
+                    );
+                }
+            }
+            // Each tail is judged against the whole of 1 − F (or G) it feeds:
+            // (1−F)/t·p = anchor·(1 + Σp) + ΣpQ̂ + ΣtU (+ lump), anchor = Σt.
+            let bessel_total = 1.0 + up.bessel.sum + down.bessel.sum;
+            let poisson = 1.0 + up.single.sum;
+            let total = down.single.sum * poisson + up.paired.sum + down.paired.sum;
+            up_done =
+                up_done || up.converged(total / down.single.sum.max(1.0), total, bessel_total);
+            down_done = down_done
+                || down_factors.remaining() == 0.0
+                || (down.converged(total / poisson, total, bessel_total)
+                    && lump_negligible(&down_factors, p_dn, t_dn, acc_dn, poisson, total));
+            blocks += 1;
+            if blocks > MAX_TERMS {
+                return None;
+            }
         }
-        let bessel_sum = rescale(log_peak, sigma, sum_g);
-        Some(MixtureSums { probability: 1.0 - complement, complement, bessel_sum })
+        let mut anchor = down.single.sum; // Q_{j0}/t_{j0} without Q(h,y)
+        let mut lump = 0.0;
+        if down_factors.remaining() == 0.0 {
+            // The sweep reached the bottom (or j0 = 0): add Q(h,y) exactly.
+            let base = scaled_upper_gamma(h, y, log_poisson_like(h + j0, y))?; // Q(h,y)/t_{j0}
+            anchor += base;
+            if top > 0 {
+                lump = base * (acc_dn + p_dn); // U_{-1} = U_0 + p_0
+            }
+        }
+        let sum_q = anchor * (1.0 + up.single.sum) + up.paired.sum + down.paired.sum + lump;
+        let sum_g = 1.0 + up.bessel.sum + down.bessel.sum;
+        let [complement, bessel_sum] = rescale(log_peak, [sum_q, sum_g]);
+        Some(MixtureSums {
+            probability: 1.0 - complement,
+            complement,
+            bessel_sum,
+        })
     }
 }

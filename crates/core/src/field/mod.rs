@@ -1,0 +1,191 @@
+//! Navigation fields: the PNF ([`PnfField`]) and the deterministic
+//! Koditschek–Rimon baseline ([`NfField`]), behind one trait
+//! ([`NavigationField`]) so controllers and the planner can use either.
+//!
+//! Both are `φ = γ / (γ^k + β)^{1/k} = (1 + β/γ^k)^{−1/k}` with
+//! `γ = |q − q_d|²` and `β = Π_{i=0..N} β_i` (paper Eq. NF, DESIGN.md §2
+//! "The PNF"); they differ only in the `β_i`. With world radii of tens of
+//! units `β/γ^k` is far below `1e-16`, so `φ` rounds to 1 and the naive
+//! gradient is pure round-off. Everything is therefore evaluated through
+//!
+//! ```text
+//! L   = ln(β/γ^k) = Σ_i ln β_i − k ln γ                (FieldSample::log_ratio)
+//! φ   = exp(−softplus(L)/k),  softplus(L) = ln(1 + e^L) = L + ln(1 + e^{−L}) for L > 0
+//! ∇L  = Σ_i ∇β_i/β_i − k ∇γ/γ                          (FieldSample::log_ratio_gradient)
+//! ∇φ  = (φ (1 − φ^k)/k) · (k ∇γ/γ − Σ_i ∇β_i/β_i) = −(φ σ(L)/k) ∇L,
+//! ```
+//!
+//! where `1 − φ^k = σ(L) = 1/(1 + e^{−L})` exactly. The direction of `∇φ`
+//! is that of `−∇L`, which never under- or overflows
+//! ([`FieldSample::descent_direction`]); `φ` is a decreasing function of
+//! `L`, so `L` compares values where `φ` itself rounds to 1. Near the target
+//! the attraction term is evaluated as `σ(L)·(φ/γ)·∇γ` with
+//! `ln(φ/γ) = −(Σ ln β_i)/k − ln(1 + e^{−L})/k`, whose `γ → 0` limit is the
+//! exact `∇φ ≈ β^{−1/k} ∇γ`; at `q = q_d` itself `φ = 0` and `∇φ = 0`.
+//!
+//! Outside the free set (any `β_i ≤ 0`) a sample has `free = false`,
+//! `φ = 1`, `L = −∞` and zero gradients; the collision probabilities are
+//! still reported.
+
+mod nf;
+mod pnf;
+mod scene;
+
+pub use nf::NfField;
+pub use pnf::PnfField;
+pub use scene::{ObstacleBelief, Robot, Scene, SceneError};
+
+use crate::probability::ProbabilityError;
+use crate::threshold::ThresholdError;
+use nalgebra::SVector;
+use thiserror::Error;
+
+/// Everything a controller needs at one query point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldSample<const N: usize> {
+    /// `φ(q) ∈ [0, 1]`: 0 at the target, 1 on and outside the free-set boundary.
+    pub value: f64,
+    /// `L = ln(β/γ^k)`; `φ = (1 + e^L)^{−1/k}` decreases in `L`. `+∞` at the
+    /// target, `−∞` outside the free set.
+    pub log_ratio: f64,
+    /// `∇φ` (zero at the target and outside the free set; may underflow to
+    /// tiny values where `φ` rounds to 1, but is never round-off).
+    pub gradient: SVector<f64, N>,
+    /// `∇L` (zero at the target and outside the free set).
+    pub log_ratio_gradient: SVector<f64, N>,
+    /// Whether every `β_i > 0` (the point is in the free set).
+    pub free: bool,
+    /// `p_i(q)` for each obstacle, in scene order: the exact collision
+    /// probability under the beliefs (for both fields).
+    pub collision_probabilities: Vec<f64>,
+    /// The largest entry of `collision_probabilities` (0 without obstacles).
+    pub max_collision_probability: f64,
+    /// `Q_in(q)`, the probability that the robot is outside the world.
+    pub exit_probability: f64,
+}
+
+impl<const N: usize> FieldSample<N> {
+    /// The unit vector along `−∇φ`, computed from `−∇L` so that it exists
+    /// even where `∇φ` underflows; zero at the target, outside the free set
+    /// or at an exact critical point.
+    pub fn descent_direction(&self) -> SVector<f64, N> {
+        let norm = self.log_ratio_gradient.norm();
+        if norm > 0.0 && norm.is_finite() { self.log_ratio_gradient / norm } else { SVector::zeros() }
+    }
+}
+
+/// A scalar field with a unique intended minimum at its target, sampled with
+/// its gradient (implemented by [`PnfField`] and [`NfField`]).
+pub trait NavigationField<const N: usize> {
+    /// Value, gradients, free flag and collision probabilities at `q`.
+    /// Fails if `q` has a non-finite component or a collision probability
+    /// cannot be evaluated.
+    fn sample(&self, q: &SVector<f64, N>) -> Result<FieldSample<N>, FieldError>;
+    /// The target `q_d`.
+    fn target(&self) -> &SVector<f64, N>;
+    /// The exponent `k`.
+    fn k(&self) -> f64;
+    /// The scene the field was built from.
+    fn scene(&self) -> &Scene<N>;
+}
+
+/// Why a field could not be built or sampled.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum FieldError {
+    /// The scene is invalid.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// A threshold level could not be computed.
+    #[error(transparent)]
+    Threshold(#[from] ThresholdError),
+    /// A collision probability could not be evaluated.
+    #[error(transparent)]
+    Probability(#[from] ProbabilityError),
+    /// The query point has a non-finite component.
+    #[error("query point component {index} must be finite, got {value}")]
+    NonFiniteQuery {
+        /// Index of the component.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// The NF baseline's inflated world `ρ_0 − r_r − z σ_r` has no interior.
+    #[error("the NF free world is empty: world_radius - robot.radius - z*robot.std = {0} must be > 0")]
+    EmptyNfWorld(f64),
+}
+
+pub(crate) fn check_query<const N: usize>(q: &SVector<f64, N>) -> Result<(), FieldError> {
+    for (index, &value) in q.iter().enumerate() {
+        if !value.is_finite() {
+            return Err(FieldError::NonFiniteQuery { index, value });
+        }
+    }
+    Ok(())
+}
+
+/// `ln(1 + e^x)` without overflow or loss of precision.
+pub(crate) fn softplus(x: f64) -> f64 {
+    if x > 0.0 { x + (-x).exp().ln_1p() } else { x.exp().ln_1p() }
+}
+
+/// `σ(x) = 1/(1 + e^{−x})` without overflow.
+pub(crate) fn logistic(x: f64) -> f64 {
+    if x >= 0.0 {
+        1.0 / (1.0 + (-x).exp())
+    } else {
+        let e = x.exp();
+        e / (1.0 + e)
+    }
+}
+
+/// The value part of a sample, assembled in the stable form (module docs)
+/// from `q − q_d`, `S = Σ ln β_i` and `∇S = Σ ∇β_i/β_i`.
+pub(crate) struct Assembled<const N: usize> {
+    pub value: f64,
+    pub log_ratio: f64,
+    pub gradient: SVector<f64, N>,
+    pub log_ratio_gradient: SVector<f64, N>,
+}
+
+pub(crate) fn assemble<const N: usize>(
+    k: f64,
+    offset: &SVector<f64, N>,
+    log_beta: f64,
+    grad_log_beta: &SVector<f64, N>,
+) -> Assembled<N> {
+    let gamma = offset.norm_squared();
+    if gamma == 0.0 {
+        return Assembled {
+            value: 0.0,
+            log_ratio: f64::INFINITY,
+            gradient: SVector::zeros(),
+            log_ratio_gradient: SVector::zeros(),
+        };
+    }
+    let grad_gamma = 2.0 * offset;
+    let log_gamma = gamma.ln();
+    let l = log_beta - k * log_gamma;
+    let value = (-softplus(l) / k).exp();
+    let sigma = logistic(l);
+    // ln(φ/γ): for L > 0 expanded so that γ → 0 stays finite (→ −S/k).
+    let log_phi_over_gamma =
+        if l > 0.0 { -log_beta / k - (-l).exp().ln_1p() / k } else { -softplus(l) / k - log_gamma };
+    let log_ratio_gradient = grad_log_beta - grad_gamma * (k / gamma);
+    let gradient = sigma * (grad_gamma * log_phi_over_gamma.exp() - grad_log_beta * (value / k));
+    Assembled { value, log_ratio: l, gradient, log_ratio_gradient }
+}
+
+/// A sample outside the free set.
+pub(crate) fn blocked<const N: usize>(probabilities: Vec<f64>, exit_probability: f64) -> FieldSample<N> {
+    let max_collision_probability = probabilities.iter().copied().fold(0.0, f64::max);
+    FieldSample {
+        value: 1.0,
+        log_ratio: f64::NEG_INFINITY,
+        gradient: SVector::zeros(),
+        log_ratio_gradient: SVector::zeros(),
+        free: false,
+        collision_probabilities: probabilities,
+        max_collision_probability,
+        exit_probability,
+    }
+}

@@ -1,0 +1,154 @@
+//! The deterministic Koditschek–Rimon navigation function used as the
+//! baseline (paper Eq. NF with geometric `β_i`, DESIGN.md §2): obstacles and
+//! world are inflated by `z` standard deviations,
+//!
+//! ```text
+//! β_i = |q − q_i|² − (R_i + z s_i)²,        ∇β_i = 2 (q − q_i),
+//! β_0 = (ρ_0 − r_r − z σ_r)² − |q|²,        ∇β_0 = −2 q,
+//! z   = Φ^{−1}((1 + c)/2),
+//! ```
+//!
+//! with `c` = [`Threshold::nf_confidence`](crate::threshold::Threshold::nf_confidence)
+//! (`1 − Δ` in max-collision-probability mode, so `Δ = 0.1` inflates by
+//! 1.645 STD). **STD choice:** `s_i = sqrt(σ_r² + σ_i²)`, the STD of the
+//! robot–obstacle offset, i.e. the same combined spread the PNF's `p_i`
+//! uses (DESIGN.md §2 "the offset is Gaussian with variance s_i²"); the
+//! world is inflated by the robot's own `σ_r`, the spread of `|q|`. The
+//! paper also first convolves the geometries ("prior to constructing the NF,
+//! we performed a convolution of the robot's geometry with the geometry of
+//! the obstacles"), which is `R_i = r_r + r_i`.
+//!
+//! Each `β_i` is evaluated as `(d − ρ)(d + ρ)` to avoid cancellation at the
+//! boundary. The samples also report the exact collision probabilities
+//! `p_i(q)` under the beliefs, so NF and PNF paths can be compared.
+
+use super::{FieldError, FieldSample, NavigationField, Scene, assemble, blocked, check_query};
+use crate::probability::collision_probability;
+use nalgebra::SVector;
+
+#[derive(Debug, Clone, PartialEq)]
+struct Term<const N: usize> {
+    center: SVector<f64, N>,
+    radius: f64,
+    variance: f64,
+    inflated_radius: f64,
+}
+
+/// The inflated deterministic NF of a [`Scene`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct NfField<const N: usize> {
+    scene: Scene<N>,
+    terms: Vec<Term<N>>,
+    z: f64,
+    world_inner_radius: f64,
+    robot_variance: f64,
+    inflated_world_radius: f64,
+}
+
+impl<const N: usize> NfField<N> {
+    /// Validates the scene and computes the inflation. Fails on an invalid
+    /// scene, or with [`FieldError::EmptyNfWorld`] if `ρ_0 − r_r − z σ_r ≤ 0`.
+    pub fn new(scene: &Scene<N>) -> Result<Self, FieldError> {
+        scene.validate()?;
+        let z = scene.threshold.nf_inflation()?;
+        let robot_variance = scene.robot.std * scene.robot.std;
+        let terms = scene
+            .obstacles
+            .iter()
+            .map(|o| {
+                let radius = scene.robot.radius + o.radius;
+                let variance = robot_variance + o.std * o.std;
+                Term { center: o.mean, radius, variance, inflated_radius: radius + z * variance.sqrt() }
+            })
+            .collect();
+        let world_inner_radius = scene.world_radius - scene.robot.radius;
+        let inflated_world_radius = world_inner_radius - z * scene.robot.std;
+        if inflated_world_radius <= 0.0 {
+            return Err(FieldError::EmptyNfWorld(inflated_world_radius));
+        }
+        Ok(NfField { scene: scene.clone(), terms, z, world_inner_radius, robot_variance, inflated_world_radius })
+    }
+
+    /// The same field with exponent `k`. Fails if `k` is not finite or below 1.
+    pub fn with_k(&self, k: f64) -> Result<Self, FieldError> {
+        let scene = self.scene.with_k(k);
+        scene.validate()?;
+        Ok(NfField { scene, ..self.clone() })
+    }
+
+    /// `z`, the inflation in standard deviations.
+    pub fn inflation(&self) -> f64 {
+        self.z
+    }
+
+    /// The inflated radii `R_i + z s_i`, in obstacle order.
+    pub fn inflated_radii(&self) -> Vec<f64> {
+        self.terms.iter().map(|t| t.inflated_radius).collect()
+    }
+
+    /// The inflated world radius `ρ_0 − r_r − z σ_r`.
+    pub fn inflated_world_radius(&self) -> f64 {
+        self.inflated_world_radius
+    }
+}
+
+impl<const N: usize> NavigationField<N> for NfField<N> {
+    fn sample(&self, q: &SVector<f64, N>) -> Result<FieldSample<N>, FieldError> {
+        check_query(q)?;
+        let dimension = N as u32;
+        let mut free = true;
+        let mut log_beta = 0.0;
+        let mut grad_log_beta = SVector::<f64, N>::zeros();
+
+        let distance = q.norm();
+        let inside = collision_probability(dimension, distance, self.world_inner_radius, self.robot_variance)?;
+        let beta0 = (self.inflated_world_radius - distance) * (self.inflated_world_radius + distance);
+        if beta0 > 0.0 {
+            log_beta += beta0.ln();
+            grad_log_beta -= q * (2.0 / beta0);
+        } else {
+            free = false;
+        }
+
+        let mut probabilities = Vec::with_capacity(self.terms.len());
+        for term in &self.terms {
+            let offset = q - term.center;
+            let d = offset.norm();
+            probabilities.push(collision_probability(dimension, d, term.radius, term.variance)?.probability);
+            let beta = (d - term.inflated_radius) * (d + term.inflated_radius);
+            if beta > 0.0 {
+                log_beta += beta.ln();
+                grad_log_beta += offset * (2.0 / beta);
+            } else {
+                free = false;
+            }
+        }
+        if !free {
+            return Ok(blocked(probabilities, inside.complement));
+        }
+        let assembled = assemble(self.scene.k, &(q - self.scene.target), log_beta, &grad_log_beta);
+        let max_collision_probability = probabilities.iter().copied().fold(0.0, f64::max);
+        Ok(FieldSample {
+            value: assembled.value,
+            log_ratio: assembled.log_ratio,
+            gradient: assembled.gradient,
+            log_ratio_gradient: assembled.log_ratio_gradient,
+            free,
+            collision_probabilities: probabilities,
+            max_collision_probability,
+            exit_probability: inside.complement,
+        })
+    }
+
+    fn target(&self) -> &SVector<f64, N> {
+        &self.scene.target
+    }
+
+    fn k(&self) -> f64 {
+        self.scene.k
+    }
+
+    fn scene(&self) -> &Scene<N> {
+        &self.scene
+    }
+}

@@ -1,0 +1,1 @@
+//! # pnf-sim: physics in the loop for the Probability Navigation Function
