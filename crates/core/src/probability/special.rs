@@ -262,7 +262,7 @@ mod tests {
     /// forms, (e^y - 1)/y and 1/y times y = ... checked to 1e-15.
     #[test]
     fn incomplete_gamma_ratios_match_the_exponential_case() {
-        for &y in &[0.1, 0.5, 1.0, 1.9] {
+        for &y in &[0.1f64, 0.5, 1.0, 1.9] {
             let expected = y.exp_m1() / y; // P(1,y)/(e^{-y} y)
             let got = lower_gamma_series(1.0, y).expect("converges");
             assert!((got - expected).abs() <= 2e-15 * expected, "y={y}");
