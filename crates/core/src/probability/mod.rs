@@ -23,6 +23,7 @@
 
 mod series;
 pub mod special;
+mod sphere;
 
 use special::normal_cdf_pair;
 use thiserror::Error;
@@ -129,6 +130,17 @@ pub fn collision_probability(
             std_dev,
         ));
     }
+    if dimension == 3 {
+        if let Some((probability, complement, derivative_a)) =
+            sphere::sphere_closed_form(scaled_distance, scaled_radius)
+        {
+            return Ok(CollisionProbability {
+                probability,
+                complement,
+                derivative: derivative_a / std_dev,
+            });
+        }
+    }
     let mu = 0.5 * (distance * distance) / variance;
     let y = 0.5 * (radius * radius) / variance;
     if y == 0.0 {
@@ -148,7 +160,8 @@ pub fn collision_probability(
     Ok(CollisionProbability {
         probability: sums.probability.clamp(0.0, 1.0),
         complement: sums.complement.clamp(0.0, 1.0),
-        derivative: -(distance / variance) * sums.bessel_sum,
+        // `+ 0.0` turns the -0 of an underflowed product into +0.
+        derivative: -(distance / variance) * sums.bessel_sum + 0.0,
     })
 }
 
