@@ -1,0 +1,132 @@
+//! What a recorder is given: plain data, independent of the simulator's own
+//! types (the command-line tool converts at one place). Positions are
+//! `[x, y, z]`; 2-D runs pass `z = 0`.
+
+use serde::Serialize;
+
+/// A point or vector in the log's frame (`world`), metres.
+pub type Point = [f64; 3];
+
+/// Facts about a run, fixed before its first step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunInfo {
+    /// Scenario name (file stem).
+    pub scenario: String,
+    /// The scenario file's text, stored as an attachment.
+    pub scenario_text: String,
+    /// Trial seed.
+    pub seed: u64,
+    /// `pnf` or `nf`.
+    pub controller: String,
+    /// 2 or 3.
+    pub dimension: u32,
+    /// The recording crate's version (also the tool's).
+    pub version: String,
+    /// World (workspace) radius.
+    pub world_radius: f64,
+    /// Robot radius.
+    pub robot_radius: f64,
+    /// Target position.
+    pub target: Point,
+    /// Obstacles: radius and true position (truth is static).
+    pub obstacles: Vec<ObstacleInfo>,
+    /// Human-readable threshold, e.g. `max_collision_probability = 0.1`.
+    pub threshold: String,
+}
+
+/// A static obstacle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObstacleInfo {
+    /// Obstacle radius.
+    pub radius: f64,
+    /// True centre (hidden from the controller, shown in the log).
+    pub true_position: Point,
+}
+
+/// One simulation step as seen by the recorder.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepFrame {
+    /// Simulation time, seconds (the log time of every message of this step).
+    pub time: f64,
+    /// True robot position.
+    pub robot_true: Point,
+    /// Believed robot position (belief mean).
+    pub robot_belief: Point,
+    /// Robot belief standard deviation (per axis).
+    pub robot_std: f64,
+    /// Per obstacle, in scenario order.
+    pub obstacles: Vec<ObstacleFrame>,
+    /// The collision-probability threshold the obstacle terms are bounded by.
+    pub threshold: f64,
+    /// Navigation-function value at the believed position.
+    pub phi: f64,
+    /// `|∇φ|` at the believed position.
+    pub gradient_norm: f64,
+    /// Commanded speed.
+    pub speed: f64,
+    /// True distance from robot to target.
+    pub distance_to_target: f64,
+    /// True clearance: smallest surface distance to an obstacle or the
+    /// world boundary (negative while penetrating).
+    pub clearance: f64,
+    /// Observations made during this step (may be empty).
+    pub observations: Vec<Observation>,
+}
+
+/// One obstacle's belief at a step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObstacleFrame {
+    /// Belief mean.
+    pub belief_mean: Point,
+    /// Belief standard deviation (per axis).
+    pub belief_std: f64,
+    /// Radius of the Δ-region around the believed centre (the set where the
+    /// believed collision probability exceeds the threshold); `None` if empty.
+    pub delta_region_radius: Option<f64>,
+    /// Believed per-instant collision probability at the robot's belief.
+    pub collision_probability: f64,
+}
+
+/// Which body an observation is of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Observed {
+    /// The robot.
+    Robot,
+    /// Obstacle with this index.
+    Obstacle(usize),
+}
+
+/// A noisy position measurement.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Observation {
+    /// What was observed.
+    pub body: Observed,
+    /// The measured position.
+    pub position: Point,
+}
+
+/// What a contact event reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactPhase {
+    /// A contact episode began (the true shapes started touching).
+    Began,
+    /// It ended.
+    Ended,
+}
+
+/// A contact episode boundary between the true robot and a true obstacle
+/// (or the world boundary).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContactEvent {
+    /// Simulation time, seconds.
+    pub time: f64,
+    /// Obstacle index, or `None` for the world boundary.
+    pub obstacle: Option<usize>,
+    /// Began or ended.
+    pub phase: ContactPhase,
+    /// Penetration depth (largest over the episode, for `Ended`).
+    pub depth: f64,
+    /// Episode number for this obstacle, from 1.
+    pub episode: usize,
+}

@@ -1,0 +1,436 @@
+//! [`Recorder`]: writes one run to an MCAP file as it happens.
+//!
+//! Log time is simulation time. Chunks are closed and flushed to the
+//! operating system at least every [`RecorderOptions::flush_interval`]
+//! simulated seconds (and whenever a chunk reaches
+//! [`RecorderOptions::chunk_size`] bytes), so a process killed outright
+//! leaves a file whose every chunk but the last is readable. [`Recorder::finish`]
+//! writes the outcome and the summary; dropping an unfinished recorder still
+//! finalises the file (without an outcome record).
+
+use crate::LogError;
+use crate::frame::{ContactEvent, Point, RunInfo, StepFrame};
+use crate::scene;
+use crate::topics;
+use foxglove::Encode;
+use mcap::records::MessageHeader;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fs::{File, OpenOptions};
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+/// How a recorder writes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecorderOptions {
+    /// Replace an existing file (otherwise creating over one is an error).
+    pub overwrite: bool,
+    /// Simulated seconds between scene updates (the scene is the bulk of
+    /// the bytes; metrics are written every step).
+    pub scene_interval: f64,
+    /// Largest simulated time between chunk flushes.
+    pub flush_interval: f64,
+    /// Chunk size in bytes at which a chunk is closed regardless.
+    pub chunk_size: u64,
+}
+
+impl Default for RecorderOptions {
+    fn default() -> Self {
+        Self {
+            overwrite: false,
+            scene_interval: 0.05,
+            flush_interval: 0.5,
+            chunk_size: 512 * 1024,
+        }
+    }
+}
+
+/// Points per path segment entity before a new one is started.
+const PATH_SEGMENT_POINTS: usize = 200;
+
+/// Channel ids of one recording.
+#[derive(Debug, Clone, Copy)]
+struct Channels {
+    scene: u16,
+    transforms: u16,
+    metrics: u16,
+    contacts: u16,
+    log: u16,
+    observations_robot: u16,
+    observations_obstacles: u16,
+    truth_robot: u16,
+}
+
+/// Per-step metrics, the `/metrics` JSON message (plot-friendly).
+#[derive(Debug, Serialize)]
+struct StepMetrics<'a> {
+    time: f64,
+    phi: f64,
+    gradient_norm: f64,
+    collision_probability: Vec<f64>,
+    max_collision_probability: f64,
+    threshold: f64,
+    speed: f64,
+    distance_to_target: f64,
+    clearance: f64,
+    #[serde(skip)]
+    _frame: std::marker::PhantomData<&'a ()>,
+}
+
+/// An MCAP recording in progress.
+pub struct Recorder {
+    path: PathBuf,
+    writer: Option<mcap::Writer<BufWriter<File>>>,
+    channels: Channels,
+    run: RunInfo,
+    options: RecorderOptions,
+    sequence: u32,
+    last_scene: Option<f64>,
+    last_flush: f64,
+    path_segment: usize,
+    path_points: Vec<Point>,
+    buffer: Vec<u8>,
+    messages: u64,
+}
+
+impl std::fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder")
+            .field("path", &self.path)
+            .field("messages", &self.messages)
+            .finish()
+    }
+}
+
+fn add_foxglove_channel<T: Encode>(
+    writer: &mut mcap::Writer<BufWriter<File>>,
+    topic: &str,
+) -> Result<u16, mcap::McapError> {
+    let schema = T::get_schema().map(|s| (s.name, s.encoding, s.data.into_owned()));
+    let schema_id = match schema {
+        Some((name, encoding, data)) => writer.add_schema(&name, &encoding, &data)?,
+        None => 0,
+    };
+    writer.add_channel(
+        schema_id,
+        topic,
+        &T::get_message_encoding(),
+        &BTreeMap::new(),
+    )
+}
+
+fn add_json_channel(
+    writer: &mut mcap::Writer<BufWriter<File>>,
+    topic: &str,
+    schema_name: &str,
+    schema: &str,
+) -> Result<u16, mcap::McapError> {
+    let schema_id = writer.add_schema(schema_name, "jsonschema", schema.as_bytes())?;
+    writer.add_channel(schema_id, topic, "json", &BTreeMap::new())
+}
+
+impl Recorder {
+    /// Creates `path` (its parent folder too) and writes the run metadata,
+    /// the scenario attachment and the static scene.
+    ///
+    /// Fails if the file exists and `options.overwrite` is false, or on I/O
+    /// errors; nothing is left behind when creation itself fails.
+    pub fn create(
+        path: &Path,
+        run: RunInfo,
+        options: RecorderOptions,
+    ) -> Result<Recorder, LogError> {
+        let io = |source| LogError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).map_err(io)?;
+        }
+        let mut open = OpenOptions::new();
+        open.write(true);
+        if options.overwrite {
+            open.create(true).truncate(true);
+        } else {
+            open.create_new(true);
+        }
+        let file = open.open(path).map_err(|source| {
+            if source.kind() == std::io::ErrorKind::AlreadyExists {
+                LogError::Exists {
+                    path: path.to_path_buf(),
+                }
+            } else {
+                io(source)
+            }
+        })?;
+        let mcap_error = |source| LogError::Mcap {
+            path: path.to_path_buf(),
+            source,
+        };
+        let result = (|| -> Result<Recorder, mcap::McapError> {
+            let mut writer = mcap::WriteOptions::new()
+                .profile("")
+                .library(format!("pnf-log {}", env!("CARGO_PKG_VERSION")))
+                .chunk_size(Some(options.chunk_size))
+                .create(BufWriter::new(file))?;
+            let channels = Channels {
+                scene: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
+                    &mut writer,
+                    topics::SCENE,
+                )?,
+                transforms: add_foxglove_channel::<foxglove::messages::FrameTransforms>(
+                    &mut writer,
+                    topics::TRANSFORMS,
+                )?,
+                metrics: add_json_channel(
+                    &mut writer,
+                    topics::METRICS,
+                    topics::METRICS_SCHEMA,
+                    topics::METRICS_JSON_SCHEMA,
+                )?,
+                contacts: add_json_channel(
+                    &mut writer,
+                    topics::CONTACTS,
+                    topics::CONTACTS_SCHEMA,
+                    topics::CONTACTS_JSON_SCHEMA,
+                )?,
+                log: add_foxglove_channel::<foxglove::messages::Log>(&mut writer, topics::LOG)?,
+                observations_robot: add_foxglove_channel::<foxglove::messages::PosesInFrame>(
+                    &mut writer,
+                    topics::OBSERVATIONS_ROBOT,
+                )?,
+                observations_obstacles: add_foxglove_channel::<foxglove::messages::PosesInFrame>(
+                    &mut writer,
+                    topics::OBSERVATIONS_OBSTACLES,
+                )?,
+                truth_robot: add_foxglove_channel::<foxglove::messages::PoseInFrame>(
+                    &mut writer,
+                    topics::TRUTH_ROBOT,
+                )?,
+            };
+            let mut metadata = BTreeMap::new();
+            metadata.insert("scenario".to_string(), run.scenario.clone());
+            metadata.insert("seed".to_string(), run.seed.to_string());
+            metadata.insert("controller".to_string(), run.controller.clone());
+            metadata.insert("dimension".to_string(), run.dimension.to_string());
+            metadata.insert("threshold".to_string(), run.threshold.clone());
+            metadata.insert("version".to_string(), run.version.clone());
+            writer.write_metadata(&mcap::records::Metadata {
+                name: topics::RUN_METADATA.to_string(),
+                metadata,
+            })?;
+            writer.attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: format!("{}.toml", run.scenario),
+                media_type: "application/toml".to_string(),
+                data: std::borrow::Cow::Owned(run.scenario_text.clone().into_bytes()),
+            })?;
+            Ok(Recorder {
+                path: path.to_path_buf(),
+                writer: Some(writer),
+                channels,
+                run,
+                options,
+                sequence: 0,
+                last_scene: None,
+                last_flush: 0.0,
+                path_segment: 0,
+                path_points: Vec::new(),
+                buffer: Vec::with_capacity(4096),
+                messages: 0,
+            })
+        })();
+        match result {
+            Ok(mut recorder) => {
+                let update = scene::static_scene(&recorder.run);
+                recorder.write_encoded(recorder.channels.scene, 0.0, &update)?;
+                Ok(recorder)
+            }
+            Err(source) => {
+                let _ = std::fs::remove_file(path);
+                Err(mcap_error(source))
+            }
+        }
+    }
+
+    /// The file being written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Messages written so far.
+    pub fn message_count(&self) -> u64 {
+        self.messages
+    }
+
+    fn writer(&mut self) -> Result<&mut mcap::Writer<BufWriter<File>>, LogError> {
+        self.writer.as_mut().ok_or_else(|| LogError::Finished {
+            path: self.path.clone(),
+        })
+    }
+
+    fn write_raw(&mut self, channel: u16, time: f64, data: &[u8]) -> Result<(), LogError> {
+        let header = MessageHeader {
+            channel_id: channel,
+            sequence: self.sequence,
+            log_time: scene::nanoseconds(time),
+            publish_time: scene::nanoseconds(time),
+        };
+        self.sequence = self.sequence.wrapping_add(1);
+        self.messages += 1;
+        let path = self.path.clone();
+        self.writer()?
+            .write_to_known_channel(&header, data)
+            .map_err(|source| LogError::Mcap { path, source })
+    }
+
+    fn write_encoded<T: Encode>(
+        &mut self,
+        channel: u16,
+        time: f64,
+        message: &T,
+    ) -> Result<(), LogError>
+    where
+        T::Error: std::fmt::Display,
+    {
+        let mut buffer = std::mem::take(&mut self.buffer);
+        buffer.clear();
+        message.encode(&mut buffer).map_err(|e| LogError::Encode {
+            message: e.to_string(),
+        })?;
+        let result = self.write_raw(channel, time, &buffer);
+        self.buffer = buffer;
+        result
+    }
+
+    fn write_json<T: Serialize>(
+        &mut self,
+        channel: u16,
+        time: f64,
+        message: &T,
+    ) -> Result<(), LogError> {
+        let data = serde_json::to_vec(message).map_err(|e| LogError::Encode {
+            message: e.to_string(),
+        })?;
+        self.write_raw(channel, time, &data)
+    }
+
+    /// Records one step: metrics always; transforms, truth pose and
+    /// observations every step; the scene at most every
+    /// `scene_interval` simulated seconds (and on the first step).
+    pub fn record_step(&mut self, frame: &StepFrame) -> Result<(), LogError> {
+        let time = frame.time;
+        let collision_probability: Vec<f64> = frame
+            .obstacles
+            .iter()
+            .map(|o| o.collision_probability)
+            .collect();
+        let metrics = StepMetrics {
+            time,
+            phi: frame.phi,
+            gradient_norm: frame.gradient_norm,
+            max_collision_probability: collision_probability.iter().copied().fold(0.0, f64::max),
+            collision_probability,
+            threshold: frame.threshold,
+            speed: frame.speed,
+            distance_to_target: frame.distance_to_target,
+            clearance: frame.clearance,
+            _frame: std::marker::PhantomData,
+        };
+        self.write_json(self.channels.metrics, time, &metrics)?;
+        self.write_encoded(
+            self.channels.transforms,
+            time,
+            &scene::robot_transforms(frame),
+        )?;
+        self.write_encoded(self.channels.truth_robot, time, &scene::truth_pose(frame))?;
+        if let Some(poses) = scene::observation_poses(time, &frame.observations, true) {
+            self.write_encoded(self.channels.observations_robot, time, &poses)?;
+        }
+        if let Some(poses) = scene::observation_poses(time, &frame.observations, false) {
+            self.write_encoded(self.channels.observations_obstacles, time, &poses)?;
+        }
+        self.path_points.push(frame.robot_true);
+        let scene_due = self
+            .last_scene
+            .is_none_or(|last| time - last >= self.options.scene_interval);
+        if scene_due || self.path_points.len() >= PATH_SEGMENT_POINTS {
+            let update =
+                scene::dynamic_scene(&self.run, frame, self.path_segment, &self.path_points);
+            self.write_encoded(self.channels.scene, time, &update)?;
+            self.last_scene = Some(time);
+            if self.path_points.len() >= PATH_SEGMENT_POINTS {
+                // Close this segment; the next starts where it ended.
+                let last = *self.path_points.last().unwrap_or(&frame.robot_true);
+                self.path_points.clear();
+                self.path_points.push(last);
+                self.path_segment += 1;
+            }
+        }
+        if time - self.last_flush >= self.options.flush_interval {
+            self.flush()?;
+            self.last_flush = time;
+        }
+        Ok(())
+    }
+
+    /// Records a contact episode boundary, as a `/contacts` record and a
+    /// `/log` line.
+    pub fn record_contact(&mut self, event: &ContactEvent) -> Result<(), LogError> {
+        self.write_json(self.channels.contacts, event.time, event)?;
+        self.write_encoded(self.channels.log, event.time, &scene::contact_log(event))
+    }
+
+    /// Closes the current chunk and flushes it to the operating system.
+    pub fn flush(&mut self) -> Result<(), LogError> {
+        let path = self.path.clone();
+        self.writer()?
+            .flush()
+            .map_err(|source| LogError::Mcap { path, source })
+    }
+
+    /// Writes the final scene, the outcome (as metadata record `outcome`:
+    /// one key per top-level field of `outcome`, JSON-encoded, plus `json`
+    /// with the whole object) and the summary, and closes the file.
+    pub fn finish(
+        mut self,
+        last_frame: Option<&StepFrame>,
+        outcome: &serde_json::Value,
+    ) -> Result<PathBuf, LogError> {
+        if let Some(frame) = last_frame {
+            let update =
+                scene::dynamic_scene(&self.run, frame, self.path_segment, &self.path_points);
+            self.write_encoded(self.channels.scene, frame.time, &update)?;
+        }
+        let mut metadata = BTreeMap::new();
+        if let Some(object) = outcome.as_object() {
+            for (key, value) in object {
+                let text = match value {
+                    serde_json::Value::String(s) => s.clone(),
+                    other => other.to_string(),
+                };
+                metadata.insert(key.clone(), text);
+            }
+        }
+        metadata.insert("json".to_string(), outcome.to_string());
+        let path = self.path.clone();
+        let mut writer = self
+            .writer
+            .take()
+            .ok_or_else(|| LogError::Finished { path: path.clone() })?;
+        let mcap_error = |source| LogError::Mcap {
+            path: path.clone(),
+            source,
+        };
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: topics::OUTCOME_METADATA.to_string(),
+                metadata,
+            })
+            .map_err(mcap_error)?;
+        writer.finish().map_err(mcap_error)?;
+        drop(writer); // flushes the BufWriter
+        Ok(path)
+    }
+}

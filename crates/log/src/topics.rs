@@ -1,0 +1,72 @@
+//! Topic, schema and metadata names of a PNF recording — the contract with
+//! viewers, the layout file and the Python interop check.
+
+/// 3-D scene (`foxglove.SceneUpdate`).
+pub const SCENE: &str = "/scene";
+/// Robot frames (`foxglove.FrameTransforms`).
+pub const TRANSFORMS: &str = "/tf";
+/// Per-step numbers for plots (JSON, schema [`METRICS_SCHEMA`]).
+pub const METRICS: &str = "/metrics";
+/// Contact episode boundaries (JSON, schema [`CONTACTS_SCHEMA`]).
+pub const CONTACTS: &str = "/contacts";
+/// Log lines, one per contact event (`foxglove.Log`).
+pub const LOG: &str = "/log";
+/// Noisy robot position measurements (`foxglove.PosesInFrame`).
+pub const OBSERVATIONS_ROBOT: &str = "/observations/robot";
+/// Noisy obstacle position measurements (`foxglove.PosesInFrame`).
+pub const OBSERVATIONS_OBSTACLES: &str = "/observations/obstacles";
+/// The true robot pose (`foxglove.PoseInFrame`), to compare with observations.
+pub const TRUTH_ROBOT: &str = "/truth/robot";
+
+/// Schema name of [`METRICS`].
+pub const METRICS_SCHEMA: &str = "pnf.StepMetrics";
+/// Schema name of [`CONTACTS`].
+pub const CONTACTS_SCHEMA: &str = "pnf.ContactEvent";
+/// Metadata record written at the start of a run.
+pub const RUN_METADATA: &str = "run";
+/// Metadata record written by a finished run.
+pub const OUTCOME_METADATA: &str = "outcome";
+
+/// Every topic with its schema name, in the order channels are created.
+pub const ALL: [(&str, &str); 8] = [
+    (SCENE, "foxglove.SceneUpdate"),
+    (TRANSFORMS, "foxglove.FrameTransforms"),
+    (METRICS, METRICS_SCHEMA),
+    (CONTACTS, CONTACTS_SCHEMA),
+    (LOG, "foxglove.Log"),
+    (OBSERVATIONS_ROBOT, "foxglove.PosesInFrame"),
+    (OBSERVATIONS_OBSTACLES, "foxglove.PosesInFrame"),
+    (TRUTH_ROBOT, "foxglove.PoseInFrame"),
+];
+
+/// JSON Schema of the [`METRICS`] messages.
+pub const METRICS_JSON_SCHEMA: &str = r#"{
+  "title": "pnf.StepMetrics",
+  "type": "object",
+  "properties": {
+    "time": {"type": "number", "description": "simulation time, s"},
+    "phi": {"type": "number", "description": "navigation function at the believed position"},
+    "gradient_norm": {"type": "number", "description": "|grad phi|"},
+    "collision_probability": {"type": "array", "items": {"type": "number"}, "description": "believed per-instant collision probability per obstacle"},
+    "max_collision_probability": {"type": "number"},
+    "threshold": {"type": "number", "description": "permitted collision probability"},
+    "speed": {"type": "number", "description": "commanded speed"},
+    "distance_to_target": {"type": "number", "description": "true distance to target"},
+    "clearance": {"type": "number", "description": "true clearance (negative while penetrating)"}
+  },
+  "required": ["time", "phi", "gradient_norm", "collision_probability", "max_collision_probability", "threshold", "speed", "distance_to_target", "clearance"]
+}"#;
+
+/// JSON Schema of the [`CONTACTS`] messages.
+pub const CONTACTS_JSON_SCHEMA: &str = r#"{
+  "title": "pnf.ContactEvent",
+  "type": "object",
+  "properties": {
+    "time": {"type": "number"},
+    "obstacle": {"type": ["integer", "null"], "description": "obstacle index, null for the world boundary"},
+    "phase": {"type": "string", "enum": ["began", "ended"]},
+    "depth": {"type": "number", "description": "penetration depth (largest over the episode when ended)"},
+    "episode": {"type": "integer", "description": "episode number for this obstacle, from 1"}
+  },
+  "required": ["time", "obstacle", "phase", "depth", "episode"]
+}"#;

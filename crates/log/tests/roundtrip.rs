@@ -1,0 +1,285 @@
+//! Recording → reading back, with readers that share no code with the
+//! writer: `mcap::MessageStream` for the container and the `foxglove`
+//! crate's own decoders (or serde_json) for every message.
+
+use foxglove::Decode;
+use foxglove::messages::{FrameTransforms, Log, PoseInFrame, PosesInFrame, SceneUpdate};
+use pnf_log::frame::*;
+use pnf_log::{Recorder, RecorderOptions, topics};
+use std::path::PathBuf;
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pnf-log-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn run_info() -> RunInfo {
+    RunInfo {
+        scenario: "synthetic".into(),
+        scenario_text: "dimension = 2\n".into(),
+        seed: 7,
+        controller: "pnf".into(),
+        dimension: 2,
+        version: env!("CARGO_PKG_VERSION").into(),
+        world_radius: 45.0,
+        robot_radius: 3.0,
+        target: [30.0, 0.0, 0.0],
+        obstacles: vec![
+            ObstacleInfo {
+                radius: 4.0,
+                true_position: [10.0, 1.0, 0.0],
+            },
+            ObstacleInfo {
+                radius: 2.0,
+                true_position: [20.0, -3.0, 0.0],
+            },
+        ],
+        threshold: "max_collision_probability = 0.1".into(),
+    }
+}
+
+fn frame(step: usize) -> StepFrame {
+    let time = step as f64 * 0.01;
+    StepFrame {
+        time,
+        robot_true: [time, 0.5 * time, 0.0],
+        robot_belief: [time + 0.1, 0.5 * time, 0.0],
+        robot_std: 4.0,
+        obstacles: vec![
+            ObstacleFrame {
+                belief_mean: [10.5, 1.0, 0.0],
+                belief_std: 6.0,
+                delta_region_radius: Some(9.0),
+                collision_probability: 0.01 * time,
+            },
+            ObstacleFrame {
+                belief_mean: [19.0, -3.0, 0.0],
+                belief_std: 4.0,
+                delta_region_radius: None,
+                collision_probability: 0.001,
+            },
+        ],
+        threshold: 0.1,
+        phi: 0.5,
+        gradient_norm: 0.01,
+        speed: 1.0,
+        distance_to_target: 30.0 - time,
+        clearance: 5.0,
+        observations: if step % 10 == 0 {
+            vec![
+                Observation {
+                    body: Observed::Robot,
+                    position: [time, 0.4 * time, 0.0],
+                },
+                Observation {
+                    body: Observed::Obstacle(1),
+                    position: [20.2, -2.9, 0.0],
+                },
+            ]
+        } else {
+            Vec::new()
+        },
+    }
+}
+
+const STEPS: usize = 1000;
+
+fn write_synthetic(path: &std::path::Path, options: RecorderOptions) -> usize {
+    let mut recorder = Recorder::create(path, run_info(), options).expect("create");
+    for step in 0..STEPS {
+        recorder.record_step(&frame(step)).expect("step");
+        if step == 300 {
+            let event = ContactEvent {
+                time: 3.0,
+                obstacle: Some(0),
+                phase: ContactPhase::Began,
+                depth: 0.01,
+                episode: 1,
+            };
+            recorder.record_contact(&event).expect("contact");
+        }
+        if step == 320 {
+            let event = ContactEvent {
+                time: 3.2,
+                obstacle: Some(0),
+                phase: ContactPhase::Ended,
+                depth: 0.2,
+                episode: 1,
+            };
+            recorder.record_contact(&event).expect("contact");
+        }
+    }
+    let written = recorder.message_count() as usize + 1; // + the final scene
+    recorder
+        .finish(
+            Some(&frame(STEPS - 1)),
+            &serde_json::json!({"reached": true, "contacts": 1}),
+        )
+        .expect("finish");
+    written
+}
+
+/// Guards interop: every message decodes with the foxglove types (or as
+/// JSON for the pnf channels), the channel list and schema names are the
+/// documented ones, log times are simulation times, and nothing is lost.
+#[test]
+fn every_message_decodes_with_independent_readers() {
+    let dir = temp_dir("roundtrip");
+    let path = dir.join("run.mcap");
+    let written = write_synthetic(&path, RecorderOptions::default());
+    let bytes = std::fs::read(&path).expect("read");
+    let mut per_topic = std::collections::BTreeMap::<String, usize>::new();
+    let mut max_time = 0u64;
+    for message in mcap::MessageStream::new(&bytes).expect("stream") {
+        let message = message.expect("message");
+        let schema = message
+            .channel
+            .schema
+            .as_ref()
+            .expect("schema")
+            .name
+            .clone();
+        let data: &[u8] = &message.data;
+        match schema.as_str() {
+            "foxglove.SceneUpdate" => {
+                let update = SceneUpdate::decode(data).expect("scene");
+                assert!(!update.entities.is_empty());
+            }
+            "foxglove.FrameTransforms" => {
+                assert_eq!(
+                    FrameTransforms::decode(data).expect("tf").transforms.len(),
+                    2
+                );
+            }
+            "foxglove.Log" => {
+                assert!(
+                    Log::decode(data)
+                        .expect("log")
+                        .message
+                        .contains("contact episode 1")
+                );
+            }
+            "foxglove.PosesInFrame" => {
+                assert!(!PosesInFrame::decode(data).expect("poses").poses.is_empty());
+            }
+            "foxglove.PoseInFrame" => {
+                assert!(PoseInFrame::decode(data).expect("pose").pose.is_some());
+            }
+            "pnf.StepMetrics" | "pnf.ContactEvent" => {
+                let value: serde_json::Value = serde_json::from_slice(data).expect("json");
+                assert!(value.get("time").is_some());
+            }
+            other => panic!("unexpected schema {other}"),
+        }
+        max_time = max_time.max(message.log_time);
+        *per_topic.entry(message.channel.topic.clone()).or_default() += 1;
+    }
+    let total: usize = per_topic.values().sum();
+    assert_eq!(total, written, "every message written is read back");
+    assert_eq!(per_topic[topics::METRICS], STEPS);
+    assert_eq!(per_topic[topics::CONTACTS], 2);
+    assert_eq!(per_topic[topics::LOG], 2);
+    assert_eq!(per_topic[topics::OBSERVATIONS_ROBOT], STEPS / 10);
+    // Log time is simulation time: the last step is at 9.99 s.
+    assert_eq!(max_time, 9_990_000_000);
+
+    let inspection = pnf_log::inspect(&path).expect("inspect");
+    assert!(!inspection.truncated);
+    let listed: Vec<(String, String)> = inspection
+        .channels
+        .iter()
+        .map(|c| (c.topic.clone(), c.schema.clone()))
+        .collect();
+    let expected: Vec<(String, String)> = topics::ALL
+        .iter()
+        .map(|(t, s)| (t.to_string(), s.to_string()))
+        .collect();
+    assert_eq!(listed, expected);
+    assert_eq!(inspection.metadata["run"]["seed"], "7");
+    assert_eq!(inspection.metadata["outcome"]["reached"], "true");
+    assert_eq!(inspection.attachments, vec!["synthetic.toml".to_string()]);
+    assert_eq!(inspection.contacts.len(), 2);
+    assert!((inspection.duration() - 9.99).abs() < 1e-9);
+    std::fs::remove_dir_all(&dir).expect("cleanup");
+}
+
+/// Guards "nothing lost": a file cut short (as a killed process leaves it)
+/// is reported as truncated, and every chunk that was flushed before the cut
+/// is still read. With a flush every 0.5 simulated seconds, cutting the file
+/// at its DataEnd-less prefix keeps all messages up to the last flush.
+#[test]
+fn truncated_file_keeps_flushed_chunks() {
+    let dir = temp_dir("truncated");
+    let path = dir.join("run.mcap");
+    let options = RecorderOptions {
+        flush_interval: 0.5,
+        ..RecorderOptions::default()
+    };
+    let mut recorder = Recorder::create(&path, run_info(), options).expect("create");
+    for step in 0..=500 {
+        recorder.record_step(&frame(step)).expect("step");
+    }
+    // t = 5.00 s was just flushed (steps 0..=500). Abandon the recorder
+    // without finishing, as a SIGKILL would, and look at the bytes on disk.
+    let on_disk = std::fs::read(&path).expect("read");
+    std::mem::forget(recorder); // no Drop: nothing more is written
+    let inspection = pnf_log::inspect_bytes(&path, &on_disk).expect("inspect");
+    assert!(inspection.truncated);
+    assert!(!inspection.has_outcome());
+    let metrics = inspection
+        .channels
+        .iter()
+        .find(|c| c.topic == topics::METRICS)
+        .expect("metrics")
+        .messages;
+    assert_eq!(metrics, 501, "every flushed step is readable");
+    assert!((inspection.end_time - 5.0).abs() < 1e-9);
+
+    // Cutting the file at three quarters (inside some chunk) loses that
+    // chunk and what follows, but nothing before it: the bytes grow about
+    // linearly with time, so at least 3/4 of the 501 steps minus one chunk
+    // (0.5 s = 50 steps) and a margin of one more must remain.
+    let cut = &on_disk[..on_disk.len() * 3 / 4];
+    let partial = pnf_log::inspect_bytes(&path, cut).expect("inspect cut");
+    assert!(partial.truncated && partial.read_error.is_some());
+    let metrics_cut = partial
+        .channels
+        .iter()
+        .find(|c| c.topic == topics::METRICS)
+        .expect("metrics")
+        .messages;
+    assert!(
+        (275..501).contains(&metrics_cut),
+        "kept all complete chunks: {metrics_cut}"
+    );
+    std::fs::remove_dir_all(&dir).expect("cleanup");
+}
+
+/// Guards "never silently overwritten": creating over an existing file is
+/// an error naming it, unless overwrite is asked for.
+#[test]
+fn existing_file_is_not_overwritten() {
+    let dir = temp_dir("exists");
+    let path = dir.join("run.mcap");
+    std::fs::write(&path, b"precious").expect("write");
+    let error =
+        Recorder::create(&path, run_info(), RecorderOptions::default()).expect_err("must refuse");
+    assert!(error.to_string().contains("already exists"), "{error}");
+    assert_eq!(std::fs::read(&path).expect("read"), b"precious");
+    let recorder = Recorder::create(
+        &path,
+        run_info(),
+        RecorderOptions {
+            overwrite: true,
+            ..Default::default()
+        },
+    );
+    recorder
+        .expect("overwrite")
+        .finish(None, &serde_json::json!({}))
+        .expect("finish");
+    assert!(pnf_log::inspect(&path).expect("inspect").has_outcome());
+    std::fs::remove_dir_all(&dir).expect("cleanup");
+}
