@@ -6,6 +6,14 @@
 //!
 //! * [`probability`]: the exact collision probability `F_n(d; R, s²)`, its
 //!   complement and its derivative, for any dimension;
+//! * [`threshold`]: the two threshold modes (max collision probability `Δ`,
+//!   or the paper's confidence construction with the safety radius `R_Δ`),
+//!   Δ-region radii and the inverse normal CDF;
+//! * [`field`]: scene types, the PNF and the inflated Koditschek–Rimon NF
+//!   baseline, evaluated in a log-stable form, behind one trait;
+//! * [`planner`]: gradient-flow paths with arc-length steps;
+//! * [`convergence`]: admissibility, the paper's bound `N(ε)` and a
+//!   numerical certificate (critical-point search) with a search for `k`;
 //!
 //! ```
 //! use pnf_core::probability::collision_probability;
@@ -13,4 +21,8 @@
 //! assert!(p.probability > 0.0 && p.probability < 0.5);
 //! ```
 
+pub mod convergence;
+pub mod field;
+pub mod planner;
 pub mod probability;
+pub mod threshold;

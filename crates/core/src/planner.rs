@@ -25,9 +25,10 @@
 //!   accepted step never leaves it);
 //! * [`StopReason::StepLimit`]: `max_steps` steps were accepted.
 //!
-//! Because every accepted point is free and lowers `φ`, the largest
-//! per-instant collision probability along the path is bounded by the
-//! threshold levels.
+//! Because every accepted point is free, the per-instant collision
+//! probabilities at the path points are below the threshold levels (`p_i < Δ`
+//! in max-collision-probability mode); [`Path::max_collision_probability`]
+//! reports the largest one met.
 
 use crate::field::{FieldError, NavigationField};
 use nalgebra::SVector;
@@ -50,7 +51,12 @@ impl Default for PlannerOptions {
     /// `step = 0.1`, `min_step = 1e-9`, `goal_tolerance = 1e-6`,
     /// `max_steps = 100 000` (sized for worlds of tens of units).
     fn default() -> Self {
-        PlannerOptions { step: 0.1, min_step: 1e-9, goal_tolerance: 1e-6, max_steps: 100_000 }
+        PlannerOptions {
+            step: 0.1,
+            min_step: 1e-9,
+            goal_tolerance: 1e-6,
+            max_steps: 100_000,
+        }
     }
 }
 
@@ -110,14 +116,22 @@ impl PlannerOptions {
             if value.is_finite() && value > 0.0 {
                 Ok(())
             } else {
-                Err(PlanError::InvalidOption { name, requirement: "finite and > 0", value })
+                Err(PlanError::InvalidOption {
+                    name,
+                    requirement: "finite and > 0",
+                    value,
+                })
             }
         };
         positive("step", self.step)?;
         positive("min_step", self.min_step)?;
         positive("goal_tolerance", self.goal_tolerance)?;
         if self.min_step > self.step {
-            return Err(PlanError::InvalidOption { name: "min_step", requirement: "<= step", value: self.min_step });
+            return Err(PlanError::InvalidOption {
+                name: "min_step",
+                requirement: "<= step",
+                value: self.min_step,
+            });
         }
         Ok(())
     }
@@ -155,7 +169,7 @@ pub fn plan<const N: usize, F: NavigationField<N> + ?Sized>(
             return Ok(path);
         }
         let direction = current.descent_direction();
-        if direction == SVector::zeros() {
+        if direction == SVector::<f64, N>::zeros() {
             path.stop = StopReason::CriticalPoint;
             return Ok(path);
         }
@@ -167,7 +181,9 @@ pub fn plan<const N: usize, F: NavigationField<N> + ?Sized>(
             if sample.free && sample.log_ratio > current.log_ratio {
                 path.length += (trial - q).norm();
                 q = trial;
-                path.max_collision_probability = path.max_collision_probability.max(sample.max_collision_probability);
+                path.max_collision_probability = path
+                    .max_collision_probability
+                    .max(sample.max_collision_probability);
                 path.max_exit_probability = path.max_exit_probability.max(sample.exit_probability);
                 current = sample;
                 path.points.push(q);

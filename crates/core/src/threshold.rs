@@ -149,7 +149,12 @@ impl Threshold {
     /// `Δ`, or `p_Δ = F_n(R_Δ; R, s²)` in confidence mode (solving for `R_Δ`
     /// with [`safety_radius`]). Fails on invalid arguments or if the root or
     /// quadrature fails (not observed for valid inputs).
-    pub fn obstacle_level(&self, dimension: u32, radius: f64, variance: f64) -> Result<f64, ThresholdError> {
+    pub fn obstacle_level(
+        &self,
+        dimension: u32,
+        radius: f64,
+        variance: f64,
+    ) -> Result<f64, ThresholdError> {
         self.validate()?;
         check_shape(dimension, radius, variance)?;
         match *self {
@@ -192,7 +197,11 @@ fn check_shape(dimension: u32, radius: f64, variance: f64) -> Result<(), Thresho
         return Err(ThresholdError::ZeroDimension(dimension));
     }
     if !(radius.is_finite() && radius > 0.0) {
-        return Err(ThresholdError::InvalidArgument { name: "radius", requirement: "finite and > 0", value: radius });
+        return Err(ThresholdError::InvalidArgument {
+            name: "radius",
+            requirement: "finite and > 0",
+            value: radius,
+        });
     }
     if !(variance.is_finite() && variance >= 0.0) {
         return Err(ThresholdError::InvalidArgument {
@@ -240,20 +249,38 @@ pub fn confidence_at_radius(
     let n = dimension as f64;
     if variance == 0.0 {
         let probability = (safety_radius / radius).powf(n).min(1.0);
-        let complement = if safety_radius >= radius { 0.0 } else { -(n * (safety_radius / radius).ln()).exp_m1() };
-        return Ok(Confidence { probability, complement });
+        let complement = if safety_radius >= radius {
+            0.0
+        } else {
+            -(n * (safety_radius / radius).ln()).exp_m1()
+        };
+        return Ok(Confidence {
+            probability,
+            complement,
+        });
     }
     let scale = n / radius.powf(n);
-    let weight = |r: f64| if dimension == 1 { scale } else { scale * r.powi(dimension as i32 - 1) };
+    let weight = |r: f64| {
+        if dimension == 1 {
+            scale
+        } else {
+            scale * r.powi(dimension as i32 - 1)
+        }
+    };
     let panels = (2.0 * radius / variance.sqrt()).ceil().clamp(1.0, 256.0) as usize;
     let width = radius / panels as f64;
     let mut probability = 0.0;
     let mut complement = 0.0;
     for panel in 0..panels {
         let a = panel as f64 * width;
-        let b = if panel + 1 == panels { radius } else { a + width };
+        let b = if panel + 1 == panels {
+            radius
+        } else {
+            a + width
+        };
         let mut integrand = |r: f64| -> Result<[f64; 2], ProbabilityError> {
-            let value: CollisionProbability = collision_probability(dimension, r, safety_radius, variance)?;
+            let value: CollisionProbability =
+                collision_probability(dimension, r, safety_radius, variance)?;
             let w = weight(r);
             Ok([w * value.probability, w * value.complement])
         };
@@ -261,7 +288,10 @@ pub fn confidence_at_radius(
         probability += p;
         complement += q;
     }
-    Ok(Confidence { probability: probability.clamp(0.0, 1.0), complement: complement.clamp(0.0, 1.0) })
+    Ok(Confidence {
+        probability: probability.clamp(0.0, 1.0),
+        complement: complement.clamp(0.0, 1.0),
+    })
 }
 
 /// `R_Δ`, the `confidence`-quantile of `|U + G|` (module documentation):
@@ -272,10 +302,19 @@ pub fn confidence_at_radius(
 /// Fails if an argument is invalid (`confidence` must be in `(0, 1)`) or if
 /// no bracket is found after 60 doublings or the quadrature fails (neither
 /// observed for valid inputs).
-pub fn safety_radius(dimension: u32, radius: f64, variance: f64, confidence: f64) -> Result<f64, ThresholdError> {
+pub fn safety_radius(
+    dimension: u32,
+    radius: f64,
+    variance: f64,
+    confidence: f64,
+) -> Result<f64, ThresholdError> {
     check_shape(dimension, radius, variance)?;
     if !(confidence.is_finite() && confidence > 0.0 && confidence < 1.0) {
-        return Err(ThresholdError::InvalidArgument { name: "confidence", requirement: "in (0, 1)", value: confidence });
+        return Err(ThresholdError::InvalidArgument {
+            name: "confidence",
+            requirement: "in (0, 1)",
+            value: confidence,
+        });
     }
     let n = dimension as f64;
     if variance == 0.0 {
@@ -287,7 +326,11 @@ pub fn safety_radius(dimension: u32, radius: f64, variance: f64, confidence: f64
     let target_complement = 1.0 - confidence;
     let g = |rho: f64| -> Result<f64, ThresholdError> {
         let value = confidence_at_radius(dimension, radius, variance, rho)?;
-        Ok(if upper { target_complement - value.complement } else { value.probability - confidence })
+        Ok(if upper {
+            target_complement - value.complement
+        } else {
+            value.probability - confidence
+        })
     };
     let lo = 0.0;
     let g_lo = g(lo)?;
@@ -313,10 +356,19 @@ pub fn safety_radius(dimension: u32, radius: f64, variance: f64, confidence: f64
 /// the region is the ball of radius `R`. Root by Brent's method on a
 /// doubling bracket, to a relative 4·eps. Fails on invalid arguments or if
 /// no bracket is found (not observed).
-pub fn level_radius(dimension: u32, radius: f64, variance: f64, level: f64) -> Result<Option<f64>, ThresholdError> {
+pub fn level_radius(
+    dimension: u32,
+    radius: f64,
+    variance: f64,
+    level: f64,
+) -> Result<Option<f64>, ThresholdError> {
     check_shape(dimension, radius, variance)?;
     if !(level.is_finite() && level > 0.0 && level <= 1.0) {
-        return Err(ThresholdError::InvalidArgument { name: "level", requirement: "in (0, 1]", value: level });
+        return Err(ThresholdError::InvalidArgument {
+            name: "level",
+            requirement: "in (0, 1]",
+            value: level,
+        });
     }
     if variance == 0.0 {
         return Ok(Some(radius));
@@ -325,7 +377,11 @@ pub fn level_radius(dimension: u32, radius: f64, variance: f64, level: f64) -> R
     let upper = level > 0.5;
     let h = |r: f64| -> Result<f64, ThresholdError> {
         let value = collision_probability(dimension, r, radius, variance)?;
-        Ok(if upper { (1.0 - level) - value.complement } else { value.probability - level })
+        Ok(if upper {
+            (1.0 - level) - value.complement
+        } else {
+            value.probability - level
+        })
     };
     solve_decreasing(h, radius + variance.sqrt() * (dimension as f64).sqrt())
 }
@@ -584,12 +640,17 @@ fn lower_inverse_normal(p: f64) -> Option<f64> {
         -3.969683028665376e+01,
         2.209460984245205e+02,
         -2.759285104469687e+02,
-        1.383577518672690e+02,
+        1.38357751867269e+02,
         -3.066479806614716e+01,
         2.506628277459239e+00,
     ];
-    const B: [f64; 5] =
-        [-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02, 6.680131188771972e+01, -1.328068155288572e+01];
+    const B: [f64; 5] = [
+        -5.447609879822406e+01,
+        1.615858368580409e+02,
+        -1.556989798598866e+02,
+        6.680131188771972e+01,
+        -1.328068155288572e+01,
+    ];
     const C: [f64; 6] = [
         -7.784894002430293e-03,
         -3.223964580411365e-01,
@@ -598,7 +659,12 @@ fn lower_inverse_normal(p: f64) -> Option<f64> {
         4.374664141464968e+00,
         2.938163982698783e+00,
     ];
-    const D: [f64; 4] = [7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00, 3.754408661907416e+00];
+    const D: [f64; 4] = [
+        7.784695709041462e-03,
+        3.224671290700398e-01,
+        2.445134137142996e+00,
+        3.754408661907416e+00,
+    ];
     const P_LOW: f64 = 0.02425;
     let x = if p < P_LOW {
         let q = (-2.0 * p.ln()).sqrt();

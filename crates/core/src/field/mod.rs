@@ -70,7 +70,11 @@ impl<const N: usize> FieldSample<N> {
     /// or at an exact critical point.
     pub fn descent_direction(&self) -> SVector<f64, N> {
         let norm = self.log_ratio_gradient.norm();
-        if norm > 0.0 && norm.is_finite() { self.log_ratio_gradient / norm } else { SVector::zeros() }
+        if norm > 0.0 && norm.is_finite() {
+            self.log_ratio_gradient / norm
+        } else {
+            SVector::zeros()
+        }
     }
 }
 
@@ -110,7 +114,9 @@ pub enum FieldError {
         value: f64,
     },
     /// The NF baseline's inflated world `ρ_0 − r_r − z σ_r` has no interior.
-    #[error("the NF free world is empty: world_radius - robot.radius - z*robot.std = {0} must be > 0")]
+    #[error(
+        "the NF free world is empty: world_radius - robot.radius - z*robot.std = {0} must be > 0"
+    )]
     EmptyNfWorld(f64),
 }
 
@@ -125,7 +131,11 @@ pub(crate) fn check_query<const N: usize>(q: &SVector<f64, N>) -> Result<(), Fie
 
 /// `ln(1 + e^x)` without overflow or loss of precision.
 pub(crate) fn softplus(x: f64) -> f64 {
-    if x > 0.0 { x + (-x).exp().ln_1p() } else { x.exp().ln_1p() }
+    if x > 0.0 {
+        x + (-x).exp().ln_1p()
+    } else {
+        x.exp().ln_1p()
+    }
 }
 
 /// `σ(x) = 1/(1 + e^{−x})` without overflow.
@@ -168,15 +178,26 @@ pub(crate) fn assemble<const N: usize>(
     let value = (-softplus(l) / k).exp();
     let sigma = logistic(l);
     // ln(φ/γ): for L > 0 expanded so that γ → 0 stays finite (→ −S/k).
-    let log_phi_over_gamma =
-        if l > 0.0 { -log_beta / k - (-l).exp().ln_1p() / k } else { -softplus(l) / k - log_gamma };
+    let log_phi_over_gamma = if l > 0.0 {
+        -log_beta / k - (-l).exp().ln_1p() / k
+    } else {
+        -softplus(l) / k - log_gamma
+    };
     let log_ratio_gradient = grad_log_beta - grad_gamma * (k / gamma);
     let gradient = sigma * (grad_gamma * log_phi_over_gamma.exp() - grad_log_beta * (value / k));
-    Assembled { value, log_ratio: l, gradient, log_ratio_gradient }
+    Assembled {
+        value,
+        log_ratio: l,
+        gradient,
+        log_ratio_gradient,
+    }
 }
 
 /// A sample outside the free set.
-pub(crate) fn blocked<const N: usize>(probabilities: Vec<f64>, exit_probability: f64) -> FieldSample<N> {
+pub(crate) fn blocked<const N: usize>(
+    probabilities: Vec<f64>,
+    exit_probability: f64,
+) -> FieldSample<N> {
     let max_collision_probability = probabilities.iter().copied().fold(0.0, f64::max);
     FieldSample {
         value: 1.0,

@@ -58,7 +58,12 @@ impl<const N: usize> NfField<N> {
             .map(|o| {
                 let radius = scene.robot.radius + o.radius;
                 let variance = robot_variance + o.std * o.std;
-                Term { center: o.mean, radius, variance, inflated_radius: radius + z * variance.sqrt() }
+                Term {
+                    center: o.mean,
+                    radius,
+                    variance,
+                    inflated_radius: radius + z * variance.sqrt(),
+                }
             })
             .collect();
         let world_inner_radius = scene.world_radius - scene.robot.radius;
@@ -66,14 +71,24 @@ impl<const N: usize> NfField<N> {
         if inflated_world_radius <= 0.0 {
             return Err(FieldError::EmptyNfWorld(inflated_world_radius));
         }
-        Ok(NfField { scene: scene.clone(), terms, z, world_inner_radius, robot_variance, inflated_world_radius })
+        Ok(NfField {
+            scene: scene.clone(),
+            terms,
+            z,
+            world_inner_radius,
+            robot_variance,
+            inflated_world_radius,
+        })
     }
 
     /// The same field with exponent `k`. Fails if `k` is not finite or below 1.
     pub fn with_k(&self, k: f64) -> Result<Self, FieldError> {
         let scene = self.scene.with_k(k);
         scene.validate()?;
-        Ok(NfField { scene, ..self.clone() })
+        Ok(NfField {
+            scene,
+            ..self.clone()
+        })
     }
 
     /// `z`, the inflation in standard deviations.
@@ -101,8 +116,14 @@ impl<const N: usize> NavigationField<N> for NfField<N> {
         let mut grad_log_beta = SVector::<f64, N>::zeros();
 
         let distance = q.norm();
-        let inside = collision_probability(dimension, distance, self.world_inner_radius, self.robot_variance)?;
-        let beta0 = (self.inflated_world_radius - distance) * (self.inflated_world_radius + distance);
+        let inside = collision_probability(
+            dimension,
+            distance,
+            self.world_inner_radius,
+            self.robot_variance,
+        )?;
+        let beta0 =
+            (self.inflated_world_radius - distance) * (self.inflated_world_radius + distance);
         if beta0 > 0.0 {
             log_beta += beta0.ln();
             grad_log_beta -= q * (2.0 / beta0);
@@ -114,7 +135,8 @@ impl<const N: usize> NavigationField<N> for NfField<N> {
         for term in &self.terms {
             let offset = q - term.center;
             let d = offset.norm();
-            probabilities.push(collision_probability(dimension, d, term.radius, term.variance)?.probability);
+            probabilities
+                .push(collision_probability(dimension, d, term.radius, term.variance)?.probability);
             let beta = (d - term.inflated_radius) * (d + term.inflated_radius);
             if beta > 0.0 {
                 log_beta += beta.ln();
@@ -126,7 +148,12 @@ impl<const N: usize> NavigationField<N> for NfField<N> {
         if !free {
             return Ok(blocked(probabilities, inside.complement));
         }
-        let assembled = assemble(self.scene.k, &(q - self.scene.target), log_beta, &grad_log_beta);
+        let assembled = assemble(
+            self.scene.k,
+            &(q - self.scene.target),
+            log_beta,
+            &grad_log_beta,
+        );
         let max_collision_probability = probabilities.iter().copied().fold(0.0, f64::max);
         Ok(FieldSample {
             value: assembled.value,

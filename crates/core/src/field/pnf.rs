@@ -51,8 +51,15 @@ impl<const N: usize> PnfField<N> {
         for obstacle in &scene.obstacles {
             let radius = scene.robot.radius + obstacle.radius;
             let variance = robot_variance + obstacle.std * obstacle.std;
-            let level = scene.threshold.obstacle_level(dimension, radius, variance)?;
-            terms.push(Term { center: obstacle.mean, radius, variance, level });
+            let level = scene
+                .threshold
+                .obstacle_level(dimension, radius, variance)?;
+            terms.push(Term {
+                center: obstacle.mean,
+                radius,
+                variance,
+                level,
+            });
         }
         Ok(PnfField {
             scene: scene.clone(),
@@ -68,7 +75,10 @@ impl<const N: usize> PnfField<N> {
     pub fn with_k(&self, k: f64) -> Result<Self, FieldError> {
         let scene = self.scene.with_k(k);
         scene.validate()?;
-        Ok(PnfField { scene, ..self.clone() })
+        Ok(PnfField {
+            scene,
+            ..self.clone()
+        })
     }
 
     /// `ℓ_i` for each obstacle (`Δ`, or `p_Δ` in confidence mode).
@@ -87,10 +97,20 @@ impl<const N: usize> PnfField<N> {
         check_query(q)?;
         let dimension = N as u32;
         let mut out = Vec::with_capacity(self.terms.len() + 1);
-        let inside = collision_probability(dimension, q.norm(), self.world_inner_radius, self.robot_variance)?;
+        let inside = collision_probability(
+            dimension,
+            q.norm(),
+            self.world_inner_radius,
+            self.robot_variance,
+        )?;
         out.push(self.workspace_level - inside.complement);
         for term in &self.terms {
-            let p = collision_probability(dimension, (q - term.center).norm(), term.radius, term.variance)?;
+            let p = collision_probability(
+                dimension,
+                (q - term.center).norm(),
+                term.radius,
+                term.variance,
+            )?;
             out.push(term.level - p.probability);
         }
         Ok(out)
@@ -107,7 +127,12 @@ impl<const N: usize> NavigationField<N> for PnfField<N> {
 
         // Workspace term β_0 = Δ_0 − Q_in.
         let distance = q.norm();
-        let inside = collision_probability(dimension, distance, self.world_inner_radius, self.robot_variance)?;
+        let inside = collision_probability(
+            dimension,
+            distance,
+            self.world_inner_radius,
+            self.robot_variance,
+        )?;
         let beta0 = self.workspace_level - inside.complement;
         if beta0 > 0.0 {
             log_beta += beta0.ln();
@@ -138,7 +163,12 @@ impl<const N: usize> NavigationField<N> for PnfField<N> {
         if !free {
             return Ok(blocked(probabilities, inside.complement));
         }
-        let assembled = assemble(self.scene.k, &(q - self.scene.target), log_beta, &grad_log_beta);
+        let assembled = assemble(
+            self.scene.k,
+            &(q - self.scene.target),
+            log_beta,
+            &grad_log_beta,
+        );
         let max_collision_probability = probabilities.iter().copied().fold(0.0, f64::max);
         Ok(FieldSample {
             value: assembled.value,

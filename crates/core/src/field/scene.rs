@@ -72,21 +72,37 @@ pub enum SceneError {
 }
 
 fn invalid(field: impl Into<String>, requirement: impl Into<String>, value: f64) -> SceneError {
-    SceneError::Invalid { field: field.into(), requirement: requirement.into(), value }
+    SceneError::Invalid {
+        field: field.into(),
+        requirement: requirement.into(),
+        value,
+    }
 }
 
 fn finite(field: &str, value: f64) -> Result<(), SceneError> {
-    if value.is_finite() { Ok(()) } else { Err(invalid(field, "finite", value)) }
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(invalid(field, "finite", value))
+    }
 }
 
 fn positive(field: &str, value: f64) -> Result<(), SceneError> {
     finite(field, value)?;
-    if value > 0.0 { Ok(()) } else { Err(invalid(field, "> 0", value)) }
+    if value > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, "> 0", value))
+    }
 }
 
 fn non_negative(field: &str, value: f64) -> Result<(), SceneError> {
     finite(field, value)?;
-    if value >= 0.0 { Ok(()) } else { Err(invalid(field, ">= 0", value)) }
+    if value >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, ">= 0", value))
+    }
 }
 
 fn finite_vector<const N: usize>(field: &str, v: &SVector<f64, N>) -> Result<(), SceneError> {
@@ -138,8 +154,8 @@ impl<const N: usize> Scene<N> {
         Scene { k, ..self.clone() }
     }
 
-    /// `R_i = r_r + r_i`, the combined radius of obstacle `i` (panics never;
-    /// `None` if `i` is out of range).
+    /// `R_i = r_r + r_i`, the combined radius of obstacle `i` (`None` if
+    /// `i` is out of range).
     pub fn combined_radius(&self, i: usize) -> Option<f64> {
         self.obstacles.get(i).map(|o| self.robot.radius + o.radius)
     }
@@ -147,6 +163,8 @@ impl<const N: usize> Scene<N> {
     /// `s_i² = σ_r² + σ_i²`, the per-axis variance of the robot–obstacle
     /// offset (`None` if `i` is out of range).
     pub fn combined_variance(&self, i: usize) -> Option<f64> {
-        self.obstacles.get(i).map(|o| self.robot.std * self.robot.std + o.std * o.std)
+        self.obstacles
+            .get(i)
+            .map(|o| self.robot.std * self.robot.std + o.std * o.std)
     }
 }

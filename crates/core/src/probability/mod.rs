@@ -73,6 +73,10 @@ pub enum ProbabilityError {
 /// replaces the exact series (the series would need ~10⁵ terms beyond it).
 pub const LARGE_ARGUMENT: f64 = 1.0e4;
 
+/// `√(2·ln(1e300))`: a chi variable exceeds its mean (≤ √n) by more than
+/// this with probability below 1e-300.
+const FAR_TAIL: f64 = 37.2;
+
 /// `F_n(d; R, s²)`, `1 − F_n` and `∂F_n/∂d` for dimension `n ≥ 1`.
 ///
 /// Inputs must be finite and non-negative, else an error (never a panic).
@@ -81,6 +85,8 @@ pub const LARGE_ARGUMENT: f64 = 1.0e4;
 ///   with derivative `0` (the true derivative is a Dirac delta at `d = R`);
 /// * `R = 0`: `F = 0`, `1 − F = 1`, derivative `0`;
 /// * `d = 0`: the central chi-square CDF, derivative exactly `0`;
+/// * `|d − R|/s > √n + 37.2`: `F` (or `1 − F`) is below 1e-300 by Gaussian
+///   concentration and is returned as exactly 0, with derivative 0;
 /// * `d/s` or `R/s` above [`LARGE_ARGUMENT`]: the large-argument form
 ///   `F ≈ Φ(R/s − d/s − (n−1)/(2d/s))` (from `|X| ≈ d + Z + χ²_{n−1} s²/(2d)`),
 ///   absolute error `O(n/(d/s)²) ≤ 10⁻⁷`; `F` is then exactly 0 or 1 unless
@@ -119,6 +125,25 @@ pub fn collision_probability(
     let std_dev = variance.sqrt();
     let scaled_distance = distance / std_dev;
     let scaled_radius = radius / std_dev;
+    // Rigorous shortcuts far from the boundary: |X − g| is a chi variable
+    // with E ≤ √n, and Gaussian concentration gives P(|X − g| ≥ t) ≤
+    // e^{−(t−√n)²/2}, below 1e-300 once t − √n > 37.2. Then F (or 1 − F)
+    // and ∂F/∂d are below 1e-300 and are returned as 0.
+    let reach = (dimension as f64).sqrt() + FAR_TAIL;
+    if scaled_distance - scaled_radius > reach {
+        return Ok(CollisionProbability {
+            probability: 0.0,
+            complement: 1.0,
+            derivative: 0.0,
+        });
+    }
+    if scaled_radius - scaled_distance > reach {
+        return Ok(CollisionProbability {
+            probability: 1.0,
+            complement: 0.0,
+            derivative: 0.0,
+        });
+    }
     if scaled_distance > LARGE_ARGUMENT || scaled_radius > LARGE_ARGUMENT {
         if !(scaled_distance.is_finite() && scaled_radius.is_finite()) {
             return Ok(deterministic(distance, radius));

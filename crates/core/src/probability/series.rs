@@ -388,16 +388,23 @@ pub(super) fn poisson_mixture(dimension: u32, mu: f64, y: f64) -> Option<Mixture
             *t *= ratio_t;
             sums.push(*p, *p * *acc, *p * *t);
         };
+        // The whole Poisson mass relative to p_{j0}: a bound on U_{-1}.
+        let poisson_mass = (-log_poisson_like(j0, mu)).exp();
         let lump_negligible =
             |f: &DownwardFactors, p: f64, t: f64, u: f64, poisson: f64, total: f64| {
                 // The rest of the anchor (Σ_{i<m} t_i + Q(h,y) ≤ t_m r/(1−r), with
-                // r = (h+m)/y) enters multiplied by `poisson` = 1 + Σ_{j>j0} p_j, and
-                // Q(h,y) again times U_{-1} ≤ U_m + C_m, where the Poisson mass
-                // below is C_m ≤ p_m/(1 − m/μ); both ratios must be below one.
+                // r = (h+m)/y < 1) enters multiplied by `poisson` = 1 + Σ_{j>j0} p_j,
+                // and Q(h,y) again times U_{-1} ≤ U_m + C_m, where the Poisson mass
+                // below is C_m ≤ p_m/(1 − m/μ) when m < μ and at most the whole
+                // mass 1/p_{j0} in any case.
                 let ratio = (f.h + f.m) * f.inv_y;
                 let poisson_ratio = f.m * f.inv_mu;
-                ratio < 1.0 && poisson_ratio < 1.0 && {
-                    let below = p / (1.0 - poisson_ratio);
+                ratio < 1.0 && {
+                    let below = if poisson_ratio < 1.0 {
+                        (p / (1.0 - poisson_ratio)).min(poisson_mass)
+                    } else {
+                        poisson_mass
+                    };
                     t * ratio / (1.0 - ratio) * (u + below + poisson) <= TOLERANCE * total
                 }
             };

@@ -1,6 +1,6 @@
 //! Building blocks for the collision probability, all accurate to a few ulps
 //! in *relative* terms over their whole range (this is what lets the series in
-//! [`super::series`] reach full precision in the far tails).
+//! the Poisson-mixture series reach full precision in the far tails).
 //!
 //! * [`stirling_error`]: `ln Γ(x+1) − (x+½) ln x + x − ln √(2π)` for
 //!   half-integer `x` (tabulated up to 30, Stirling series beyond).

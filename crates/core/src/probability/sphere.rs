@@ -39,7 +39,7 @@ pub fn sphere_closed_form(a: f64, b: f64) -> Option<(f64, f64, f64)> {
     // Where the ball is more than one standard deviation beyond reach
     // (a − b > 1) F is mostly small and the direct formula cancels: the
     // series is cheaper than computing the closed form only to reject it.
-    if !(a * b >= MIN_AB && separation <= 1.0 && separation >= -MAX_SEPARATION) {
+    if !(a * b >= MIN_AB && (-MAX_SEPARATION..=1.0).contains(&separation)) {
         return None;
     }
     const INV_SQRT_TAU: f64 = 0.398_942_280_401_432_7; // 1/√(2π)
