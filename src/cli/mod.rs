@@ -1,7 +1,10 @@
 //! Argument parsing in two stages (clap's raw structure → validated
 //! commands) and dispatch to one module per subcommand.
 
+mod inspect;
+mod observer;
 mod probability;
+mod run;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -12,6 +15,10 @@ use std::process::ExitCode;
 pub enum Status {
     /// Everything asked for was done and every expectation held.
     Success,
+    /// The command ran but an expectation failed (exit code 1).
+    ExpectationFailed,
+    /// Stopped by SIGINT after finalising its output (exit code 130).
+    Interrupted,
 }
 
 impl Status {
@@ -19,6 +26,8 @@ impl Status {
     pub fn exit_code(self) -> ExitCode {
         match self {
             Status::Success => ExitCode::SUCCESS,
+            Status::ExpectationFailed => ExitCode::from(1),
+            Status::Interrupted => ExitCode::from(130),
         }
     }
 }
@@ -37,22 +46,90 @@ struct RawArgs {
 
 #[derive(Debug, Subcommand)]
 enum RawCommand {
+    /// One closed-loop run of a scenario: prints the outcome and records an
+    /// MCAP log (default `logs/<scenario>-<controller>-seed<N>.mcap`).
+    Run {
+        /// The scenario file (TOML).
+        scenario: std::path::PathBuf,
+        /// Trial seed (default: the scenario's `seed`).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Controller, overriding the scenario's.
+        #[arg(long, value_parser = ["pnf", "nf"])]
+        controller: Option<String>,
+        /// Print the full outcome as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write the log here instead of the default path.
+        #[arg(long, conflicts_with = "no_log")]
+        log: Option<std::path::PathBuf>,
+        /// Do not write a log.
+        #[arg(long)]
+        no_log: bool,
+        /// Overwrite an existing log file.
+        #[arg(long)]
+        force: bool,
+    },
     /// Collision probabilities for CSV rows `dim,distance,radius,variance` on
     /// stdin; writes `dim,distance,radius,variance,p,q,dp_ddistance` to stdout
     /// (q = 1 − p computed directly, 17 significant digits).
     Probability,
+    /// Channels, message counts, duration, metadata and contact episodes of
+    /// an MCAP log (also of a truncated one).
+    Inspect {
+        /// The `.mcap` file.
+        file: std::path::PathBuf,
+        /// Print the inspection as JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// A validated command, ready to run.
 #[derive(Debug)]
 enum Command {
+    Run(run::RunArgs),
     Probability,
+    Inspect {
+        file: std::path::PathBuf,
+        json: bool,
+    },
 }
 
 impl Command {
     fn from_raw(raw: RawArgs) -> Result<Command> {
         Ok(match raw.command {
+            RawCommand::Run {
+                scenario,
+                seed,
+                controller,
+                json,
+                log,
+                no_log,
+                force,
+            } => {
+                let controller = match controller.as_deref() {
+                    None => None,
+                    Some("pnf") => Some(pnf_sim::ControllerKind::Pnf),
+                    Some("nf") => Some(pnf_sim::ControllerKind::Nf),
+                    Some(other) => anyhow::bail!("--controller: expected pnf or nf, got `{other}`"),
+                };
+                let log = match (log, no_log) {
+                    (_, true) => run::LogTarget::Disabled,
+                    (Some(path), false) => run::LogTarget::Path(path),
+                    (None, false) => run::LogTarget::Default,
+                };
+                Command::Run(run::RunArgs {
+                    scenario,
+                    seed,
+                    controller,
+                    json,
+                    log,
+                    force,
+                })
+            }
             RawCommand::Probability => Command::Probability,
+            RawCommand::Inspect { file, json } => Command::Inspect { file, json },
         })
     }
 }
@@ -63,11 +140,27 @@ impl Command {
 /// returned (and printed with its chain by `main`, exit code 2).
 pub fn run() -> Result<Status> {
     let raw = RawArgs::parse();
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        // SIGINT sets the flag; long-running commands poll it and finish
+        // their output properly (exit 130). A second Ctrl-C exits at once.
+        let flag = interrupted.clone();
+        let _ = ctrlc::set_handler(move || {
+            if flag.swap(true, std::sync::atomic::Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+    }
     match Command::from_raw(raw)? {
+        Command::Run(args) => run::run(&args, interrupted),
         Command::Probability => {
             let stdin = std::io::stdin().lock();
             let stdout = std::io::stdout().lock();
             probability::run(stdin, stdout)?;
+            Ok(Status::Success)
+        }
+        Command::Inspect { file, json } => {
+            inspect::run(&file, json, std::io::stdout().lock())?;
             Ok(Status::Success)
         }
     }

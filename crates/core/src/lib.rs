@@ -14,6 +14,8 @@
 //! * [`planner`]: gradient-flow paths with arc-length steps;
 //! * [`convergence`]: admissibility, the paper's bound `N(ε)` and a
 //!   numerical certificate (critical-point search) with a search for `k`;
+//! * [`stats`]: the exact Clopper–Pearson interval of a trial failure rate
+//!   (regularized incomplete beta and its quantiles) and sample summaries;
 //!
 //! ```
 //! use pnf_core::probability::collision_probability;
@@ -25,4 +27,5 @@ pub mod convergence;
 pub mod field;
 pub mod planner;
 pub mod probability;
+pub mod stats;
 pub mod threshold;

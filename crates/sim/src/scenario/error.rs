@@ -16,7 +16,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// The text is not valid TOML.
-    #[error("{file}:{line}:{column}: TOML syntax error: {message}")]
+    #[error("{file}:{line}:{column}: TOML syntax error: {message}, in line `{text}`")]
     Syntax {
         /// The file name as given.
         file: String,
@@ -26,6 +26,8 @@ pub enum ScenarioError {
         column: usize,
         /// The TOML parser's description.
         message: String,
+        /// The offending line as written (trimmed).
+        text: String,
     },
     /// A key that the scenario format does not have.
     #[error("{file}:{line}:{column}: {path}: unknown key `{key}` (allowed here: {allowed})")]

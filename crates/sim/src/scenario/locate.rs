@@ -64,7 +64,8 @@ struct Best {
 
 impl Best {
     fn offer(&mut self, span: &Range<usize>, offset: usize, segments: &[Segment]) {
-        let contains = span.start <= offset && (offset < span.end || span.is_empty() && offset == span.start);
+        let contains =
+            span.start <= offset && (offset < span.end || span.is_empty() && offset == span.start);
         if contains && span.len() < self.length {
             self.length = span.len();
             self.path = render(segments);
@@ -75,7 +76,10 @@ impl Best {
 /// The path (`robot.std`, `obstacles[1].mean[0]`) of the innermost key or
 /// value whose span contains `offset`; empty for the document root.
 pub(crate) fn path_at(table: &DeTable<'_>, offset: usize) -> String {
-    let mut best = Best { length: usize::MAX, path: String::new() };
+    let mut best = Best {
+        length: usize::MAX,
+        path: String::new(),
+    };
     let mut segments = Vec::new();
     visit_table(table, offset, &mut segments, &mut best);
     best.path

@@ -2,7 +2,7 @@
 //!
 //! A scenario is a TOML file (format reference: `scenarios/README.md`).
 //! Parsing has two stages: serde reads the text into raw structs that reject
-//! unknown keys and wrong types, then [`validate`] checks every value and
+//! unknown keys and wrong types, then a validation pass checks every value and
 //! builds the typed [`Scenario`]. Every error is a [`ScenarioError`] naming the
 //! file, the field path (`obstacles[2].std`) and the value; no input panics.
 //!
@@ -168,7 +168,10 @@ pub struct SensorSpec {
 
 impl SensorSpec {
     /// A sensor that never observes.
-    pub const OFF: SensorSpec = SensorSpec { std: 0.0, rate: 0.0 };
+    pub const OFF: SensorSpec = SensorSpec {
+        std: 0.0,
+        rate: 0.0,
+    };
 }
 
 /// `[sensors]`: one sensor for the robot, one model for every obstacle.
@@ -278,8 +281,10 @@ impl Scenario {
     pub fn from_file(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
         let path = path.as_ref();
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|error| ScenarioError::Io { file: file.clone(), message: error.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|error| ScenarioError::Io {
+            file: file.clone(),
+            message: error.to_string(),
+        })?;
         Scenario::from_toml_str(&text, &file)
     }
 

@@ -1,0 +1,83 @@
+//! Run one scenario file and print its trajectory as CSV on stdout
+//! (`step,time,true_x,true_y[,true_z],belief_x,…,speed,max_p,mode,robot_std`) and the outcome
+//! as JSON on stderr.
+//!
+//! `cargo run -p pnf-sim --example trace -- scenarios/paper-fig3a.toml [seed] [pnf|nf]`
+
+use std::io::Write;
+
+use pnf_sim::{
+    ControllerKind, Observer, Outcome, Scenario, Simulation, Snapshot, physics::planar::Planar,
+    physics::spatial::Spatial,
+};
+
+struct Csv<W: Write>(W);
+
+impl<const N: usize, W: Write> Observer<N> for Csv<W> {
+    fn on_step(&mut self, s: &Snapshot<'_, N>) {
+        let truth: Vec<String> = s
+            .truth
+            .robot_position
+            .iter()
+            .map(|x| format!("{x:.4}"))
+            .collect();
+        let belief: Vec<String> = s
+            .belief
+            .robot
+            .mean
+            .iter()
+            .map(|x| format!("{x:.4}"))
+            .collect();
+        let _ = writeln!(
+            self.0,
+            "{},{:.3},{},{},{:.4},{:.6},{:?},{:.4}",
+            s.step,
+            s.time,
+            truth.join(","),
+            belief.join(","),
+            s.command.velocity.norm(),
+            s.field.max_collision_probability,
+            s.command.mode,
+            s.belief.robot.std()
+        );
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let Some(path) = args.get(1) else {
+        eprintln!("usage: trace SCENARIO.toml [SEED] [pnf|nf]");
+        std::process::exit(2);
+    };
+    let scenario = match Scenario::from_file(path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(2);
+        }
+    };
+    let seed = args
+        .get(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(scenario.seed);
+    let kind = match args.get(3).map(String::as_str) {
+        Some("nf") => Some(ControllerKind::Nf),
+        Some("pnf") => Some(ControllerKind::Pnf),
+        _ => None,
+    };
+    let mut csv = Csv(std::io::BufWriter::new(std::io::stdout()));
+    let outcome: Result<Outcome, _> = match scenario.dimension {
+        2 => Simulation::<2, Planar>::new(&scenario, seed, kind).and_then(|mut s| s.run(&mut csv)),
+        _ => Simulation::<3, Spatial>::new(&scenario, seed, kind).and_then(|mut s| s.run(&mut csv)),
+    };
+    match outcome {
+        Ok(outcome) => eprintln!(
+            "{}",
+            serde_json::to_string_pretty(&outcome).unwrap_or_default()
+        ),
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(1);
+        }
+    }
+}

@@ -1,0 +1,389 @@
+//! The navigation controller: a PNF or NF field (from `pnf-core`) built on
+//! the current [`Belief`], turned into a velocity command.
+//!
+//! The control law, evaluated at the robot's belief mean `q`:
+//!
+//! * direction `d = −∇φ/|∇φ|`, taken from
+//!   [`FieldSample::descent_direction`] (computed from `−∇L`, so it exists
+//!   where `∇φ` underflows);
+//! * speed `v = v_max · min(1, |q − q_d| / slow_radius)`;
+//! * zero at a critical point (`d = 0`) or at the target.
+//!
+//! **Outside the free set** (which a Kalman update can cause, or a start
+//! inside a Δ-region) the field has no gradient. The controller then backs
+//! away at full speed from the most likely collision: away from the mean of
+//! the obstacle with the largest collision probability, or towards the world
+//! centre if leaving the world is more likely than any collision.
+//!
+//! The field is rebuilt only when its inputs change: obstacle means or
+//! variances, or the robot variance (the robot mean is the query point).
+//! In confidence mode a rebuild solves one quadrature-based root per
+//! obstacle, so static beliefs cost nothing per step.
+//!
+//! The controller's only per-step input is a [`Belief`]; its configuration
+//! ([`ControllerConfig`]) holds no true position either.
+
+use nalgebra::SVector;
+use pnf_core::field::{
+    FieldSample, NavigationField, NfField, ObstacleBelief, PnfField, Robot, Scene,
+};
+use pnf_core::threshold::Threshold;
+
+use crate::belief::Belief;
+use crate::error::SimError;
+use crate::scenario::{ControllerKind, Scenario, ThresholdSpec};
+
+/// A velocity command for the robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command<const N: usize> {
+    /// Commanded velocity (scene units per second); `|v| ≤` the speed limit.
+    pub velocity: SVector<f64, N>,
+    /// Why the command is what it is.
+    pub mode: CommandMode,
+}
+
+impl<const N: usize> Command<N> {
+    /// Standing still.
+    pub fn stop(mode: CommandMode) -> Self {
+        Command {
+            velocity: SVector::zeros(),
+            mode,
+        }
+    }
+}
+
+/// Which branch of the control law produced a [`Command`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CommandMode {
+    /// Following `−∇φ`.
+    Descent,
+    /// At the target or at a critical point of `φ`: zero velocity.
+    Critical,
+    /// Outside the free set: backing away from the likeliest collision.
+    Recovery,
+}
+
+/// Everything the controller needs besides the belief: geometry, target,
+/// threshold, exponent and speed limits. Contains no truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerConfig<const N: usize> {
+    /// PNF or NF.
+    pub kind: ControllerKind,
+    /// The resolved exponent `k >= 1`.
+    pub k: f64,
+    /// The free-space threshold.
+    pub threshold: Threshold,
+    /// World radius.
+    pub world_radius: f64,
+    /// Robot radius.
+    pub robot_radius: f64,
+    /// Obstacle radii, scenario order.
+    pub obstacle_radii: Vec<f64>,
+    /// The target.
+    pub target: SVector<f64, N>,
+    /// Largest speed.
+    pub speed_limit: f64,
+    /// Distance to the target below which the speed falls linearly.
+    pub slow_radius: f64,
+}
+
+impl<const N: usize> ControllerConfig<N> {
+    /// The belief-side settings of `scenario` with exponent `k` and field
+    /// `kind`. Fails if the scenario's dimension is not `N`.
+    pub fn from_scenario(
+        scenario: &Scenario,
+        kind: ControllerKind,
+        k: f64,
+    ) -> Result<Self, SimError> {
+        Ok(ControllerConfig {
+            kind,
+            k,
+            threshold: threshold_of(scenario.controller.threshold),
+            world_radius: scenario.world_radius,
+            robot_radius: scenario.robot.radius,
+            obstacle_radii: scenario.obstacles.iter().map(|o| o.radius).collect(),
+            target: to_vector(&scenario.target, scenario.dimension)?,
+            speed_limit: scenario.robot.speed_limit,
+            slow_radius: scenario.controller.slow_radius,
+        })
+    }
+
+    /// The `pnf-core` scene for `belief` (obstacle radii from the config).
+    pub fn scene(&self, belief: &Belief<N>) -> Scene<N> {
+        Scene {
+            world_radius: self.world_radius,
+            robot: Robot {
+                radius: self.robot_radius,
+                std: belief.robot.std(),
+            },
+            obstacles: belief
+                .obstacles
+                .iter()
+                .zip(&self.obstacle_radii)
+                .map(|(b, &radius)| ObstacleBelief {
+                    mean: b.mean,
+                    radius,
+                    std: b.std(),
+                })
+                .collect(),
+            target: self.target,
+            threshold: self.threshold,
+            k: self.k,
+        }
+    }
+}
+
+/// The scenario's threshold as a `pnf-core` [`Threshold`].
+pub fn threshold_of(spec: ThresholdSpec) -> Threshold {
+    match spec {
+        ThresholdSpec::MaxCollisionProbability(delta) => Threshold::MaxCollisionProbability(delta),
+        ThresholdSpec::Confidence(c) => Threshold::Confidence(c),
+    }
+}
+
+/// A scenario vector as an `SVector`; fails unless it has `N` components.
+pub(crate) fn to_vector<const N: usize>(
+    values: &[f64],
+    dimension: usize,
+) -> Result<SVector<f64, N>, SimError> {
+    if values.len() != N || dimension != N {
+        return Err(SimError::DimensionMismatch {
+            scenario: dimension,
+            simulation: N,
+        });
+    }
+    Ok(SVector::<f64, N>::from_column_slice(values))
+}
+
+/// Either field behind one type (static dispatch).
+#[derive(Debug, Clone)]
+enum Field<const N: usize> {
+    Pnf(PnfField<N>),
+    Nf(NfField<N>),
+}
+
+impl<const N: usize> Field<N> {
+    fn sample(&self, q: &SVector<f64, N>) -> Result<FieldSample<N>, SimError> {
+        Ok(match self {
+            Field::Pnf(field) => field.sample(q)?,
+            Field::Nf(field) => field.sample(q)?,
+        })
+    }
+}
+
+/// The field inputs the current field was built from.
+#[derive(Debug, Clone, PartialEq)]
+struct FieldKey<const N: usize> {
+    robot_variance: f64,
+    obstacles: Vec<(SVector<f64, N>, f64)>,
+}
+
+impl<const N: usize> FieldKey<N> {
+    fn of(belief: &Belief<N>) -> Self {
+        FieldKey {
+            robot_variance: belief.robot.variance,
+            obstacles: belief
+                .obstacles
+                .iter()
+                .map(|b| (b.mean, b.variance))
+                .collect(),
+        }
+    }
+
+    /// Whether `belief` has exactly these field inputs (no allocation).
+    fn matches(&self, belief: &Belief<N>) -> bool {
+        self.robot_variance == belief.robot.variance
+            && self.obstacles.len() == belief.obstacles.len()
+            && self
+                .obstacles
+                .iter()
+                .zip(&belief.obstacles)
+                .all(|((m, v), b)| *m == b.mean && *v == b.variance)
+    }
+}
+
+/// Builds the field from the belief and evaluates the control law.
+#[derive(Debug, Clone)]
+pub struct Controller<const N: usize> {
+    config: ControllerConfig<N>,
+    field: Option<(FieldKey<N>, Field<N>)>,
+    rebuilds: u64,
+}
+
+impl<const N: usize> Controller<N> {
+    /// A controller with `config`; the field is built on the first command.
+    pub fn new(config: ControllerConfig<N>) -> Self {
+        Controller {
+            config,
+            field: None,
+            rebuilds: 0,
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ControllerConfig<N> {
+        &self.config
+    }
+
+    /// How many times the field has been built.
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+
+    /// The command for `belief`, with the field sample at the belief mean.
+    /// Fails if the field cannot be built or evaluated.
+    pub fn command(
+        &mut self,
+        belief: &Belief<N>,
+    ) -> Result<(Command<N>, FieldSample<N>), SimError> {
+        let field = match &mut self.field {
+            Some((key, field)) if key.matches(belief) => field,
+            slot => {
+                let key = FieldKey::of(belief);
+                let scene = self.config.scene(belief);
+                let field = match self.config.kind {
+                    ControllerKind::Pnf => Field::Pnf(PnfField::new(&scene)?),
+                    ControllerKind::Nf => Field::Nf(NfField::new(&scene)?),
+                };
+                self.rebuilds += 1;
+                &mut slot.insert((key, field)).1
+            }
+        };
+        let q = belief.robot.mean;
+        let sample = field.sample(&q)?;
+        let command = self.law(belief, &sample);
+        Ok((command, sample))
+    }
+
+    fn law(&self, belief: &Belief<N>, sample: &FieldSample<N>) -> Command<N> {
+        let q = belief.robot.mean;
+        let speed_limit = self.config.speed_limit;
+        if !sample.free {
+            return recovery(belief, sample, speed_limit);
+        }
+        let direction = sample.descent_direction();
+        let distance = (q - self.config.target).norm();
+        if direction == SVector::<f64, N>::zeros() || distance == 0.0 {
+            return Command::stop(CommandMode::Critical);
+        }
+        let speed = speed_limit * (distance / self.config.slow_radius).min(1.0);
+        Command {
+            velocity: direction * speed,
+            mode: CommandMode::Descent,
+        }
+    }
+}
+
+/// Full speed away from the likeliest collision (module docs).
+fn recovery<const N: usize>(belief: &Belief<N>, sample: &FieldSample<N>, speed: f64) -> Command<N> {
+    let q = belief.robot.mean;
+    let likeliest = sample.collision_probabilities.iter().enumerate().fold(
+        None::<(usize, f64)>,
+        |best, (i, &p)| match best {
+            Some((_, bp)) if bp >= p => best,
+            _ => Some((i, p)),
+        },
+    );
+    let away = match likeliest {
+        Some((index, p)) if p >= sample.exit_probability => {
+            belief.obstacles.get(index).map(|o| q - o.mean)
+        }
+        _ => Some(-q),
+    };
+    match away {
+        Some(v) if v.norm() > 0.0 => Command {
+            velocity: v * (speed / v.norm()),
+            mode: CommandMode::Recovery,
+        },
+        _ => Command::stop(CommandMode::Recovery),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::belief::BodyBelief;
+
+    fn config(kind: ControllerKind) -> ControllerConfig<2> {
+        ControllerConfig {
+            kind,
+            k: 4.0,
+            threshold: Threshold::MaxCollisionProbability(0.1),
+            world_radius: 45.0,
+            robot_radius: 3.0,
+            obstacle_radii: vec![4.0],
+            target: SVector::<f64, 2>::new(20.0, 0.0),
+            speed_limit: 5.0,
+            slow_radius: 2.0,
+        }
+    }
+
+    fn belief(robot: [f64; 2]) -> Belief<2> {
+        Belief {
+            robot: BodyBelief::new(SVector::<f64, 2>::from(robot), 1.0),
+            obstacles: vec![BodyBelief::new(SVector::<f64, 2>::new(0.0, 10.0), 1.0)],
+        }
+    }
+
+    // Guards the control law far from obstacles: full speed (5 to 1e-12),
+    // pointing at the target to within 1e-3 rad when nothing is in the way.
+    #[test]
+    fn full_speed_towards_target() {
+        for kind in [ControllerKind::Pnf, ControllerKind::Nf] {
+            let mut controller = Controller::new(config(kind));
+            let (command, sample) = controller
+                .command(&belief([-20.0, -15.0]))
+                .expect("field evaluates");
+            assert!(sample.free);
+            assert_eq!(command.mode, CommandMode::Descent);
+            assert!((command.velocity.norm() - 5.0).abs() < 1e-12);
+            assert!(command.velocity.x > 0.0);
+        }
+    }
+
+    // Guards the slow-down: at distance 1 with slow_radius 2 the speed is
+    // half the limit (to 1e-9); at the target itself the command is zero.
+    #[test]
+    fn slows_near_target() {
+        let mut controller = Controller::new(config(ControllerKind::Pnf));
+        let (command, _) = controller
+            .command(&belief([19.0, 0.0]))
+            .expect("field evaluates");
+        assert!((command.velocity.norm() - 2.5).abs() < 1e-9);
+        assert!((command.velocity.x - 2.5).abs() < 1e-6);
+        let (command, _) = controller
+            .command(&belief([20.0, 0.0]))
+            .expect("field evaluates");
+        assert_eq!(command.velocity, SVector::<f64, 2>::zeros());
+        assert_eq!(command.mode, CommandMode::Critical);
+    }
+
+    // Guards the recovery branch: inside the obstacle's Δ-region the robot
+    // backs straight away from the obstacle mean at full speed.
+    #[test]
+    fn recovers_outside_free_set() {
+        let mut controller = Controller::new(config(ControllerKind::Pnf));
+        let (command, sample) = controller
+            .command(&belief([0.0, 5.0]))
+            .expect("field evaluates");
+        assert!(!sample.free);
+        assert_eq!(command.mode, CommandMode::Recovery);
+        assert!((command.velocity - SVector::<f64, 2>::new(0.0, -5.0)).norm() < 1e-12);
+    }
+
+    // Guards the field cache: an unchanged belief does not rebuild the field,
+    // a changed obstacle variance does.
+    #[test]
+    fn rebuilds_only_when_inputs_change() {
+        let mut controller = Controller::new(config(ControllerKind::Pnf));
+        let mut b = belief([-20.0, -15.0]);
+        controller.command(&b).expect("field evaluates");
+        b.robot.mean.x += 1.0;
+        controller.command(&b).expect("field evaluates");
+        assert_eq!(controller.rebuilds(), 1);
+        b.obstacles[0].variance = 0.5;
+        controller.command(&b).expect("field evaluates");
+        assert_eq!(controller.rebuilds(), 2);
+    }
+}

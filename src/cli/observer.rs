@@ -1,0 +1,246 @@
+//! The bridge from the simulator's read-only snapshots to the log's plain
+//! frames: the one place where `pnf-sim` and `pnf-log` types meet.
+
+use nalgebra::SVector;
+use pnf_core::threshold::level_radius;
+use pnf_log::frame::{
+    ContactEvent, ContactPhase, Observation, Observed, ObstacleFrame, ObstacleInfo, Point, RunInfo,
+    StepFrame,
+};
+use pnf_log::{LogError, Recorder};
+use pnf_sim::sensor::Body;
+use pnf_sim::{ContactStats, Observer, Outcome, PhysicsAdapter, Scenario, Simulation, Snapshot};
+use std::path::{Path, PathBuf};
+
+fn point<const N: usize>(v: &SVector<f64, N>) -> Point {
+    let mut p = [0.0; 3];
+    for (slot, value) in p.iter_mut().zip(v.iter()) {
+        *slot = *value;
+    }
+    p
+}
+
+fn point_from_slice(v: &[f64]) -> Point {
+    let mut p = [0.0; 3];
+    for (slot, value) in p.iter_mut().zip(v) {
+        *slot = *value;
+    }
+    p
+}
+
+/// The run's fixed facts for the log header.
+pub fn run_info<const N: usize, P: PhysicsAdapter<N>>(
+    scenario: &Scenario,
+    path: &Path,
+    text: &str,
+    seed: u64,
+    simulation: &Simulation<N, P>,
+) -> RunInfo {
+    let threshold = simulation.controller_config().threshold;
+    RunInfo {
+        scenario: super::run::scenario_stem(path),
+        scenario_text: text.to_string(),
+        seed,
+        controller: simulation.controller_config().kind.as_str().to_string(),
+        dimension: N as u32,
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        world_radius: scenario.world_radius,
+        robot_radius: scenario.robot.radius,
+        target: point_from_slice(&scenario.target),
+        obstacles: scenario
+            .obstacles
+            .iter()
+            .zip(simulation.true_obstacles())
+            .map(|(spec, truth)| ObstacleInfo {
+                radius: spec.radius,
+                true_position: point(truth),
+            })
+            .collect(),
+        threshold: format!("{} = {}", threshold.field_name(), threshold.value()),
+    }
+}
+
+/// Simulated seconds between recomputations of the Δ-region radii (a root
+/// solve per obstacle; beliefs change slowly).
+const REGION_INTERVAL: f64 = 0.05;
+
+/// Records every step into an optional [`Recorder`]; remembers the first
+/// recording error instead of stopping the simulation.
+pub struct LogObserver<const N: usize> {
+    recorder: Option<Recorder>,
+    error: Option<LogError>,
+    robot_radius: f64,
+    target: SVector<f64, N>,
+    radii: Vec<f64>,
+    threshold: pnf_core::threshold::Threshold,
+    regions: Vec<Option<f64>>,
+    regions_time: Option<f64>,
+    region_variances: Vec<f64>,
+    previous: Vec<ContactStats>,
+    last_frame: Option<StepFrame>,
+}
+
+impl<const N: usize> LogObserver<N> {
+    /// An observer feeding `recorder` (or doing nothing without one).
+    pub fn new<P: PhysicsAdapter<N>>(
+        recorder: Option<Recorder>,
+        scenario: &Scenario,
+        simulation: &Simulation<N, P>,
+    ) -> Self {
+        let mut target = SVector::<f64, N>::zeros();
+        for (slot, value) in target.iter_mut().zip(&scenario.target) {
+            *slot = *value;
+        }
+        Self {
+            recorder,
+            error: None,
+            robot_radius: scenario.robot.radius,
+            target,
+            radii: scenario.obstacles.iter().map(|o| o.radius).collect(),
+            threshold: simulation.controller_config().threshold,
+            regions: vec![None; scenario.obstacles.len()],
+            regions_time: None,
+            region_variances: vec![f64::NAN; scenario.obstacles.len()],
+            previous: simulation.contacts().obstacles().to_vec(),
+            last_frame: None,
+        }
+    }
+
+    /// The first recording error, if any.
+    pub fn take_error(&mut self) -> Option<LogError> {
+        self.error.take()
+    }
+
+    /// Finishes the log (if any) with `outcome`; returns its path.
+    pub fn finish(mut self, outcome: &serde_json::Value) -> Result<Option<PathBuf>, LogError> {
+        match self.recorder.take() {
+            Some(recorder) => recorder.finish(self.last_frame.as_ref(), outcome).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    fn update_regions(&mut self, snapshot: &Snapshot<'_, N>) {
+        let due = self
+            .regions_time
+            .is_none_or(|t| snapshot.time - t >= REGION_INTERVAL);
+        if !due {
+            return;
+        }
+        self.regions_time = Some(snapshot.time);
+        let robot_variance = snapshot.belief.robot.variance;
+        for (index, obstacle) in snapshot.belief.obstacles.iter().enumerate() {
+            let variance = robot_variance + obstacle.variance;
+            if variance == self.region_variances[index] {
+                continue;
+            }
+            self.region_variances[index] = variance;
+            let radius = self.robot_radius + self.radii[index];
+            self.regions[index] = self
+                .threshold
+                .obstacle_level(N as u32, radius, variance)
+                .ok()
+                .and_then(|level| {
+                    level_radius(N as u32, radius, variance, level)
+                        .ok()
+                        .flatten()
+                });
+        }
+    }
+
+    fn record(&mut self, snapshot: &Snapshot<'_, N>) -> Result<(), LogError> {
+        self.update_regions(snapshot);
+        let Some(recorder) = self.recorder.as_mut() else {
+            return Ok(());
+        };
+        let truth = &snapshot.truth;
+        let clearance = snapshot
+            .distances
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let frame = StepFrame {
+            time: snapshot.time,
+            robot_true: point(&truth.robot_position),
+            robot_belief: point(&snapshot.belief.robot.mean),
+            robot_std: snapshot.belief.robot.variance.sqrt(),
+            obstacles: snapshot
+                .belief
+                .obstacles
+                .iter()
+                .enumerate()
+                .map(|(index, belief)| ObstacleFrame {
+                    belief_mean: point(&belief.mean),
+                    belief_std: belief.variance.sqrt(),
+                    delta_region_radius: self.regions[index],
+                    collision_probability: snapshot
+                        .field
+                        .collision_probabilities
+                        .get(index)
+                        .copied()
+                        .unwrap_or(0.0),
+                })
+                .collect(),
+            threshold: self.threshold.value(),
+            phi: snapshot.field.value,
+            gradient_norm: snapshot.field.gradient.norm(),
+            speed: snapshot.command.velocity.norm(),
+            distance_to_target: (truth.robot_position - self.target).norm(),
+            clearance: if clearance.is_finite() {
+                clearance
+            } else {
+                f64::MAX
+            },
+            observations: snapshot
+                .observations
+                .iter()
+                .map(|o| Observation {
+                    body: match o.body {
+                        Body::Robot => Observed::Robot,
+                        Body::Obstacle(i) => Observed::Obstacle(i),
+                    },
+                    position: point(&o.position),
+                })
+                .collect(),
+        };
+        recorder.record_step(&frame)?;
+        for (index, (now, before)) in snapshot.contacts.iter().zip(&self.previous).enumerate() {
+            let phase = match (before.touching, now.touching) {
+                (false, true) => Some(ContactPhase::Began),
+                (true, false) => Some(ContactPhase::Ended),
+                _ if now.episodes > before.episodes => Some(ContactPhase::Began),
+                _ => None,
+            };
+            if let Some(phase) = phase {
+                let depth = match phase {
+                    ContactPhase::Began => {
+                        (-snapshot.distances.get(index).copied().unwrap_or(0.0)).max(0.0)
+                    }
+                    ContactPhase::Ended => now.max_penetration,
+                };
+                recorder.record_contact(&ContactEvent {
+                    time: snapshot.time,
+                    obstacle: Some(index),
+                    phase,
+                    depth,
+                    episode: now.episodes as usize,
+                })?;
+            }
+        }
+        self.previous.clone_from_slice(snapshot.contacts);
+        self.last_frame = Some(frame);
+        Ok(())
+    }
+}
+
+impl<const N: usize> Observer<N> for LogObserver<N> {
+    fn on_step(&mut self, snapshot: &Snapshot<'_, N>) {
+        if self.error.is_some() {
+            return;
+        }
+        if let Err(error) = self.record(snapshot) {
+            self.error = Some(error);
+        }
+    }
+
+    fn on_finish(&mut self, _outcome: &Outcome) {}
+}

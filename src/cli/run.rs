@@ -1,0 +1,236 @@
+//! `pnf run SCENARIO`: one closed-loop run, its outcome printed, its log
+//! recorded (unless `--no-log`).
+//!
+//! Order of events, so that nothing is lost and no half file is written
+//! for bad input: the scenario is parsed and validated and the simulation
+//! built *before* the log file is created; an existing log is refused
+//! unless `--force`. During the run a recorder observes every step. SIGINT
+//! (Ctrl-C) stops the run after the current step, finishes the log with an
+//! `interrupted` outcome and exits 130; a simulation error mid-run also
+//! finishes the log before the error is reported.
+
+use super::Status;
+use super::observer::LogObserver;
+use anyhow::{Context, Result, bail};
+use pnf_log::{Recorder, RecorderOptions};
+use pnf_sim::{ControllerKind, Observer, PhysicsAdapter, Scenario, Simulation};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Where the log goes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum LogTarget {
+    /// `logs/<scenario>-<controller>-seed<N>.mcap`.
+    Default,
+    /// `--log PATH`.
+    Path(PathBuf),
+    /// `--no-log`.
+    Disabled,
+}
+
+/// Validated arguments of `pnf run`.
+#[derive(Debug, Clone)]
+pub struct RunArgs {
+    /// The scenario file.
+    pub scenario: PathBuf,
+    /// `--seed`, else the scenario's own seed.
+    pub seed: Option<u64>,
+    /// `--controller`, else the scenario's.
+    pub controller: Option<ControllerKind>,
+    /// `--json`: print the full outcome as JSON.
+    pub json: bool,
+    /// Log destination.
+    pub log: LogTarget,
+    /// `--force`: overwrite an existing log.
+    pub force: bool,
+}
+
+/// The file stem used in log names and metadata.
+pub fn scenario_stem(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scenario".to_string())
+}
+
+/// `logs/<scenario>-<controller>-seed<N>.mcap`.
+pub fn default_log_path(scenario: &Path, controller: ControllerKind, seed: u64) -> PathBuf {
+    PathBuf::from("logs").join(format!(
+        "{}-{}-seed{seed}.mcap",
+        scenario_stem(scenario),
+        controller.as_str()
+    ))
+}
+
+/// Runs the command; see the module documentation.
+pub fn run(args: &RunArgs, interrupted: Arc<AtomicBool>) -> Result<Status> {
+    let scenario = Scenario::from_file(&args.scenario)?;
+    let text = std::fs::read_to_string(&args.scenario)
+        .with_context(|| format!("{}: cannot read", args.scenario.display()))?;
+    let seed = args.seed.unwrap_or(scenario.seed);
+    let controller = args.controller.unwrap_or(scenario.controller.kind);
+    let log_path = match &args.log {
+        LogTarget::Default => Some(default_log_path(&args.scenario, controller, seed)),
+        LogTarget::Path(path) => Some(path.clone()),
+        LogTarget::Disabled => None,
+    };
+    if let Some(path) = &log_path
+        && path.exists()
+        && !args.force
+    {
+        bail!(
+            "{}: log file already exists (use --force to overwrite, or --log PATH / --no-log)",
+            path.display()
+        );
+    }
+    match scenario.dimension {
+        2 => {
+            let simulation = pnf_sim::PlanarSimulation::new(&scenario, seed, Some(controller))?;
+            drive(
+                simulation,
+                &scenario,
+                &text,
+                args,
+                seed,
+                log_path,
+                interrupted,
+            )
+        }
+        3 => {
+            let simulation = pnf_sim::SpatialSimulation::new(&scenario, seed, Some(controller))?;
+            drive(
+                simulation,
+                &scenario,
+                &text,
+                args,
+                seed,
+                log_path,
+                interrupted,
+            )
+        }
+        other => bail!(
+            "{}: dimension: must be 2 or 3, got {other}",
+            args.scenario.display()
+        ),
+    }
+}
+
+fn drive<const N: usize, P: PhysicsAdapter<N>>(
+    mut simulation: Simulation<N, P>,
+    scenario: &Scenario,
+    text: &str,
+    args: &RunArgs,
+    seed: u64,
+    log_path: Option<PathBuf>,
+    interrupted: Arc<AtomicBool>,
+) -> Result<Status> {
+    let recorder = match &log_path {
+        Some(path) => {
+            let info = super::observer::run_info(scenario, &args.scenario, text, seed, &simulation);
+            let options = RecorderOptions {
+                overwrite: args.force,
+                ..RecorderOptions::default()
+            };
+            Some(Recorder::create(path, info, options)?)
+        }
+        None => None,
+    };
+    let mut observer = LogObserver::new(recorder, scenario, &simulation);
+    let step_result = loop {
+        if interrupted.load(Ordering::SeqCst) {
+            break Ok(None);
+        }
+        match simulation.step_observed(&mut observer) {
+            Ok(Some(termination)) => break Ok(Some(termination)),
+            Ok(None) => {}
+            Err(error) => break Err(error),
+        }
+    };
+    let outcome = simulation.outcome();
+    if let Some(outcome) = &outcome {
+        observer.on_finish(outcome);
+    }
+    let log_error = observer.take_error();
+    let outcome_json = match (&step_result, &outcome) {
+        (Ok(_), Some(outcome)) => serde_json::to_value(outcome)?,
+        (Ok(_), None) => serde_json::json!({
+            "interrupted": true, "time": simulation.time(), "steps": simulation.steps(), "seed": seed,
+        }),
+        (Err(error), _) => {
+            serde_json::json!({ "error": error.to_string(), "time": simulation.time() })
+        }
+    };
+    let written = observer.finish(&outcome_json)?;
+    if let Some(error) = log_error {
+        return Err(error).context("recording the log failed (the file was finalised)");
+    }
+    let termination = step_result?;
+    let mut stdout = std::io::stdout().lock();
+    let Some(outcome) = outcome.filter(|_| termination.is_some()) else {
+        writeln!(
+            stdout,
+            "interrupted at t = {:.3} s after {} steps",
+            simulation.time(),
+            simulation.steps()
+        )?;
+        if let Some(path) = &written {
+            writeln!(stdout, "log: {} (finalised)", path.display())?;
+        }
+        return Ok(Status::Interrupted);
+    };
+    let failures = scenario.expect.check(&outcome);
+    if args.json {
+        let mut value = serde_json::to_value(&outcome)?;
+        if let Some(object) = value.as_object_mut() {
+            object.insert(
+                "log".into(),
+                serde_json::json!(written.as_ref().map(|p| p.display().to_string())),
+            );
+            object.insert(
+                "expectation_failures".into(),
+                serde_json::json!(failures.iter().map(|f| f.to_string()).collect::<Vec<_>>()),
+            );
+        }
+        serde_json::to_writer_pretty(&mut stdout, &value)?;
+        writeln!(stdout)?;
+    } else {
+        let clearance = outcome
+            .min_clearance
+            .map_or("n/a".to_string(), |c| format!("{c:.3}"));
+        writeln!(
+            stdout,
+            "{}: {} with {} (seed {}, k = {}): {} at t = {:.2} s",
+            scenario_stem(&args.scenario),
+            if outcome.reached {
+                "reached the target"
+            } else {
+                "did not reach the target"
+            },
+            outcome.controller.as_str(),
+            outcome.seed,
+            outcome.k,
+            outcome.termination.as_str(),
+            outcome.time
+        )?;
+        writeln!(
+            stdout,
+            "  path length {:.3}, contacts {}, min clearance {clearance}, max believed collision probability {:.4}, digest {}",
+            outcome.path_length,
+            outcome.contacts,
+            outcome.max_collision_probability,
+            pnf_sim::outcome::format_digest(outcome.digest)
+        )?;
+        if let Some(path) = &written {
+            writeln!(stdout, "  log: {}", path.display())?;
+        }
+        for failure in &failures {
+            writeln!(stdout, "  FAILED {failure}")?;
+        }
+    }
+    Ok(if failures.is_empty() {
+        Status::Success
+    } else {
+        Status::ExpectationFailed
+    })
+}
