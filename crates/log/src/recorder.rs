@@ -45,8 +45,9 @@ impl Default for RecorderOptions {
     }
 }
 
-/// Points per path segment entity before a new one is started.
-const PATH_SEGMENT_POINTS: usize = 200;
+/// Points per path segment entity before a new one is started (each scene
+/// update re-sends only the current segment).
+const PATH_SEGMENT_POINTS: usize = 50;
 
 /// Channel ids of one recording.
 #[derive(Debug, Clone, Copy)]
@@ -89,6 +90,8 @@ pub struct Recorder {
     last_flush: f64,
     path_segment: usize,
     path_points: Vec<Point>,
+    /// Believed obstacles as last drawn (redrawn only when they change).
+    drawn_beliefs: Vec<crate::frame::ObstacleFrame>,
     buffer: Vec<u8>,
     messages: u64,
 }
@@ -172,6 +175,10 @@ impl Recorder {
                 .profile("")
                 .library(format!("pnf-log {}", env!("CARGO_PKG_VERSION")))
                 .chunk_size(Some(options.chunk_size))
+                // LZ4: several times cheaper than zstd per byte, single-threaded
+                // (trials run many recorders in parallel), and every MCAP
+                // reader supports it.
+                .compression(Some(mcap::Compression::Lz4))
                 .create(BufWriter::new(file))?;
             let channels = Channels {
                 scene: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
@@ -237,6 +244,7 @@ impl Recorder {
                 last_flush: 0.0,
                 path_segment: 0,
                 path_points: Vec::new(),
+                drawn_beliefs: Vec::new(),
                 buffer: Vec::with_capacity(4096),
                 messages: 0,
             })
@@ -356,8 +364,26 @@ impl Recorder {
             .last_scene
             .is_none_or(|last| time - last >= self.options.scene_interval);
         if scene_due || self.path_points.len() >= PATH_SEGMENT_POINTS {
-            let update =
-                scene::dynamic_scene(&self.run, frame, self.path_segment, &self.path_points);
+            let beliefs_changed = self.drawn_beliefs.len() != frame.obstacles.len()
+                || self
+                    .drawn_beliefs
+                    .iter()
+                    .zip(&frame.obstacles)
+                    .any(|(a, b)| {
+                        a.belief_mean != b.belief_mean
+                            || a.belief_std != b.belief_std
+                            || a.delta_region_radius != b.delta_region_radius
+                    });
+            let update = scene::dynamic_scene(
+                &self.run,
+                frame,
+                beliefs_changed,
+                self.path_segment,
+                &self.path_points,
+            );
+            if beliefs_changed {
+                self.drawn_beliefs.clone_from(&frame.obstacles);
+            }
             self.write_encoded(self.channels.scene, time, &update)?;
             self.last_scene = Some(time);
             if self.path_points.len() >= PATH_SEGMENT_POINTS {
@@ -400,7 +426,7 @@ impl Recorder {
     ) -> Result<PathBuf, LogError> {
         if let Some(frame) = last_frame {
             let update =
-                scene::dynamic_scene(&self.run, frame, self.path_segment, &self.path_points);
+                scene::dynamic_scene(&self.run, frame, true, self.path_segment, &self.path_points);
             self.write_encoded(self.channels.scene, frame.time, &update)?;
         }
         let mut metadata = BTreeMap::new();

@@ -112,7 +112,7 @@ fn add_ball(target: &mut SceneEntity, dimension: u32, centre: Point, radius: f64
 
 /// A circle of `radius` around `centre` in the z = const plane.
 fn circle(centre: Point, radius: f64, thickness: f64, stroke: Color) -> LinePrimitive {
-    const SEGMENTS: usize = 96;
+    const SEGMENTS: usize = 64;
     let points = (0..SEGMENTS)
         .map(|i| {
             let angle = std::f64::consts::TAU * i as f64 / SEGMENTS as f64;
@@ -170,12 +170,14 @@ pub fn static_scene(run: &RunInfo) -> SceneUpdate {
 }
 
 /// Entities that move: robot (true and believed), believed obstacles with
-/// their Δ-boundary, and the path segment `path_points` as entity
-/// `path-{path_segment}` (the path is split into segments so that an update
-/// never re-sends the whole path).
+/// their Δ-boundary (only if `with_beliefs`: entities persist in viewers
+/// until replaced, so unchanged beliefs need not be re-sent), and the path
+/// segment `path_points` as entity `path-{path_segment}` (the path is split
+/// into segments so that an update never re-sends the whole path).
 pub fn dynamic_scene(
     run: &RunInfo,
     frame: &StepFrame,
+    with_beliefs: bool,
     path_segment: usize,
     path_points: &[Point],
 ) -> SceneUpdate {
@@ -203,7 +205,12 @@ pub fn dynamic_scene(
         ROBOT_BELIEF,
     ));
     let mut entities = vec![robot_true, robot_belief];
-    for (index, (obstacle, info)) in frame.obstacles.iter().zip(&run.obstacles).enumerate() {
+    let beliefs = if with_beliefs {
+        frame.obstacles.as_slice()
+    } else {
+        &[]
+    };
+    for (index, (obstacle, info)) in beliefs.iter().zip(&run.obstacles).enumerate() {
         let mut believed = entity(frame.time, format!("obstacle-{index}-belief"));
         add_ball(
             &mut believed,
