@@ -27,5 +27,6 @@ pub mod convergence;
 pub mod field;
 pub mod planner;
 pub mod probability;
+mod roots;
 pub mod stats;
 pub mod threshold;

@@ -559,89 +559,12 @@ fn solve_increasing(
     f0: f64,
 ) -> Result<f64, StatsError> {
     let f1 = f(1.0)?;
-    brent(f, 0.0, 1.0, f0, f1)
-}
-
-/// Brent's method on a sign-changing bracket `[a, b]` (Numerical Recipes'
-/// `zbrent`), until the root is known to within `2 ε |x|` (plus half the
-/// smallest normal number).
-fn brent(
-    f: impl Fn(f64) -> Result<f64, StatsError>,
-    mut a: f64,
-    mut b: f64,
-    mut fa: f64,
-    mut fb: f64,
-) -> Result<f64, StatsError> {
-    if fa == 0.0 {
-        return Ok(a);
-    }
-    if fb == 0.0 {
-        return Ok(b);
-    }
-    if fa.signum() == fb.signum() {
-        return Err(StatsError::NoConvergence("beta quantile bracket"));
-    }
-    let mut c = b;
-    let mut fc = fb;
-    let mut d = b - a;
-    let mut e = d;
-    // Bisection alone needs about 1 100 steps to reach the smallest normal
-    // number from 1; Brent never takes more than that plus a little.
-    for _ in 0..2_000 {
-        if (fb > 0.0 && fc > 0.0) || (fb < 0.0 && fc < 0.0) {
-            c = a;
-            fc = fa;
-            d = b - a;
-            e = d;
+    crate::roots::brent(f, 0.0, 1.0, f0, f1, |failure| match failure {
+        crate::roots::RootFailure::NoSignChange => {
+            StatsError::NoConvergence("beta quantile bracket")
         }
-        if fc.abs() < fb.abs() {
-            a = b;
-            b = c;
-            c = a;
-            fa = fb;
-            fb = fc;
-            fc = fa;
-        }
-        let tol = 2.0 * f64::EPSILON * b.abs() + 0.5 * f64::MIN_POSITIVE;
-        let xm = 0.5 * (c - b);
-        if xm.abs() <= tol || fb == 0.0 {
-            return Ok(b);
-        }
-        if e.abs() >= tol && fa.abs() > fb.abs() {
-            let s = fb / fa;
-            let (mut p, mut q);
-            if a == c {
-                p = 2.0 * xm * s;
-                q = 1.0 - s;
-            } else {
-                let qq = fa / fc;
-                let r = fb / fc;
-                p = s * (2.0 * xm * qq * (qq - r) - (b - a) * (r - 1.0));
-                q = (qq - 1.0) * (r - 1.0) * (s - 1.0);
-            }
-            if p > 0.0 {
-                q = -q;
-            }
-            p = p.abs();
-            let min1 = 3.0 * xm * q - (tol * q).abs();
-            let min2 = (e * q).abs();
-            if 2.0 * p < min1.min(min2) {
-                e = d;
-                d = p / q;
-            } else {
-                d = xm;
-                e = d;
-            }
-        } else {
-            d = xm;
-            e = d;
-        }
-        a = b;
-        fa = fb;
-        b += if d.abs() > tol { d } else { tol.copysign(xm) };
-        fb = f(b)?;
-    }
-    Err(StatsError::NoConvergence("beta quantile root"))
+        crate::roots::RootFailure::NoConvergence => StatsError::NoConvergence("beta quantile root"),
+    })
 }
 
 #[cfg(test)]
@@ -662,12 +585,6 @@ mod tests {
         let x = STIRLING_FROM;
         let stirling = (x - 0.5) * x.ln() - x + HALF_LN_TAU + stirling_series(x);
         assert!((lanczos_ln_gamma(x) - stirling).abs() < 1e-13 * stirling);
-    }
-
-    #[test]
-    fn brent_finds_a_tiny_root() {
-        let root = brent(|x| Ok(x - 1e-200), 0.0, 1.0, -1e-200, 1.0 - 1e-200).expect("root");
-        assert!((root - 1e-200).abs() < 1e-214);
     }
 
     #[test]

@@ -445,10 +445,7 @@ fn solve_decreasing(
     brent(h, 0.0, hi, h0, h_hi).map(Some)
 }
 
-/// Brent's root finder on a sign-changing bracket `[a, b]` (`f(a)`, `f(b)`
-/// of opposite signs or zero). Tolerance: `4·eps·|x| + 1e-300`.
-/// Fails with [`ThresholdError::NoConvergence`] if the bracket has no sign
-/// change or 200 iterations do not suffice, or with `f`'s own error.
+/// [`crate::roots::brent`] with the threshold module's errors.
 pub(crate) fn brent<E: From<ThresholdError>>(
     f: impl Fn(f64) -> Result<f64, E>,
     a: f64,
@@ -456,74 +453,13 @@ pub(crate) fn brent<E: From<ThresholdError>>(
     fa: f64,
     fb: f64,
 ) -> Result<f64, E> {
-    let (mut a, mut b, mut fa, mut fb) = (a, b, fa, fb);
-    if fa == 0.0 {
-        return Ok(a);
-    }
-    if fb == 0.0 {
-        return Ok(b);
-    }
-    if !(fa.signum() != fb.signum() && fa.is_finite() && fb.is_finite()) {
-        return Err(ThresholdError::NoConvergence("root bracket").into());
-    }
-    let (mut c, mut fc) = (a, fa);
-    let mut d = b - a;
-    let mut e = d;
-    for _ in 0..200 {
-        if fb.signum() == fc.signum() {
-            c = a;
-            fc = fa;
-            d = b - a;
-            e = d;
-        }
-        if fc.abs() < fb.abs() {
-            a = b;
-            b = c;
-            c = a;
-            fa = fb;
-            fb = fc;
-            fc = fa;
-        }
-        let tol = 2.0 * f64::EPSILON * b.abs() + 0.5e-300;
-        let m = 0.5 * (c - b);
-        if m.abs() <= tol || fb == 0.0 {
-            return Ok(b);
-        }
-        if e.abs() >= tol && fa.abs() > fb.abs() {
-            // Inverse quadratic interpolation or secant.
-            let s = fb / fa;
-            let (mut p, mut q);
-            if a == c {
-                p = 2.0 * m * s;
-                q = 1.0 - s;
-            } else {
-                let qq = fa / fc;
-                let r = fb / fc;
-                p = s * (2.0 * m * qq * (qq - r) - (b - a) * (r - 1.0));
-                q = (qq - 1.0) * (r - 1.0) * (s - 1.0);
-            }
-            if p > 0.0 {
-                q = -q;
-            } else {
-                p = -p;
-            }
-            if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e * q).abs()) {
-                e = d;
-                d = p / q;
-            } else {
-                d = m;
-                e = m;
-            }
-        } else {
-            d = m;
-            e = m;
-        }
-        a = b;
-        fa = fb;
-        b += if d.abs() > tol { d } else { tol.copysign(m) };
-        fb = f(b)?;
-    }
-    Err(ThresholdError::NoConvergence("Brent root").into())
+    crate::roots::brent(f, a, b, fa, fb, |failure| {
+        ThresholdError::NoConvergence(match failure {
+            crate::roots::RootFailure::NoSignChange => "root bracket",
+            crate::roots::RootFailure::NoConvergence => "root iteration",
+        })
+        .into()
+    })
 }
 
 /// 20-point Gauss–Legendre nodes and weights on `[-1, 1]` (positive half;
