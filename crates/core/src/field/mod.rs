@@ -194,6 +194,33 @@ pub(crate) fn assemble<const N: usize>(
 }
 
 /// A sample outside the free set.
+/// The sample both fields end with: `blocked` outside the free set
+/// (`log_terms = None`), else `φ`, `L` and gradients assembled from
+/// `Σ ln β_i` and `Σ ∇β_i/β_i`.
+pub(crate) fn finish_sample<const N: usize>(
+    k: f64,
+    offset: &SVector<f64, N>,
+    log_terms: Option<(f64, SVector<f64, N>)>,
+    probabilities: Vec<f64>,
+    exit_probability: f64,
+) -> FieldSample<N> {
+    let Some((log_beta, grad_log_beta)) = log_terms else {
+        return blocked(probabilities, exit_probability);
+    };
+    let assembled = assemble(k, offset, log_beta, &grad_log_beta);
+    let max_collision_probability = probabilities.iter().copied().fold(0.0, f64::max);
+    FieldSample {
+        value: assembled.value,
+        log_ratio: assembled.log_ratio,
+        gradient: assembled.gradient,
+        log_ratio_gradient: assembled.log_ratio_gradient,
+        free: true,
+        collision_probabilities: probabilities,
+        max_collision_probability,
+        exit_probability,
+    }
+}
+
 pub(crate) fn blocked<const N: usize>(
     probabilities: Vec<f64>,
     exit_probability: f64,

@@ -17,7 +17,7 @@
 //! [`PnfField::new`] (in confidence mode that is one quadrature-based root
 //! per obstacle); [`PnfField::with_k`] reuses them.
 
-use super::{FieldError, FieldSample, NavigationField, Scene, assemble, blocked, check_query};
+use super::{FieldError, FieldSample, NavigationField, Scene, check_query, finish_sample};
 use crate::probability::collision_probability;
 use nalgebra::SVector;
 
@@ -160,26 +160,13 @@ impl<const N: usize> NavigationField<N> for PnfField<N> {
                 free = false;
             }
         }
-        if !free {
-            return Ok(blocked(probabilities, inside.complement));
-        }
-        let assembled = assemble(
+        Ok(finish_sample(
             self.scene.k,
             &(q - self.scene.target),
-            log_beta,
-            &grad_log_beta,
-        );
-        let max_collision_probability = probabilities.iter().copied().fold(0.0, f64::max);
-        Ok(FieldSample {
-            value: assembled.value,
-            log_ratio: assembled.log_ratio,
-            gradient: assembled.gradient,
-            log_ratio_gradient: assembled.log_ratio_gradient,
-            free,
-            collision_probabilities: probabilities,
-            max_collision_probability,
-            exit_probability: inside.complement,
-        })
+            free.then_some((log_beta, grad_log_beta)),
+            probabilities,
+            inside.complement,
+        ))
     }
 
     fn target(&self) -> &SVector<f64, N> {
