@@ -1,0 +1,221 @@
+//! `pnf plot SCENARIO -o FILE.svg|FILE.png`: the paper's Fig. 3 view of a
+//! scenario.
+//!
+//! The believed scene is the one the simulator's controller builds at the
+//! start of a run (same `k` resolution, [`pnf_sim::resolve_k`]; same
+//! beliefs, threshold and radii, [`pnf_sim::ControllerConfig::scene`] of
+//! the simulation's prior belief). The figure shows the contours of the
+//! PNF's `L = ln(β/γ^k)`, the believed obstacles with their Δ-boundaries,
+//! start and target, and the PNF and NF paths planned on that scene with
+//! [`pnf_core::planner::plan`] from the believed start. With `--seed N` it
+//! also shows the true obstacles of that seed and the true closed-loop
+//! robot paths of both controllers, run exactly as `pnf run --seed N
+//! --controller pnf|nf` runs them. 3-D scenarios are shown as the x–y slice
+//! through the target.
+
+use anyhow::{Context, Result, bail};
+use pnf_core::field::{NfField, PnfField, Scene};
+use pnf_core::planner::{Path as PlannedPath, PlannerOptions, StopReason, plan};
+use pnf_plot::{ContourOptions, Disc, FieldFigure, LabelledPath, PALETTE, PlotScene};
+use pnf_sim::{ControllerKind, PhysicsAdapter, Scenario, Simulation, Snapshot};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Validated arguments of `pnf plot`.
+#[derive(Debug, Clone)]
+pub struct PlotArgs {
+    /// The scenario file.
+    pub scenario: PathBuf,
+    /// The output file, `.svg` or `.png`.
+    pub output: PathBuf,
+    /// `--seed`: also draw the truth and the true paths of this seed.
+    pub seed: Option<u64>,
+    /// `--resolution`: contour grid cells per axis.
+    pub resolution: usize,
+    /// `--scale`: PNG pixels per SVG unit.
+    pub scale: f32,
+}
+
+/// Runs the command; see the module documentation. Prints one line per
+/// path (label, end, length) and the output file.
+pub fn run(args: &PlotArgs, mut out: impl Write) -> Result<()> {
+    check_extension(&args.output)?;
+    if !(4..=2000).contains(&args.resolution) {
+        bail!("--resolution: must be in 4..=2000, got {}", args.resolution);
+    }
+    if !(args.scale.is_finite() && args.scale > 0.0 && args.scale <= 16.0) {
+        bail!("--scale: must be in (0, 16], got {}", args.scale);
+    }
+    let scenario = Scenario::from_file(&args.scenario)?;
+    let k = pnf_sim::resolve_k(&scenario)
+        .with_context(|| format!("{}: controller.k", args.scenario.display()))?;
+    let (figure, lines) = match scenario.dimension {
+        2 => build::<2, pnf_sim::Planar>(&scenario, &args.scenario, k, args)?,
+        3 => build::<3, pnf_sim::Spatial>(&scenario, &args.scenario, k, args)?,
+        other => bail!(
+            "{}: dimension: must be 2 or 3, got {other}",
+            args.scenario.display()
+        ),
+    };
+    let svg = pnf_plot::field_figure(&figure)
+        .with_context(|| format!("{}: cannot draw the figure", args.scenario.display()))?;
+    pnf_plot::save_scaled(&svg, &args.output, args.scale)?;
+    for line in lines {
+        writeln!(out, "{line}")?;
+    }
+    writeln!(out, "wrote {}", args.output.display())?;
+    Ok(())
+}
+
+fn check_extension(path: &Path) -> Result<()> {
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match extension.as_deref() {
+        Some("svg") | Some("png") => Ok(()),
+        _ => Err(pnf_plot::PlotError::UnsupportedExtension {
+            path: path.to_path_buf(),
+        }
+        .into()),
+    }
+}
+
+/// The figure and one summary line per path.
+fn build<const N: usize, P: PhysicsAdapter<N>>(
+    scenario: &Scenario,
+    file: &Path,
+    k: f64,
+    args: &PlotArgs,
+) -> Result<(FieldFigure, Vec<String>)>
+where
+    Scene<N>: Into<PlotScene>,
+{
+    // The prior belief and controller config exactly as a run builds them
+    // (the belief does not depend on the seed).
+    let probe = Simulation::<N, P>::with_k(
+        scenario,
+        args.seed.unwrap_or(scenario.seed),
+        Some(ControllerKind::Pnf),
+        k,
+    )?;
+    let belief = probe.belief();
+    let scene = probe.controller_config().scene(belief);
+    let start = belief.robot.mean;
+    let step = (scene.world_radius / 500.0).min(0.1 * scene.robot.radius.max(1e-3));
+    let options = PlannerOptions {
+        step,
+        goal_tolerance: step.min(scenario.target_tolerance),
+        max_steps: 200_000,
+        ..PlannerOptions::default()
+    };
+    let pnf = plan(&PnfField::new(&scene)?, &start, &options).context("planning with the PNF")?;
+    let nf = plan(&NfField::new(&scene)?, &start, &options).context("planning with the NF")?;
+    let mut lines = vec![
+        summary("PNF plan", &pnf),
+        summary("NF plan (inflated)", &nf),
+    ];
+
+    let stem = super::run::scenario_stem(file);
+    let mut figure = FieldFigure::new(scene.clone());
+    figure.title = format!("{stem}: PNF contours, k = {}", num(k));
+    figure.start = Some([start[0], start[1]]);
+    figure.contours = ContourOptions {
+        resolution: args.resolution,
+        ..ContourOptions::default()
+    };
+    figure.paths.push(LabelledPath::from_points(
+        format!("PNF plan ({})", reason(pnf.stop)),
+        PALETTE[0],
+        &pnf.points,
+    ));
+    figure.paths.push(
+        LabelledPath::from_points(
+            format!("NF plan ({})", reason(nf.stop)),
+            PALETTE[1],
+            &nf.points,
+        )
+        .dashed(),
+    );
+
+    if let Some(seed) = args.seed {
+        figure.title = format!("{stem}: PNF contours, k = {}, truth of seed {seed}", num(k));
+        figure.true_obstacles = probe
+            .true_obstacles()
+            .iter()
+            .zip(&scenario.obstacles)
+            .filter_map(|(center, o)| slice_disc(center.as_slice(), o.radius, &scene))
+            .collect();
+        for (kind, color) in [
+            (ControllerKind::Pnf, PALETTE[2]),
+            (ControllerKind::Nf, PALETTE[4]),
+        ] {
+            let mut simulation = Simulation::<N, P>::with_k(scenario, seed, Some(kind), k)?;
+            let mut points = vec![simulation.physics().robot_position()];
+            let outcome = simulation
+                .run(&mut |snapshot: &Snapshot<'_, N>| points.push(snapshot.truth.robot_position))
+                .with_context(|| format!("running {} with seed {seed}", kind.as_str()))?;
+            let name = kind.as_str().to_ascii_uppercase();
+            lines.push(format!(
+                "{name} true path (seed {seed}): {}, length {:.3}, contacts {}",
+                outcome.termination.as_str(),
+                outcome.path_length,
+                outcome.contacts
+            ));
+            let mut path = LabelledPath::from_points(
+                format!(
+                    "{name} true, seed {seed} ({})",
+                    outcome.termination.as_str()
+                ),
+                color,
+                &points,
+            );
+            if kind == ControllerKind::Nf {
+                path = path.dashed();
+            }
+            figure.paths.push(path);
+        }
+    }
+    Ok((figure, lines))
+}
+
+/// The disc a true obstacle cuts from the plotted plane (`None` for a
+/// sphere that misses the slice through the target).
+fn slice_disc<const N: usize>(center: &[f64], radius: f64, scene: &Scene<N>) -> Option<Disc> {
+    let dz = if N == 3 {
+        center.get(2).copied().unwrap_or(0.0) - scene.target.get(2).copied().unwrap_or(0.0)
+    } else {
+        0.0
+    };
+    let r2 = radius * radius - dz * dz;
+    (r2 > 0.0).then(|| Disc {
+        center: [center[0], center.get(1).copied().unwrap_or(0.0)],
+        radius: r2.sqrt(),
+    })
+}
+
+fn reason(stop: StopReason) -> &'static str {
+    match stop {
+        StopReason::Reached => "reached",
+        StopReason::CriticalPoint => "critical point",
+        StopReason::LeftFreeSet => "left the free set",
+        StopReason::StepLimit => "step limit",
+    }
+}
+
+fn summary<const N: usize>(name: &str, path: &PlannedPath<N>) -> String {
+    format!(
+        "{name}: {}, {} points, length {:.3}",
+        reason(path.stop),
+        path.points.len(),
+        path.length
+    )
+}
+
+fn num(x: f64) -> String {
+    if x == x.round() && x.abs() < 1e9 {
+        format!("{x:.0}")
+    } else {
+        format!("{x}")
+    }
+}
