@@ -147,7 +147,7 @@ impl LogConcaveSum {
 
 /// Sweeps test convergence every `CHECK_EVERY` steps (a few extra terms are
 /// far cheaper than testing six series on every step).
-const CHECK_EVERY: usize = 4;
+const CHECK_EVERY: usize = 8;
 
 /// `exp(log_scale) · sum` for each sum, without the `exp` underflowing while
 /// a product is still representable.
