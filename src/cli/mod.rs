@@ -1,10 +1,14 @@
 //! Argument parsing in two stages (clap's raw structure → validated
 //! commands) and dispatch to one module per subcommand.
 
+mod check;
 mod inspect;
 mod observer;
+mod plot;
 mod probability;
+mod regress;
 mod run;
+mod trials;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -70,10 +74,69 @@ enum RawCommand {
         #[arg(long)]
         force: bool,
     },
+    /// Monte-Carlo trials of a scenario (every controller on the same
+    /// seeds), summarised like the paper's Table 1; `pnf trials merge`
+    /// joins `--shard` outputs.
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+    Trials {
+        #[command(subcommand)]
+        action: Option<trials::RawTrialsAction>,
+        #[command(flatten)]
+        args: trials::RawTrialsArgs,
+    },
     /// Collision probabilities for CSV rows `dim,distance,radius,variance` on
     /// stdin; writes `dim,distance,radius,variance,p,q,dp_ddistance` to stdout
     /// (q = 1 − p computed directly, 17 significant digits).
     Probability,
+    /// The regression suite: runs every scenario file under PATHS (default
+    /// `scenarios/`) once with its seed and checks its `[expect]` table;
+    /// exit 0 all pass, 1 a check failed, 2 bad input (a broken scenario
+    /// gets a failing `parse` row).
+    Regress {
+        /// Scenario files or folders (searched recursively for `*.toml`).
+        #[arg(default_value = "scenarios")]
+        paths: Vec<std::path::PathBuf>,
+        /// Also write a JUnit XML report here.
+        #[arg(long)]
+        junit: Option<std::path::PathBuf>,
+        /// Print the rows as JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+        /// Rewrite each scenario's `[expect] digest` with the measured one.
+        #[arg(long)]
+        update_golden: bool,
+    },
+    /// The convergence check (the paper's problem statement): admissibility,
+    /// the paper's bound N(ε) and a numerical certificate at the scenario's
+    /// k, with the smallest certified k; exit 1 if not guaranteed.
+    Check {
+        /// The scenario file (TOML).
+        scenario: std::path::PathBuf,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The paper's Fig. 3 view of a scenario: φ contours (as L), believed
+    /// obstacles with their Δ-boundaries, start, target and the PNF and NF
+    /// paths planned on the believed scene; with `--seed`, also the true
+    /// obstacles and both controllers' true closed-loop paths.
+    Plot {
+        /// The scenario file (TOML).
+        scenario: std::path::PathBuf,
+        /// Output file; `.svg` or `.png` (chosen by the extension).
+        #[arg(short = 'o', long = "output")]
+        output: std::path::PathBuf,
+        /// Also run both controllers with this trial seed (as `pnf run
+        /// --seed N`) and draw the truth and the true robot paths.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Contour grid cells per axis across the world (4..=2000).
+        #[arg(long, default_value_t = 200)]
+        resolution: usize,
+        /// PNG pixels per SVG unit (ignored for `.svg`).
+        #[arg(long, default_value_t = 2.0)]
+        scale: f32,
+    },
     /// Channels, message counts, duration, metadata and contact episodes of
     /// an MCAP log (also of a truncated one).
     Inspect {
@@ -89,9 +152,16 @@ enum RawCommand {
 #[derive(Debug)]
 enum Command {
     Run(run::RunArgs),
+    Trials(trials::TrialsCommand),
     Probability,
+    Regress(regress::RegressArgs),
     Inspect {
         file: std::path::PathBuf,
+        json: bool,
+    },
+    Plot(plot::PlotArgs),
+    Check {
+        scenario: std::path::PathBuf,
         json: bool,
     },
 }
@@ -128,8 +198,36 @@ impl Command {
                     force,
                 })
             }
+            RawCommand::Trials { action, args } => {
+                Command::Trials(trials::TrialsCommand::from_raw(action, args)?)
+            }
             RawCommand::Probability => Command::Probability,
+            RawCommand::Regress {
+                paths,
+                junit,
+                json,
+                update_golden,
+            } => Command::Regress(regress::RegressArgs {
+                paths,
+                junit,
+                json,
+                update_golden,
+            }),
             RawCommand::Inspect { file, json } => Command::Inspect { file, json },
+            RawCommand::Check { scenario, json } => Command::Check { scenario, json },
+            RawCommand::Plot {
+                scenario,
+                output,
+                seed,
+                resolution,
+                scale,
+            } => Command::Plot(plot::PlotArgs {
+                scenario,
+                output,
+                seed,
+                resolution,
+                scale,
+            }),
         })
     }
 }
@@ -153,15 +251,29 @@ pub fn run() -> Result<Status> {
     }
     match Command::from_raw(raw)? {
         Command::Run(args) => run::run(&args, interrupted),
+        Command::Trials(command) => trials::run(&command, interrupted),
         Command::Probability => {
             let stdin = std::io::stdin().lock();
             let stdout = std::io::stdout().lock();
             probability::run(stdin, stdout)?;
             Ok(Status::Success)
         }
+        Command::Regress(args) => regress::run(&args, std::io::stdout().lock()),
+        Command::Plot(args) => {
+            plot::run(&args, std::io::stdout().lock())?;
+            Ok(Status::Success)
+        }
         Command::Inspect { file, json } => {
             inspect::run(&file, json, std::io::stdout().lock())?;
             Ok(Status::Success)
+        }
+        Command::Check { scenario, json } => {
+            let guaranteed = check::run(&scenario, json, std::io::stdout().lock())?;
+            Ok(if guaranteed {
+                Status::Success
+            } else {
+                Status::ExpectationFailed
+            })
         }
     }
 }

@@ -203,12 +203,117 @@ impl<const N: usize> FieldKey<N> {
     }
 }
 
+/// Most fields a [`FieldCache`] keeps; further fields are built but not
+/// stored.
+pub const FIELD_CACHE_CAPACITY: usize = 4096;
+
+/// A memo of built fields shared by many runs of one scenario and
+/// controller (e.g. the trials of a study, across threads).
+///
+/// In confidence mode every rebuild solves a quadrature root per obstacle.
+/// The Kalman robot variance follows the same sequence in every trial of a
+/// scenario (it depends on the sensor schedule, not on the measured values)
+/// and obstacle beliefs without sensors never change, so the same field
+/// inputs recur in every trial. The cache is keyed on the exact bit
+/// patterns of every field input (robot variance, obstacle means and
+/// variances) and returns a field identical to a fresh build, so results
+/// never depend on whether, or in which order, runs share a cache. At most
+/// [`FIELD_CACHE_CAPACITY`] fields are kept.
+///
+/// A cache must only be shared by controllers with equal
+/// [`ControllerConfig`]s; [`Controller::with_cache`] checks this.
+#[derive(Debug, Clone, Default)]
+pub struct FieldCache<const N: usize> {
+    inner: std::sync::Arc<std::sync::Mutex<CacheInner<N>>>,
+}
+
+#[derive(Debug, Default)]
+struct CacheInner<const N: usize> {
+    config: Option<ControllerConfig<N>>,
+    fields: std::collections::HashMap<Vec<u64>, Field<N>>,
+    hits: u64,
+    misses: u64,
+}
+
+impl<const N: usize> FieldCache<N> {
+    /// An empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// `(hits, misses)` so far.
+    pub fn stats(&self) -> (u64, u64) {
+        match self.inner.lock() {
+            Ok(inner) => (inner.hits, inner.misses),
+            Err(poisoned) => {
+                let inner = poisoned.into_inner();
+                (inner.hits, inner.misses)
+            }
+        }
+    }
+
+    /// Fields stored.
+    pub fn len(&self) -> usize {
+        self.inner.lock().map_or(0, |inner| inner.fields.len())
+    }
+
+    /// Whether no field is stored.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn get(&self, key: &[u64]) -> Option<Field<N>> {
+        let mut inner = self.inner.lock().ok()?;
+        let found = inner.fields.get(key).cloned();
+        if found.is_some() {
+            inner.hits += 1;
+        } else {
+            inner.misses += 1;
+        }
+        found
+    }
+
+    fn insert(&self, key: Vec<u64>, field: &Field<N>) {
+        if let Ok(mut inner) = self.inner.lock()
+            && inner.fields.len() < FIELD_CACHE_CAPACITY
+        {
+            inner.fields.insert(key, field.clone());
+        }
+    }
+
+    /// Binds the cache to `config`; false if it serves another config.
+    fn bind(&self, config: &ControllerConfig<N>) -> bool {
+        match self.inner.lock() {
+            Ok(mut inner) => match &inner.config {
+                Some(existing) => existing == config,
+                None => {
+                    inner.config = Some(config.clone());
+                    true
+                }
+            },
+            Err(_) => false,
+        }
+    }
+}
+
+/// The exact bit patterns of every field input of `belief`.
+fn cache_key<const N: usize>(belief: &Belief<N>) -> Vec<u64> {
+    let mut key = Vec::with_capacity(1 + belief.obstacles.len() * (N + 1));
+    key.push(belief.robot.variance.to_bits());
+    for obstacle in &belief.obstacles {
+        key.extend(obstacle.mean.iter().map(|x| x.to_bits()));
+        key.push(obstacle.variance.to_bits());
+    }
+    key
+}
+
 /// Builds the field from the belief and evaluates the control law.
 #[derive(Debug, Clone)]
 pub struct Controller<const N: usize> {
     config: ControllerConfig<N>,
     field: Option<(FieldKey<N>, Field<N>)>,
     rebuilds: u64,
+    cache: Option<FieldCache<N>>,
 }
 
 impl<const N: usize> Controller<N> {
@@ -218,7 +323,16 @@ impl<const N: usize> Controller<N> {
             config,
             field: None,
             rebuilds: 0,
+            cache: None,
         }
+    }
+
+    /// Share `cache` with other controllers of the same configuration (see
+    /// [`FieldCache`]). A cache already bound to a different configuration
+    /// is ignored (the controller then builds every field itself).
+    pub fn with_cache(mut self, cache: FieldCache<N>) -> Self {
+        self.cache = cache.bind(&self.config).then_some(cache);
+        self
     }
 
     /// The configuration.
@@ -226,7 +340,8 @@ impl<const N: usize> Controller<N> {
         &self.config
     }
 
-    /// How many times the field has been built.
+    /// How many times the field has been built (fields taken from a
+    /// [`FieldCache`] do not count).
     pub fn rebuilds(&self) -> u64 {
         self.rebuilds
     }
@@ -241,12 +356,26 @@ impl<const N: usize> Controller<N> {
             Some((key, field)) if key.matches(belief) => field,
             slot => {
                 let key = FieldKey::of(belief);
-                let scene = self.config.scene(belief);
-                let field = match self.config.kind {
-                    ControllerKind::Pnf => Field::Pnf(PnfField::new(&scene)?),
-                    ControllerKind::Nf => Field::Nf(NfField::new(&scene)?),
+                let bits = self.cache.as_ref().map(|_| cache_key(belief));
+                let cached = match (&self.cache, &bits) {
+                    (Some(cache), Some(bits)) => cache.get(bits),
+                    _ => None,
                 };
-                self.rebuilds += 1;
+                let field = match cached {
+                    Some(field) => field,
+                    None => {
+                        let scene = self.config.scene(belief);
+                        let field = match self.config.kind {
+                            ControllerKind::Pnf => Field::Pnf(PnfField::new(&scene)?),
+                            ControllerKind::Nf => Field::Nf(NfField::new(&scene)?),
+                        };
+                        self.rebuilds += 1;
+                        if let (Some(cache), Some(bits)) = (&self.cache, bits) {
+                            cache.insert(bits, &field);
+                        }
+                        field
+                    }
+                };
                 &mut slot.insert((key, field)).1
             }
         };
@@ -385,5 +514,33 @@ mod tests {
         b.obstacles[0].variance = 0.5;
         controller.command(&b).expect("field evaluates");
         assert_eq!(controller.rebuilds(), 2);
+    }
+
+    // Guards the shared field cache: a second controller with the same
+    // configuration takes the first one's fields (no rebuild) and commands
+    // bit-identically; a cache bound to another configuration is ignored.
+    #[test]
+    fn field_cache_is_shared_and_exact() {
+        let cache = FieldCache::new();
+        let mut first = Controller::new(config(ControllerKind::Pnf)).with_cache(cache.clone());
+        let mut second = Controller::new(config(ControllerKind::Pnf)).with_cache(cache.clone());
+        let mut plain = Controller::new(config(ControllerKind::Pnf));
+        let mut b = belief([-20.0, -15.0]);
+        for variance in [1.0, 0.5, 0.25] {
+            b.robot.variance = variance;
+            first.command(&b).expect("field evaluates");
+        }
+        assert_eq!(first.rebuilds(), 3);
+        assert_eq!(cache.len(), 3);
+        for variance in [0.25, 1.0, 0.5] {
+            b.robot.variance = variance;
+            let (cached, _) = second.command(&b).expect("field evaluates");
+            let (fresh, _) = plain.command(&b).expect("field evaluates");
+            assert_eq!(cached, fresh);
+        }
+        assert_eq!(second.rebuilds(), 0);
+        assert_eq!(cache.stats(), (3, 3));
+        let other = Controller::new(config(ControllerKind::Nf)).with_cache(cache.clone());
+        assert!(other.cache.is_none());
     }
 }

@@ -30,6 +30,9 @@ pub enum SimError {
         /// The simulation's `N`.
         simulation: usize,
     },
+    /// A Monte-Carlo study could not be set up (the message says why).
+    #[error("study: {0}")]
+    Study(String),
     /// The physics engine produced a non-finite robot state.
     #[error("physics: the robot state became non-finite at step {step}")]
     NonFiniteState {

@@ -20,7 +20,8 @@
 //! * [`outcome`]: termination, path length, clearance, believed risk,
 //!   trajectory digest; comparison with the scenario's `[expect]`;
 //! * [`simulation`]: the stepping API with an [`Observer`] hook and
-//!   [`run_scenario`].
+//!   [`run_scenario`];
+//! * [`trials`]: parallel Monte-Carlo studies, shards and summaries.
 //!
 //! ```
 //! use pnf_sim::{Scenario, Termination, run_scenario};
@@ -69,15 +70,17 @@ mod rng;
 pub mod scenario;
 pub mod sensor;
 pub mod simulation;
+pub mod trials;
 
 pub use belief::{Belief, BodyBelief};
-pub use controller::{Command, CommandMode, Controller, ControllerConfig};
+pub use controller::{Command, CommandMode, Controller, ControllerConfig, FieldCache};
 pub use error::SimError;
 pub use monitor::{ContactMonitor, ContactStats};
-pub use outcome::{ExpectationFailure, Outcome, Termination, TrajectoryDigest};
+pub use outcome::{CheckRow, ExpectationFailure, Outcome, Termination, TrajectoryDigest};
 pub use physics::{PhysicsAdapter, planar::Planar, spatial::Spatial};
-pub use scenario::{ControllerKind, Scenario, ScenarioError};
+pub use scenario::{ControllerKind, Scenario, ScenarioError, TrialExpectation};
 pub use simulation::{
     NoObserver, Observer, PlanarSimulation, Simulation, Snapshot, SpatialSimulation, TruthView,
     resolve_k, run_scenario,
 };
+pub use trials::check_expectations;

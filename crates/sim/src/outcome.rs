@@ -2,13 +2,13 @@
 //! digest of the true trajectory; plus the comparison with a scenario's
 //! `[expect]` table.
 
-use serde::{Serialize, Serializer};
+use serde::{Deserialize, Serialize, Serializer};
 
 use crate::monitor::ContactStats;
 use crate::scenario::{ControllerKind, Expectation};
 
 /// Why a run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Termination {
     /// The true robot centre came within the target tolerance.
@@ -162,74 +162,109 @@ impl std::fmt::Display for ExpectationFailure {
     }
 }
 
+/// One checked expectation: what was expected, what was measured, and
+/// whether it held (consumed by `pnf regress`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct CheckRow {
+    /// The expectation, e.g. `expect.max_contacts` or
+    /// `expect.trials.failure_rate_max[pnf]`.
+    pub check: String,
+    /// The expectation as written (`<= 0`, `in [42.5, 45.2]`, …).
+    pub expected: String,
+    /// What the run or study produced.
+    pub measured: String,
+    /// Whether the measurement meets the expectation.
+    pub passed: bool,
+}
+
 impl Expectation {
+    /// One row per single-run entry of `[expect]` (not `[expect.trials]`),
+    /// passing or not, in the file's documented order.
+    pub fn rows(&self, outcome: &Outcome) -> Vec<CheckRow> {
+        self.entries(outcome)
+            .into_iter()
+            .map(|(key, expected, measured, passed)| CheckRow {
+                check: format!("expect.{key}"),
+                expected,
+                measured,
+                passed,
+            })
+            .collect()
+    }
+
     /// Every entry that `outcome` fails (empty if all are met).
     pub fn check(&self, outcome: &Outcome) -> Vec<ExpectationFailure> {
-        let mut failures = Vec::new();
-        let mut fail = |key, expected: String, actual: String| {
-            failures.push(ExpectationFailure {
+        self.entries(outcome)
+            .into_iter()
+            .filter(|entry| !entry.3)
+            .map(|(key, expected, actual, _)| ExpectationFailure {
                 key,
                 expected,
                 actual,
-            });
-        };
+            })
+            .collect()
+    }
+
+    fn entries(&self, outcome: &Outcome) -> Vec<(&'static str, String, String, bool)> {
+        let mut rows = Vec::new();
         if let Some(reached) = self.reached {
-            if reached != outcome.reached {
-                fail("reached", reached.to_string(), outcome.reached.to_string());
-            }
+            rows.push((
+                "reached",
+                reached.to_string(),
+                outcome.reached.to_string(),
+                reached == outcome.reached,
+            ));
         }
         if let Some(termination) = self.termination {
-            if termination != outcome.termination {
-                fail(
-                    "termination",
-                    termination.to_string(),
-                    outcome.termination.to_string(),
-                );
-            }
+            rows.push((
+                "termination",
+                termination.to_string(),
+                outcome.termination.to_string(),
+                termination == outcome.termination,
+            ));
         }
         if let Some(max) = self.max_contacts {
-            if outcome.contacts > max {
-                fail(
-                    "max_contacts",
-                    format!("<= {max}"),
-                    outcome.contacts.to_string(),
-                );
-            }
+            rows.push((
+                "max_contacts",
+                format!("<= {max}"),
+                outcome.contacts.to_string(),
+                outcome.contacts <= max,
+            ));
         }
         if let Some((low, high)) = self.path_length {
-            if !(low..=high).contains(&outcome.path_length) {
-                fail(
-                    "path_length",
-                    format!("in [{low}, {high}]"),
-                    outcome.path_length.to_string(),
-                );
-            }
+            rows.push((
+                "path_length",
+                format!("in [{low}, {high}]"),
+                outcome.path_length.to_string(),
+                (low..=high).contains(&outcome.path_length),
+            ));
         }
         if let Some(min) = self.min_clearance {
             let actual = outcome.min_clearance.unwrap_or(f64::INFINITY);
-            if actual < min {
-                fail("min_clearance", format!(">= {min}"), actual.to_string());
-            }
+            rows.push((
+                "min_clearance",
+                format!(">= {min}"),
+                actual.to_string(),
+                actual >= min,
+            ));
         }
         if let Some(max) = self.max_collision_probability {
-            if outcome.max_collision_probability > max {
-                fail(
-                    "max_collision_probability",
-                    format!("<= {max}"),
-                    outcome.max_collision_probability.to_string(),
-                );
-            }
+            rows.push((
+                "max_collision_probability",
+                format!("<= {max}"),
+                outcome.max_collision_probability.to_string(),
+                outcome.max_collision_probability <= max,
+            ));
         }
         if let Some(digest) = self.digest {
-            if digest != outcome.digest {
-                fail(
-                    "digest",
-                    format_digest(digest),
-                    format_digest(outcome.digest),
-                );
-            }
+            rows.push((
+                "digest",
+                format_digest(digest),
+                format_digest(outcome.digest),
+                digest == outcome.digest,
+            ));
         }
-        failures
+        rows
     }
 }
 

@@ -24,7 +24,9 @@ use pnf_core::field::FieldSample;
 use rand_distr::{Distribution, Normal};
 
 use crate::belief::{Belief, BodyBelief};
-use crate::controller::{Command, CommandMode, Controller, ControllerConfig, to_vector};
+use crate::controller::{
+    Command, CommandMode, Controller, ControllerConfig, FieldCache, to_vector,
+};
 use crate::error::SimError;
 use crate::estimator::Estimator;
 use crate::monitor::{ContactMonitor, ContactStats};
@@ -341,6 +343,14 @@ impl<const N: usize, P: PhysicsAdapter<N>> Simulation<N, P> {
                 .min(0.25 * scenario.target_tolerance),
             termination: None,
         })
+    }
+
+    /// Share built fields with other runs of the same scenario and
+    /// controller through `cache` (see [`FieldCache`]); the outcome is the
+    /// same with or without it.
+    pub fn with_field_cache(mut self, cache: FieldCache<N>) -> Self {
+        self.controller = self.controller.with_cache(cache);
+        self
     }
 
     /// Advance one step without an observer. Returns the termination once

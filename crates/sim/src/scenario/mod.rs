@@ -102,7 +102,7 @@ pub struct ObstacleSpec {
 }
 
 /// Which navigation field the controller follows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ControllerKind {
     /// The Probability Navigation Function on the belief.
@@ -274,6 +274,30 @@ pub struct Expectation {
     pub max_collision_probability: Option<f64>,
     /// The trajectory digest (`"0x…"` in the file).
     pub digest: Option<u64>,
+    /// `[expect.trials]`: bounds on a Monte-Carlo study of the scenario.
+    pub trials: Option<TrialExpectation>,
+}
+
+/// Most trials an `[expect.trials]` table may ask for.
+pub const MAX_EXPECTED_TRIALS: u64 = 100_000;
+
+/// `[expect.trials]`: a study of `trials` trials (seed `seed`, each
+/// controller) and bounds its summary must meet, per controller.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrialExpectation {
+    /// Number of trials, `1..=MAX_EXPECTED_TRIALS`.
+    pub trials: u64,
+    /// Study seed (`None`: the scenario's `seed`).
+    pub seed: Option<u64>,
+    /// Controllers (`controller = "…"` or `controllers = […]`; empty: the
+    /// scenario's controller).
+    pub controllers: Vec<ControllerKind>,
+    /// Largest admitted fraction of trials with a real contact.
+    pub failure_rate_max: Option<f64>,
+    /// Smallest admitted fraction of trials that reach the target.
+    pub reached_rate_min: Option<f64>,
+    /// Inclusive range of the mean true path length.
+    pub path_length_mean: Option<(f64, f64)>,
 }
 
 impl Scenario {

@@ -134,4 +134,18 @@ pub(crate) struct RawExpect {
     pub min_clearance: Option<f64>,
     pub max_collision_probability: Option<f64>,
     pub digest: Option<String>,
+    pub trials: Option<RawExpectTrials>,
+}
+
+/// `[expect.trials]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawExpectTrials {
+    pub trials: i64,
+    pub seed: Option<u64>,
+    pub controller: Option<String>,
+    pub controllers: Option<Vec<String>>,
+    pub failure_rate_max: Option<f64>,
+    pub reached_rate_min: Option<f64>,
+    pub path_length_mean: Option<Vec<f64>>,
 }

@@ -4,10 +4,11 @@ use toml::de::DeTable;
 
 use super::error::ScenarioError;
 use super::locate::{line_column, path_at};
-use super::raw::{RawExpect, RawK, RawScenario, RawSensor, RawTruth};
+use super::raw::{RawExpect, RawExpectTrials, RawK, RawScenario, RawSensor, RawTruth};
 use super::{
-    ControllerKind, ControllerSpec, EstimatorKind, Expectation, KChoice, ObstacleSpec, PhysicsKind,
-    RobotSpec, Scenario, SensorSpec, SensorsSpec, SimulationSpec, ThresholdSpec, TruthSpec,
+    ControllerKind, ControllerSpec, EstimatorKind, Expectation, KChoice, MAX_EXPECTED_TRIALS,
+    ObstacleSpec, PhysicsKind, RobotSpec, Scenario, SensorSpec, SensorsSpec, SimulationSpec,
+    ThresholdSpec, TrialExpectation, TruthSpec,
 };
 use crate::outcome::Termination;
 
@@ -550,21 +551,11 @@ fn validate_expect(
             ],
         )?),
     };
-    let path_length = match &raw.path_length {
-        None => None,
-        Some(range) => {
-            let message = "must be [min, max] with 0 <= min <= max";
-            if range.len() != 2 {
-                return Err(check.invalid("expect.path_length", format_vector(range), message));
-            }
-            let low = check.finite("expect.path_length[0]", range[0])?;
-            let high = check.finite("expect.path_length[1]", range[1])?;
-            if !(0.0 <= low && low <= high) {
-                return Err(check.invalid("expect.path_length", format_vector(range), message));
-            }
-            Some((low, high))
-        }
-    };
+    let path_length = raw
+        .path_length
+        .as_deref()
+        .map(|range| length_range(check, "expect.path_length", range))
+        .transpose()?;
     let min_clearance = raw
         .min_clearance
         .map(|v| check.finite("expect.min_clearance", v))
@@ -593,7 +584,13 @@ fn validate_expect(
             )
         })?),
     };
+    let trials = raw
+        .trials
+        .as_ref()
+        .map(|t| validate_trials(check, t))
+        .transpose()?;
     Ok(Expectation {
+        trials,
         reached: raw.reached,
         termination,
         max_contacts: raw.max_contacts,
@@ -601,6 +598,89 @@ fn validate_expect(
         min_clearance,
         max_collision_probability,
         digest,
+    })
+}
+
+/// `[min, max]` with `0 <= min <= max`, both finite.
+fn length_range(check: &Check<'_>, path: &str, range: &[f64]) -> Result<(f64, f64), ScenarioError> {
+    let message = "must be [min, max] with 0 <= min <= max";
+    if range.len() != 2 {
+        return Err(check.invalid(path, format_vector(range), message));
+    }
+    let low = check.finite(&format!("{path}[0]"), range[0])?;
+    let high = check.finite(&format!("{path}[1]"), range[1])?;
+    if !(0.0 <= low && low <= high) {
+        return Err(check.invalid(path, format_vector(range), message));
+    }
+    Ok((low, high))
+}
+
+fn validate_trials(
+    check: &Check<'_>,
+    raw: &RawExpectTrials,
+) -> Result<TrialExpectation, ScenarioError> {
+    if !(1..=MAX_EXPECTED_TRIALS as i64).contains(&raw.trials) {
+        return Err(check.invalid(
+            "expect.trials.trials",
+            raw.trials,
+            &format!("must be between 1 and {MAX_EXPECTED_TRIALS}"),
+        ));
+    }
+    let kinds = [("pnf", ControllerKind::Pnf), ("nf", ControllerKind::Nf)];
+    let controllers = match (&raw.controller, &raw.controllers) {
+        (Some(_), Some(_)) => {
+            return Err(check.invalid(
+                "expect.trials.controllers",
+                "both `controller` and `controllers`",
+                "give exactly one of them",
+            ));
+        }
+        (Some(word), None) => vec![check.choice("expect.trials.controller", word, &kinds)?],
+        (None, Some(words)) => {
+            let mut list = Vec::with_capacity(words.len());
+            for (index, word) in words.iter().enumerate() {
+                let kind =
+                    check.choice(&format!("expect.trials.controllers[{index}]"), word, &kinds)?;
+                if list.contains(&kind) {
+                    return Err(check.invalid(
+                        &format!("expect.trials.controllers[{index}]"),
+                        format!("\"{word}\""),
+                        "is listed twice",
+                    ));
+                }
+                list.push(kind);
+            }
+            if list.is_empty() {
+                return Err(check.invalid("expect.trials.controllers", "[]", "must not be empty"));
+            }
+            list
+        }
+        (None, None) => Vec::new(),
+    };
+    let rate = |path: &str, value: Option<f64>| -> Result<Option<f64>, ScenarioError> {
+        match value {
+            None => Ok(None),
+            Some(v) => {
+                let v = check.finite(path, v)?;
+                if (0.0..=1.0).contains(&v) {
+                    Ok(Some(v))
+                } else {
+                    Err(check.invalid(path, v, "must lie in [0, 1]"))
+                }
+            }
+        }
+    };
+    Ok(TrialExpectation {
+        trials: raw.trials as u64,
+        seed: raw.seed,
+        controllers,
+        failure_rate_max: rate("expect.trials.failure_rate_max", raw.failure_rate_max)?,
+        reached_rate_min: rate("expect.trials.reached_rate_min", raw.reached_rate_min)?,
+        path_length_mean: raw
+            .path_length_mean
+            .as_deref()
+            .map(|range| length_range(check, "expect.trials.path_length_mean", range))
+            .transpose()?,
     })
 }
 

@@ -1,0 +1,317 @@
+//! Monte-Carlo studies (`pnf_sim::trials`): seeds depend on (S, index)
+//! only, results do not depend on the thread count, the union of shards is
+//! the unsharded study, merges refuse parts of different studies, the
+//! shared field cache changes nothing, and summaries count correctly.
+
+use std::path::PathBuf;
+
+use pnf_sim::trials::{
+    ControllerSummary, Shard, Study, StudyOptions, TrialsError, run_study, trial_seed,
+};
+use pnf_sim::{ControllerKind, Scenario, run_scenario};
+
+/// A small, fast scene with sampled truth and large uncertainty, so that
+/// some trials touch an obstacle.
+fn scene() -> Scenario {
+    Scenario::from_toml_str(
+        r#"
+        dimension = 2
+        world_radius = 30.0
+        target = [12.0, 0.0]
+        [robot]
+        radius = 2.0
+        mean = [-12.0, 0.0]
+        std = 2.0
+        speed_limit = 10.0
+        [[obstacles]]
+        radius = 3.0
+        mean = [0.0, 1.0]
+        std = 2.0
+        [controller]
+        k = 4
+        max_collision_probability = 0.2
+        [simulation]
+        time_step = 0.05
+        time_limit = 20.0
+        "#,
+        "inline-trials.toml",
+    )
+    .expect("valid scenario")
+}
+
+fn both() -> Vec<ControllerKind> {
+    vec![ControllerKind::Pnf, ControllerKind::Nf]
+}
+
+fn study(scenario: &Scenario, jobs: usize, shard: Option<Shard>) -> Study {
+    let mut options = StudyOptions::new(12, 42, both());
+    options.jobs = jobs;
+    options.shard = shard;
+    run_study(scenario, &options, &Default::default()).expect("study runs")
+}
+
+// Guards the documented seed derivation SplitMix64(S ⊕ i·golden) and the
+// row order (trial index, then controller order, same seed per trial).
+#[test]
+fn seeds_and_row_order() {
+    // SplitMix64(0) is the published first output of SplitMix64 seeded 0.
+    assert_eq!(trial_seed(0, 0), 0xe220_a839_7b1d_cdaf);
+    let study = study(&scene(), 1, None);
+    assert_eq!(study.rows.len(), 24);
+    assert!(study.complete);
+    for (position, row) in study.rows.iter().enumerate() {
+        assert_eq!(row.index, position as u64 / 2);
+        assert_eq!(row.seed, trial_seed(42, row.index));
+        assert_eq!(row.controller, both()[position % 2]);
+    }
+}
+
+// Guards --jobs determinism: one thread and two threads give identical rows.
+#[test]
+fn results_do_not_depend_on_jobs() {
+    let scenario = scene();
+    assert_eq!(study(&scenario, 1, None), study(&scenario, 2, None));
+}
+
+// Guards sharding: shards 0/3, 1/3, 2/3 hold the indices ≡ i (mod 3), and
+// their merge (in any order) equals the unsharded study.
+#[test]
+fn shard_union_equals_unsharded() {
+    let scenario = scene();
+    let whole = study(&scenario, 2, None);
+    let mut parts = Vec::new();
+    for index in [2, 0, 1] {
+        let part = study(&scenario, 1, Some(Shard { index, count: 3 }));
+        assert!(part.rows.iter().all(|r| r.index % 3 == index));
+        assert_eq!(part.rows.len(), 8);
+        parts.push(part);
+    }
+    let merged = Study::merge(parts.clone()).expect("shards merge");
+    assert_eq!(merged, whole);
+    assert_eq!(
+        merged.summaries().expect("summary"),
+        whole.summaries().expect("summary")
+    );
+
+    // A missing shard: merged but incomplete.
+    let partial = Study::merge(parts[..2].to_vec()).expect("merge");
+    assert!(!partial.complete);
+    // A repeated shard is refused.
+    let twice = Study::merge(vec![parts[0].clone(), parts[0].clone()]);
+    assert!(matches!(twice, Err(TrialsError::Duplicate { .. })));
+}
+
+// Guards merge validation: parts of different studies are refused with
+// the differing field named.
+#[test]
+fn merge_refuses_different_studies() {
+    let scenario = scene();
+    let a = study(&scenario, 1, Some(Shard { index: 0, count: 2 }));
+    let mut b = study(&scenario, 1, Some(Shard { index: 1, count: 2 }));
+    b.seed = 43;
+    let error = Study::merge(vec![a.clone(), b]).expect_err("different seed");
+    assert!(matches!(error, TrialsError::Mismatch { field: "seed", .. }));
+    let mut c = study(&scenario, 1, Some(Shard { index: 1, count: 2 }));
+    c.fingerprint = "0x0".to_string();
+    let error = Study::merge(vec![a.clone(), c]).expect_err("different scenario");
+    assert!(error.to_string().contains("scenario differs"), "{error}");
+    let mut d = study(&scenario, 1, Some(Shard { index: 1, count: 2 }));
+    d.controllers = vec![ControllerKind::Pnf];
+    let error = Study::merge(vec![a, d]).expect_err("different controllers");
+    assert!(matches!(
+        error,
+        TrialsError::Mismatch {
+            field: "controllers",
+            ..
+        }
+    ));
+}
+
+// Guards the shared field cache and reproducibility: each study row equals
+// a stand-alone `run_scenario` with the row's seed and controller (the
+// Table 1 scene: confidence mode, Kalman robot, where the cache is used).
+#[test]
+fn study_rows_match_single_runs() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-table1.toml");
+    let scenario = Scenario::from_file(path).expect("bundled scenario");
+    let options = StudyOptions::new(2, 5, both());
+    let study = run_study(&scenario, &options, &Default::default()).expect("study");
+    for row in &study.rows {
+        let outcome = run_scenario(&scenario, row.seed, Some(row.controller)).expect("run");
+        assert_eq!(row.digest, pnf_sim::outcome::format_digest(outcome.digest));
+        assert_eq!(row.path_length, outcome.path_length);
+        assert_eq!(row.contacts, outcome.contacts);
+    }
+}
+
+// Guards the summary arithmetic: counts, rates, the Clopper–Pearson
+// interval around the failure rate and the path-length mean.
+#[test]
+fn summary_counts() {
+    let study = study(&scene(), 2, None);
+    let summaries = study.summaries().expect("summary");
+    assert_eq!(summaries.len(), 2);
+    for summary in &summaries {
+        let rows: Vec<_> = study
+            .rows
+            .iter()
+            .filter(|r| r.controller == summary.controller)
+            .collect();
+        let failures = rows.iter().filter(|r| r.contacts > 0).count() as u64;
+        let reached = rows.iter().filter(|r| r.reached).count() as u64;
+        assert_eq!(summary.trials, 12);
+        assert_eq!(summary.failures, failures);
+        assert_eq!(summary.reached, reached);
+        assert!((summary.failure_rate - failures as f64 / 12.0).abs() < 1e-15);
+        assert!(summary.failure_ci_lower <= summary.failure_rate);
+        assert!(summary.failure_rate <= summary.failure_ci_upper);
+        let mean = rows.iter().map(|r| r.path_length).sum::<f64>() / 12.0;
+        let measured = summary.path_length.expect("lengths").mean;
+        assert!((measured - mean).abs() < 1e-9 * mean);
+        assert_eq!(summary.terminations.values().sum::<u64>(), 12);
+    }
+    // Exact interval for 0 of 12: [0, 1 − 0.025^(1/12)].
+    let zero = ControllerSummary::of(
+        ControllerKind::Pnf,
+        &study
+            .rows
+            .iter()
+            .filter(|r| r.contacts == 0)
+            .take(12)
+            .collect::<Vec<_>>(),
+    )
+    .expect("summary");
+    if zero.trials == 12 {
+        let upper = 1.0 - 0.025f64.powf(1.0 / 12.0);
+        assert!((zero.failure_ci_upper - upper).abs() < 1e-9);
+        assert_eq!(zero.failure_ci_lower, 0.0);
+    }
+}
+
+// Guards option validation and shard parsing.
+#[test]
+fn invalid_options_and_shards() {
+    assert_eq!(
+        Shard::parse("1/4").expect("valid"),
+        Shard { index: 1, count: 4 }
+    );
+    for bad in ["4/4", "1", "a/2", "0/0", "-1/2"] {
+        assert!(Shard::parse(bad).is_err(), "{bad}");
+    }
+    let scenario = scene();
+    let zero = StudyOptions::new(0, 1, both());
+    assert!(run_study(&scenario, &zero, &Default::default()).is_err());
+    let twice = StudyOptions::new(1, 1, vec![ControllerKind::Nf, ControllerKind::Nf]);
+    assert!(run_study(&scenario, &twice, &Default::default()).is_err());
+}
+
+// Guards `check_expectations`: single-run rows (digest included) and
+// per-controller `[expect.trials]` rows with expected/measured/passed, and
+// a failing bound reported as a failed row (not an error).
+#[test]
+fn check_expectations_covers_runs_and_studies() {
+    let base = scene();
+    let digest =
+        pnf_sim::outcome::format_digest(run_scenario(&base, base.seed, None).expect("run").digest);
+    let text = format!(
+        r#"
+        dimension = 2
+        world_radius = 30.0
+        target = [12.0, 0.0]
+        [robot]
+        radius = 2.0
+        mean = [-12.0, 0.0]
+        std = 2.0
+        speed_limit = 10.0
+        [[obstacles]]
+        radius = 3.0
+        mean = [0.0, 1.0]
+        std = 2.0
+        [controller]
+        k = 4
+        max_collision_probability = 0.2
+        [simulation]
+        time_step = 0.05
+        time_limit = 20.0
+        [expect]
+        max_contacts = 100
+        digest = "{digest}"
+        [expect.trials]
+        trials = 6
+        controllers = ["pnf", "nf"]
+        failure_rate_max = 1.0
+        reached_rate_min = 0.0
+        path_length_mean = [1000.0, 2000.0]
+        "#
+    );
+    let scenario = Scenario::from_toml_str(&text, "expect.toml").expect("valid");
+    let rows = pnf_sim::check_expectations(&scenario).expect("checks run");
+    let names: Vec<&str> = rows.iter().map(|r| r.check.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "expect.max_contacts",
+            "expect.digest",
+            "expect.trials.failure_rate_max[pnf]",
+            "expect.trials.reached_rate_min[pnf]",
+            "expect.trials.path_length_mean[pnf]",
+            "expect.trials.failure_rate_max[nf]",
+            "expect.trials.reached_rate_min[nf]",
+            "expect.trials.path_length_mean[nf]",
+        ]
+    );
+    assert!(rows[1].passed && rows[1].expected == digest && rows[1].measured == digest);
+    for row in &rows {
+        let should_pass = !row.check.contains("path_length_mean");
+        assert_eq!(row.passed, should_pass, "{row:?}");
+    }
+    assert_eq!(rows[4].expected, "in [1000, 2000]");
+    let measured: f64 = rows[4].measured.parse().expect("a number");
+    assert!((20.0..40.0).contains(&measured), "{measured}");
+}
+
+// Guards `[expect.trials]` validation: errors name file, field and value.
+#[test]
+fn expect_trials_validation_errors() {
+    let base = r#"
+        dimension = 2
+        world_radius = 30.0
+        target = [12.0, 0.0]
+        [robot]
+        radius = 2.0
+        mean = [-12.0, 0.0]
+        std = 2.0
+        speed_limit = 10.0
+        [controller]
+        k = 4
+        max_collision_probability = 0.2
+        [expect.trials]
+    "#;
+    let cases = [
+        (
+            "trials = 0",
+            "t.toml: expect.trials.trials: must be between 1 and 100000, got 0",
+        ),
+        (
+            "trials = 5\nfailure_rate_max = 1.5",
+            "t.toml: expect.trials.failure_rate_max: must lie in [0, 1], got 1.5",
+        ),
+        (
+            "trials = 5\ncontrollers = [\"pnf\", \"rrt\"]",
+            "expect.trials.controllers[1]",
+        ),
+        (
+            "trials = 5\npath_length_mean = [5.0, 1.0]",
+            "t.toml: expect.trials.path_length_mean: must be [min, max] with 0 <= min <= max, got [5, 1]",
+        ),
+        (
+            "trials = 5\ncontroller = \"nf\"\ncontrollers = [\"nf\"]",
+            "expect.trials.controllers",
+        ),
+    ];
+    for (extra, message) in cases {
+        let text = format!("{base}{extra}\n");
+        let error = Scenario::from_toml_str(&text, "t.toml").expect_err(extra);
+        assert!(error.to_string().contains(message), "{error} ∌ {message}");
+    }
+}
