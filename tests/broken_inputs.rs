@@ -4,8 +4,8 @@
 //! path, the value and what was expected, as the user sees them), and never
 //! panic. Also: a 10 MB file is rejected quickly with a bounded message, an
 //! empty obstacle list is a valid scene that runs, and the admissibility
-//! conditions that `pnf-sim` does not validate (overlapping Δ-regions, a
-//! start inside a Δ-region) are caught by `pnf_core::convergence`.
+//! conditions (overlapping Δ-regions, a start inside a Δ-region) that
+//! `pnf-sim` rejects through `pnf_core::convergence` are checked there too.
 
 use nalgebra::Vector2;
 use pnf_core::convergence::{AdmissibilityIssue, admissibility};
@@ -157,10 +157,11 @@ fn scene(obstacles: &[([f64; 2], f64)]) -> Scene<2> {
     }
 }
 
-// Guards the admissibility conditions the scenario validator does NOT
-// check (it accepts both scenes below and `pnf run` exits 0): two
-// obstacles 3.6 apart with radius 4 have overlapping Δ-regions, and a start
-// at [-2, 8] lies in obstacle 0's Δ-region. pnf_core reports each.
+// Guards the core check behind the simulator's admissibility rejection
+// (tests/broken/overlapping-delta-regions.toml and start-in-delta-region.toml
+// exercise it end to end): two obstacles 3.6 apart with radius 4 have
+// overlapping Δ-regions, and a start at [-2, 8] lies in obstacle 0's
+// Δ-region. pnf_core reports each.
 #[test]
 fn core_admissibility_catches_what_the_validator_lets_through() {
     let overlapping =

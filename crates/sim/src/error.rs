@@ -30,6 +30,17 @@ pub enum SimError {
         /// The simulation's `N`.
         simulation: usize,
     },
+    /// The scene violates the paper's admissibility conditions and the
+    /// scenario does not say `controller.admissibility = "ignore"`.
+    #[error(
+        "{file}: {issues} (the convergence guarantee needs disjoint Δ-regions and a start and target in the free set; set controller.admissibility = \"ignore\" to run anyway)"
+    )]
+    Inadmissible {
+        /// The scenario file.
+        file: String,
+        /// Every violated condition, naming the fields and values.
+        issues: String,
+    },
     /// A Monte-Carlo study could not be set up (the message says why).
     #[error("study: {0}")]
     Study(String),

@@ -35,7 +35,9 @@ use crate::physics::planar::Planar;
 use crate::physics::spatial::Spatial;
 use crate::physics::{Actuator, PhysicsAdapter, PhysicsSetup};
 use crate::rng::{Stream, stream};
-use crate::scenario::{ControllerKind, KChoice, Scenario, ScenarioError, TruthSpec};
+use crate::scenario::{
+    AdmissibilityPolicy, ControllerKind, KChoice, Scenario, ScenarioError, TruthSpec,
+};
 use crate::sensor::{Body, Observation, Sensor};
 
 /// Receives a read-only snapshot after every step (e.g. a log recorder).
@@ -107,6 +109,59 @@ struct World<const N: usize, P> {
     physics: P,
     actuator: Actuator<N>,
     obstacles: Vec<SVector<f64, N>>,
+}
+
+/// Rejects a scene whose prior belief violates the paper's admissibility
+/// conditions (`pnf_core::convergence::admissibility` on the PNF of the
+/// prior), with a message naming the fields and values involved.
+fn check_admissible<const N: usize>(
+    scenario: &Scenario,
+    config: &ControllerConfig<N>,
+    belief: &Belief<N>,
+) -> Result<(), SimError> {
+    use pnf_core::convergence::AdmissibilityIssue as Issue;
+    let field = pnf_core::field::PnfField::new(&config.scene(belief))?;
+    let report = pnf_core::convergence::admissibility(&field, &belief.robot.mean)?;
+    if report.issues.is_empty() {
+        return Ok(());
+    }
+    let mean = |i: usize| format!("{:?}", scenario.obstacles[i].mean);
+    let region = |i: usize| match report.region_radii.get(i).copied().flatten() {
+        Some(r) => format!("Δ-region radius {r:.3}"),
+        None => "no Δ-region".to_string(),
+    };
+    let free = report
+        .free_world_radius
+        .map_or("empty".to_string(), |r| format!("{r:.3}"));
+    let issues: Vec<String> = report
+        .issues
+        .iter()
+        .map(|issue| match *issue {
+            Issue::EmptyFreeWorld => format!("world_radius: the free world is empty at world_radius = {}", scenario.world_radius),
+            Issue::StartInRegion { obstacle } => format!(
+                "robot.mean: the start {:?} is inside obstacles[{obstacle}]'s Δ-region ({}, around mean {})",
+                scenario.robot.mean, region(obstacle), mean(obstacle)
+            ),
+            Issue::TargetInRegion { obstacle } => format!(
+                "target: {:?} is inside obstacles[{obstacle}]'s Δ-region ({}, around mean {})",
+                scenario.target, region(obstacle), mean(obstacle)
+            ),
+            Issue::StartOutsideWorld => format!("robot.mean: the start {:?} is outside the free world (radius {free})", scenario.robot.mean),
+            Issue::TargetOutsideWorld => format!("target: {:?} is outside the free world (radius {free})", scenario.target),
+            Issue::RegionsOverlap { first, second } => format!(
+                "obstacles[{first}] and obstacles[{second}]: their Δ-regions overlap ({} around {}, {} around {})",
+                region(first), mean(first), region(second), mean(second)
+            ),
+            Issue::RegionTouchesBoundary { obstacle } => format!(
+                "obstacles[{obstacle}]: its Δ-region ({}, around mean {}) reaches the workspace boundary (free world radius {free})",
+                region(obstacle), mean(obstacle)
+            ),
+        })
+        .collect();
+    Err(SimError::Inadmissible {
+        file: scenario.file.clone(),
+        issues: issues.join("; "),
+    })
 }
 
 /// A running trial of dimension `N` on physics adapter `P`.
@@ -270,6 +325,9 @@ impl<const N: usize, P: PhysicsAdapter<N>> Simulation<N, P> {
         let kind = controller_override.unwrap_or(scenario.controller.kind);
         let config = ControllerConfig::<N>::from_scenario(scenario, kind, k)?;
         let belief = prior::<N>(scenario)?;
+        if scenario.controller.admissibility == AdmissibilityPolicy::Require {
+            check_admissible(scenario, &config, &belief)?;
+        }
         // Build the field first: it validates every radius and deviation of
         // a programmatically edited scenario before rapier sees them.
         let mut controller = Controller::new(config);

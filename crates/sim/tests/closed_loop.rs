@@ -37,6 +37,8 @@ std = 1.0
 [controller]
 k = 8
 max_collision_probability = 0.05
+# The fixture's Δ-regions overlap; it tests the loop, not admissibility.
+admissibility = "ignore"
 {extra}
 "#
     );
@@ -75,6 +77,7 @@ std = 1.0
 [controller]
 k = 4
 max_collision_probability = 0.05
+admissibility = "ignore"
 [sensors]
 robot = { std = 0.3, rate = 10.0 }
 obstacles = { std = 0.5, rate = 5.0 }

@@ -155,6 +155,21 @@ pub struct ControllerSpec {
     /// Within this distance of the target the commanded speed falls
     /// linearly to zero (default 5 × `target_tolerance`).
     pub slow_radius: f64,
+    /// `admissibility`: whether a scene that violates the paper's
+    /// admissibility conditions (Δ-regions disjoint from each other and from
+    /// the workspace boundary; start and target in the free set) is an
+    /// input error (`"require"`, the default) or runs anyway (`"ignore"`).
+    pub admissibility: AdmissibilityPolicy,
+}
+
+/// `controller.admissibility`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AdmissibilityPolicy {
+    /// Inadmissible scenes are rejected before the run (default).
+    Require,
+    /// They run; the convergence guarantee does not hold for them.
+    Ignore,
 }
 
 /// One sensor: Gaussian noise on the true position at a fixed rate.

@@ -53,6 +53,7 @@ pub(crate) struct RawController {
     pub max_collision_probability: Option<f64>,
     pub confidence: Option<f64>,
     pub slow_radius: Option<f64>,
+    pub admissibility: Option<String>,
 }
 
 /// `k = 5` or `k = "auto"`, type-checked here, range-checked in stage two.

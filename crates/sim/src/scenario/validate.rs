@@ -6,9 +6,9 @@ use super::error::ScenarioError;
 use super::locate::{line_column, path_at};
 use super::raw::{RawExpect, RawExpectTrials, RawK, RawScenario, RawSensor, RawTruth};
 use super::{
-    ControllerKind, ControllerSpec, EstimatorKind, Expectation, KChoice, MAX_EXPECTED_TRIALS,
-    ObstacleSpec, PhysicsKind, RobotSpec, Scenario, SensorSpec, SensorsSpec, SimulationSpec,
-    ThresholdSpec, TrialExpectation, TruthSpec,
+    AdmissibilityPolicy, ControllerKind, ControllerSpec, EstimatorKind, Expectation, KChoice,
+    MAX_EXPECTED_TRIALS, ObstacleSpec, PhysicsKind, RobotSpec, Scenario, SensorSpec, SensorsSpec,
+    SimulationSpec, ThresholdSpec, TrialExpectation, TruthSpec,
 };
 use crate::outcome::Termination;
 
@@ -348,11 +348,23 @@ pub(crate) fn validate(raw: RawScenario, file: &str) -> Result<Scenario, Scenari
             Some(value) => check.positive("controller.slow_radius", value)?,
             None => 5.0 * target_tolerance,
         };
+        let admissibility = match &raw.admissibility {
+            None => AdmissibilityPolicy::Require,
+            Some(word) => check.choice(
+                "controller.admissibility",
+                word,
+                &[
+                    ("require", AdmissibilityPolicy::Require),
+                    ("ignore", AdmissibilityPolicy::Ignore),
+                ],
+            )?,
+        };
         ControllerSpec {
             kind,
             k,
             threshold,
             slow_radius,
+            admissibility,
         }
     };
 
