@@ -3,6 +3,8 @@
 //! condition, the code and the text the user sees; nothing is written into
 //! the repository (logs and reports go to temp dirs or are disabled).
 
+mod common;
+use common::{EMPTY_WORLD, empty_world};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
@@ -35,56 +37,7 @@ fn assert_exit(output: &Output, code: i32, stderr_part: &str) {
 }
 
 fn tempdir(label: &str) -> PathBuf {
-    let folder =
-        std::env::temp_dir().join(format!("pnf-cli-errors-{label}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&folder);
-    std::fs::create_dir_all(&folder).expect("temp dir");
-    folder
-}
-
-/// A copy of the bundled `scenarios/empty-world.toml` as it was when these
-/// tests were written (no digest), so that edits to the bundled file do not
-/// change what the tests check.
-const EMPTY_WORLD: &str = r#"description = "No obstacles: a straight run to the target"
-dimension = 2
-world_radius = 45.0
-target = [25.0, 15.0]
-target_tolerance = 0.5
-seed = 0
-
-[robot]
-radius = 3.0
-mean = [-30.0, -10.0]
-std = 2.0
-speed_limit = 5.0
-
-[controller]
-kind = "pnf"
-k = 2
-max_collision_probability = 0.1
-
-[simulation]
-time_step = 0.02
-time_limit = 30.0
-
-[truth]
-mode = "given"
-robot = [-30.0, -10.0]
-obstacles = []
-
-[expect]
-reached = true
-termination = "reached"
-max_contacts = 0
-path_length = [58.1, 61.8]
-max_collision_probability = 0.01
-"#;
-
-/// Writes [`EMPTY_WORLD`] as `folder/name` and returns its path.
-fn empty_world(folder: &Path, name: &str) -> PathBuf {
-    let file = folder.join(name);
-    std::fs::write(&file, EMPTY_WORLD).expect("writable temp dir");
-    file
+    common::tempdir("cli-errors", label)
 }
 
 /// The empty world with its path-length expectation made impossible.
