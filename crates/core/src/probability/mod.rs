@@ -21,6 +21,7 @@
 //! assert!(value.derivative < 0.0); // moving away lowers the probability
 //! ```
 
+mod asymptotic;
 mod series;
 pub mod special;
 mod sphere;
@@ -154,6 +155,20 @@ pub fn collision_probability(
             scaled_radius,
             std_dev,
         ));
+    }
+    if let Some((probability, complement, bessel_sum)) = asymptotic::large_xi_expansion(
+        dimension,
+        distance,
+        radius,
+        variance,
+        scaled_distance,
+        scaled_radius,
+    ) {
+        return Ok(CollisionProbability {
+            probability,
+            complement,
+            derivative: -(distance / variance) * bessel_sum + 0.0,
+        });
     }
     if dimension == 3 {
         if let Some((probability, complement, derivative_a)) =

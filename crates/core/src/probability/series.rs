@@ -178,15 +178,30 @@ fn log_poisson_pair(x1: f64, m1: f64, x2: f64, m2: f64) -> f64 {
     log - 0.5 * product.ln()
 }
 
-/// `Q(a, y) · exp(-log_reference)`, for the lump term of the complement.
-fn scaled_upper_gamma(a: f64, y: f64, log_reference: f64) -> Option<f64> {
-    let log_weight = log_poisson_like(a, y);
-    if y > a + 1.0 {
-        Some((log_weight - log_reference).exp() * upper_gamma_fraction(a, y)?)
+/// `Q(h, y)/t_{j₀}` for the lump term of the complement, given
+/// `t₀/t_{j₀}` (`weight_ratio`, the downward sweep's last weight) and
+/// `j₀`, `t_m = e^{−y} y^{h+m}/Γ(h+m+1)`.
+///
+/// `Q(h, y)/t₀` is a finite sum of positive terms for integer `h` (even `n`),
+/// `Σ_{i=1}^{h} h!/((h−i)! y^i)`, and the continued fraction for `y > h + 1`;
+/// neither needs an exponential. Only for odd `n` with `y ≤ h + 1` is `Q`
+/// formed as `1 − P` from the lower series and scaled by `exp`.
+fn scaled_upper_gamma(h: f64, y: f64, j0: f64, weight_ratio: f64) -> Option<f64> {
+    if h == h.floor() {
+        let (mut term, mut sum) = (1.0, 0.0);
+        let mut factor = h;
+        while factor >= 1.0 {
+            term *= factor / y;
+            sum += term;
+            factor -= 1.0;
+        }
+        Some(weight_ratio * sum)
+    } else if y > h + 1.0 {
+        Some(weight_ratio * upper_gamma_fraction(h, y)?)
     } else {
-        let weight = log_weight.exp();
-        let upper = 1.0 - weight * lower_gamma_series(a, y)?;
-        Some(upper * (-log_reference).exp())
+        let weight = log_poisson_like(h, y).exp();
+        let upper = 1.0 - weight * lower_gamma_series(h, y)?;
+        Some(upper * (-log_poisson_like(h + j0, y)).exp()) // ÷ t_{j₀}
     }
 }
 
@@ -458,7 +473,7 @@ pub(super) fn poisson_mixture(dimension: u32, mu: f64, y: f64) -> Option<Mixture
         let mut lump = 0.0;
         if down_factors.remaining() == 0.0 {
             // The sweep reached the bottom (or j0 = 0): add Q(h,y) exactly.
-            let base = scaled_upper_gamma(h, y, log_poisson_like(h + j0, y))?; // Q(h,y)/t_{j0}
+            let base = scaled_upper_gamma(h, y, j0, t_dn)?; // Q(h,y)/t_{j0}
             anchor += base;
             if top > 0 {
                 lump = base * (acc_dn + p_dn); // U_{-1} = U_0 + p_0

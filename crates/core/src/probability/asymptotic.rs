@@ -1,0 +1,233 @@
+//! The large-`ab` expansion of `F_n` (Gil, Segura and Temme 2014, §4.1, the
+//! generalised Marcum Q-function for large `ξ`), used in the bulk of the
+//! everyday range where the Poisson-mixture series would need `≈ 9√(ab)`
+//! terms and this needs a dozen or fewer.
+//!
+//! With `a = d/s`, `b = R/s`, `h = n/2`, `ξ = ab`, `ρ = b/a`,
+//! `z = (b − a)²/2` and `σ = z/ξ`, Hankel's expansion of the Bessel function in
+//! the radial density, integrated term by term, gives
+//!
+//! * for `b ≥ a`: `1 − F = Ψ₀ + Σ_{k≥1} Ψ_k`;
+//! * for `b < a`: `F = Ψ₀ − Σ_{k≥1} Ψ_k`;
+//!
+//! with `Ψ₀ = ½ ρ^{h−½} erfc(|b − a|/√2)` and
+//! `Ψ_k = ρ^h/√(8π) · (α_k − β_k/ρ) · Φ_k`, where `α_k = (−1)^k a_k(h−1)`,
+//! `β_k = (−1)^k a_k(h)` are the signed Hankel coefficients
+//! (`a_k(ν) = a_{k−1}(ν)·(4ν² − (2k−1)²)/(8k)`, `a₀ = 1`) and
+//! `Φ_k = σ^{k−½} Γ(½ − k, z)` obey
+//! `Φ_k = (e^{−z} ξ^{½−k} − σ Φ_{k−1})/(k − ½)`, `σΦ₀ = √(πσ) erfc(√z)`.
+//! The derivative needs `G = Σ_j p_j t_j = e^{−z} ρ^h e^{−ξ} I_h(ξ)`, and
+//! `e^{−ξ} I_h(ξ) = (2πξ)^{−½} Σ_k β_k ξ^{−k}` by the same coefficients.
+//!
+//! Both series are asymptotic: their terms first shrink like `k/(2ξ)` per
+//! step and then grow. For `ξ ≥` [`MIN_XI`] the smallest term is below
+//! `e^{−2ξ} < 10⁻²¹` of the sum, so the sum is stopped at [`TOLERANCE`] long
+//! before that; the neglected exponentially small parts (`e^{−2ξ}` relative,
+//! the reflection term of `I_h`) are below it too.
+//!
+//! When it is *not* used (the caller falls back to the series):
+//! * `ξ <` [`MIN_XI`] (the expansion cannot reach full precision);
+//! * `σ >` [`MAX_SIGMA`]: the upward recurrence for `Φ_k` subtracts nearly
+//!   equal numbers when `z ≫ k`, losing about `(σ/2)^k` relative to the sum,
+//!   harmless below `σ = 2` but not far beyond; such points are deep tails
+//!   (`ρ < 0.17` or `ρ > 5.8`);
+//! * `z >` [`MAX_Z`] (the exponential nears the subnormal range);
+//! * for `b < a`, if `Σ_{k≥1}|Ψ_k|` exceeds [`MAX_CANCELLATION`]`·F` (the
+//!   subtraction would cost digits);
+//! * if the terms stop shrinking before reaching [`TOLERANCE`].
+//!
+//! Precision of the tail factors: `z` is formed in double-double from `d`,
+//! `R` and `s²` (exact difference, exact square), so that `e^{−z}` and
+//! `erfc(√z)` carry only their own rounding even when `z` is in the hundreds
+//! (a plain `z` would err by `z·eps` in the exponent).
+
+/// Smallest `ξ = ab` for which the expansion is used.
+pub const MIN_XI: f64 = 18.0;
+/// Largest `σ = (b − a)²/(2ab)` for which the expansion is used.
+pub const MAX_SIGMA: f64 = 2.0;
+/// Largest `z = (b − a)²/2` handled (`e^{−z}` stays normal).
+const MAX_Z: f64 = 690.0;
+/// Largest `Σ_{k≥1}|Ψ_k| / F` accepted when `F` is formed as a difference.
+const MAX_CANCELLATION: f64 = 1.0;
+/// Relative size of the last term at which a series stops.
+const TOLERANCE: f64 = 2e-16;
+/// Absolute size of the last Hankel term `B_k` at which the sum stops (the
+/// Hankel sum is within a factor 2 of 1 wherever the expansion is used).
+const HANKEL_TOLERANCE: f64 = 0.5 * TOLERANCE;
+/// Number of terms tabulated (more are never needed for `ξ ≥ MIN_XI`).
+const MAX_TERMS: usize = 48;
+
+/// `1/(8k)` for `k < MAX_TERMS` (entry 0 unused).
+static INV_EIGHT_K: [f64; MAX_TERMS] = {
+    let mut table = [0.0; MAX_TERMS];
+    let mut k = 1;
+    while k < MAX_TERMS {
+        table[k] = 1.0 / (8.0 * k as f64);
+        k += 1;
+    }
+    table
+};
+
+/// `(2k − 1)²` for `k < MAX_TERMS`.
+static ODD_SQUARES: [f64; MAX_TERMS] = {
+    let mut table = [0.0; MAX_TERMS];
+    let mut k = 1;
+    while k < MAX_TERMS {
+        table[k] = ((2 * k - 1) * (2 * k - 1)) as f64;
+        k += 1;
+    }
+    table
+};
+
+/// `1/(k − ½)` for `k < MAX_TERMS` (entry 0 unused).
+static INV_K_MINUS_HALF: [f64; MAX_TERMS] = {
+    let mut table = [0.0; MAX_TERMS];
+    let mut k = 1;
+    while k < MAX_TERMS {
+        table[k] = 2.0 / (2 * k - 1) as f64;
+        k += 1;
+    }
+    table
+};
+
+/// `(F, 1 − F, G)` with `∂F/∂d = −(d/s²) G`, or `None` where the expansion
+/// is not used (see the module doc). Inputs: dimension `n ≥ 1`, distance
+/// `d > 0`, radius `R > 0`, variance `s² > 0`, with `a = d/s`, `b = R/s`
+/// precomputed by the caller.
+#[inline]
+pub(super) fn large_xi_expansion(
+    dimension: u32,
+    distance: f64,
+    radius: f64,
+    variance: f64,
+    a: f64,
+    b: f64,
+) -> Option<(f64, f64, f64)> {
+    let xi = a * b;
+    if xi < MIN_XI {
+        return None;
+    }
+    // z = (R − d)²/(2 s²) in double-double: exact difference, exact square.
+    let (diff, diff_low) = two_difference(radius, distance);
+    let (square, square_error) = two_product(diff, diff);
+    let square_low = square_error + 2.0 * diff * diff_low;
+    let twice_variance = 2.0 * variance;
+    let z = square / twice_variance;
+    let (back, back_error) = two_product(z, twice_variance);
+    let z_low = (((square - back) - back_error) + square_low) / twice_variance;
+    let sigma = z / xi;
+    if !(sigma <= MAX_SIGMA && z <= MAX_Z) {
+        return None;
+    }
+    let rho = radius / distance;
+    let inv_rho = distance / radius;
+    // e^{−z} with the low part folded in, and erfc(√z) corrected likewise:
+    // √(z + z_low) = w + w_low, erfc(w + δ) = erfc(w) − (2/√π) e^{−w²} δ.
+    let exp_neg_z = (-z).exp() * (1.0 - z_low);
+    let w = z.sqrt();
+    let erfc_w = if w > 0.0 {
+        let (w_square, w_square_error) = two_product(w, w);
+        let w_low = (((z - w_square) - w_square_error) + z_low) / (2.0 * w);
+        libm::erfc(w) - std::f64::consts::FRAC_2_SQRT_PI * exp_neg_z * w_low
+    } else {
+        1.0
+    };
+    let rho_pow_h = rho_power(rho, dimension); // ρ^h
+    let psi0 = 0.5 * rho_pow_h * inv_rho.sqrt() * erfc_w; // ½ ρ^{h−½} erfc
+    const INV_SQRT_8PI: f64 = 0.199_471_140_200_716_34; // 1/√(8π)
+    let prefactor = rho_pow_h * INV_SQRT_8PI;
+
+    let inv_xi = 1.0 / xi;
+    let n_sq = (dimension * dimension) as f64; // 4h²
+    let m_sq = (dimension as f64 - 2.0) * (dimension as f64 - 2.0); // 4(h−1)²
+    // Σ_{k≥1} Ψ_k = ρ^h/√(8π) · e^{−z} √ξ · Σ_k (A_k − B_k/ρ) φ̂_k with
+    // A_k = α_k ξ^{−k}, B_k = β_k ξ^{−k} (the Hankel terms) and the scaled
+    // φ̂_k = Φ_k e^{z} ξ^{k−½} = z^{k−½} e^{z} Γ(½−k, z), which obey
+    // φ̂_k = (1 − z φ̂_{k−1})/(k − ½), z φ̂₀ = √(πz) e^{z} erfc(√z).
+    let scale = prefactor * exp_neg_z * xi.sqrt();
+    let threshold = TOLERANCE * psi0 / scale;
+    let mut z_phi = (std::f64::consts::PI * z).sqrt() * erfc_w / exp_neg_z;
+    let (mut a_term, mut b_term) = (1.0, 1.0);
+    let mut tail = 0.0; // Σ (A_k − B_k/ρ) φ̂_k
+    let mut tail_abs = 0.0; // Σ |(A_k − B_k/ρ) φ̂_k|
+    let mut hankel = 1.0; // Σ B_k
+    let mut last_b = f64::INFINITY;
+    let mut converged = false;
+    for k in 1..MAX_TERMS {
+        let odd_sq = ODD_SQUARES[k];
+        let step = INV_EIGHT_K[k] * inv_xi;
+        let phi = (1.0 - z_phi) * INV_K_MINUS_HALF[k];
+        z_phi = z * phi;
+        a_term *= (odd_sq - m_sq) * step;
+        b_term *= (odd_sq - n_sq) * step;
+        let term = (a_term - b_term * inv_rho) * phi;
+        tail += term;
+        tail_abs += term.abs();
+        hankel += b_term;
+        let b_size = b_term.abs();
+        if term.abs() <= threshold && b_size <= HANKEL_TOLERANCE {
+            converged = true;
+            break;
+        }
+        // An asymptotic series: once its terms grow, no more precision is had.
+        if b_size > last_b {
+            return None;
+        }
+        last_b = b_size;
+    }
+    if !converged {
+        return None;
+    }
+    let (tail, tail_abs) = (scale * tail, scale * tail_abs);
+    const INV_SQRT_TAU: f64 = 0.398_942_280_401_432_7; // 1/√(2π)
+    let bessel_sum = exp_neg_z * rho_pow_h * hankel * INV_SQRT_TAU * inv_xi.sqrt();
+    if radius >= distance {
+        let complement = psi0 + tail;
+        Some((1.0 - complement, complement, bessel_sum))
+    } else {
+        let probability = psi0 - tail;
+        if !(probability > 0.0 && tail_abs <= MAX_CANCELLATION * probability) {
+            return None;
+        }
+        Some((probability, 1.0 - probability, bessel_sum))
+    }
+}
+
+/// `ρ^{n/2}` by multiplications and at most one square root.
+#[inline]
+fn rho_power(rho: f64, dimension: u32) -> f64 {
+    let whole = rho.powi((dimension / 2) as i32);
+    if dimension % 2 == 1 {
+        whole * rho.sqrt()
+    } else {
+        whole
+    }
+}
+
+/// `x − y` as an unevaluated sum `(difference, error)`, exactly (Knuth's TwoSum).
+#[inline]
+fn two_difference(x: f64, y: f64) -> (f64, f64) {
+    let difference = x - y;
+    let virtual_x = difference + y;
+    let virtual_y = virtual_x - difference;
+    let error = (x - virtual_x) + (virtual_y - y);
+    (difference, error)
+}
+
+/// `x·y` as an unevaluated sum `(product, error)`, exactly (Dekker's product
+/// with Veltkamp's split; no fused multiply-add needed). Exact unless the
+/// product over- or underflows, far outside the range used here.
+#[inline]
+fn two_product(x: f64, y: f64) -> (f64, f64) {
+    const SPLITTER: f64 = 134_217_729.0; // 2^27 + 1
+    let split = |v: f64| {
+        let scaled = SPLITTER * v;
+        let high = scaled - (scaled - v);
+        (high, v - high)
+    };
+    let product = x * y;
+    let (x_high, x_low) = split(x);
+    let (y_high, y_low) = split(y);
+    let error = ((x_high * y_high - product) + x_high * y_low + x_low * y_high) + x_low * y_low;
+    (product, error)
+}
