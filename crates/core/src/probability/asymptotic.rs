@@ -41,6 +41,8 @@
 //! `erfc(√z)` carry only their own rounding even when `z` is in the hundreds
 //! (a plain `z` would err by `z·eps` in the exponent).
 
+use super::special::erfcx;
+
 /// Smallest `ξ = ab` for which the expansion is used.
 pub const MIN_XI: f64 = 18.0;
 /// Largest `σ = (b − a)²/(2ab)` for which the expansion is used.
@@ -57,24 +59,27 @@ const HANKEL_TOLERANCE: f64 = 0.5 * TOLERANCE;
 /// Number of terms tabulated (more are never needed for `ξ ≥ MIN_XI`).
 const MAX_TERMS: usize = 48;
 
-/// `1/(8k)` for `k < MAX_TERMS` (entry 0 unused).
-static INV_EIGHT_K: [f64; MAX_TERMS] = {
-    let mut table = [0.0; MAX_TERMS];
-    let mut k = 1;
-    while k < MAX_TERMS {
-        table[k] = 1.0 / (8.0 * k as f64);
-        k += 1;
-    }
-    table
-};
+/// Dimensions whose Hankel step ratios are tabulated.
+const TABULATED_DIMENSIONS: usize = 8;
 
-/// `(2k − 1)²` for `k < MAX_TERMS`.
-static ODD_SQUARES: [f64; MAX_TERMS] = {
-    let mut table = [0.0; MAX_TERMS];
-    let mut k = 1;
-    while k < MAX_TERMS {
-        table[k] = ((2 * k - 1) * (2 * k - 1)) as f64;
-        k += 1;
+/// `[α_k/α_{k−1}, β_k/β_{k−1}] = [((2k−1)² − (n−2)²)/(8k), ((2k−1)² − n²)/(8k)]`
+/// for `n = 1..=8` (row `n − 1`) and `k < MAX_TERMS` (entry 0 unused).
+static HANKEL_COEFFICIENTS: [[[f64; 2]; MAX_TERMS]; TABULATED_DIMENSIONS] = {
+    let mut table = [[[0.0; 2]; MAX_TERMS]; TABULATED_DIMENSIONS];
+    let mut row = 0;
+    while row < TABULATED_DIMENSIONS {
+        let n = (row + 1) as f64;
+        let mut k = 1;
+        while k < MAX_TERMS {
+            let odd = (2 * k - 1) as f64;
+            let eight_k = 8.0 * k as f64;
+            table[row][k] = [
+                (odd * odd - (n - 2.0) * (n - 2.0)) / eight_k,
+                (odd * odd - n * n) / eight_k,
+            ];
+            k += 1;
+        }
+        row += 1;
     }
     table
 };
@@ -107,46 +112,55 @@ pub(super) fn large_xi_expansion(
     if xi < MIN_XI {
         return None;
     }
-    // z = (R − d)²/(2 s²) in double-double: exact difference, exact square.
+    // z = (R − d)²/(2 s²) in double-double: exact difference, exact square,
+    // and the exact residual of the scaling.
     let (diff, diff_low) = two_difference(radius, distance);
     let (square, square_error) = two_product(diff, diff);
     let square_low = square_error + 2.0 * diff * diff_low;
     let twice_variance = 2.0 * variance;
-    let z = square / twice_variance;
+    let inv_twice_variance = 0.5 / variance;
+    let z = square * inv_twice_variance;
     let (back, back_error) = two_product(z, twice_variance);
-    let z_low = (((square - back) - back_error) + square_low) / twice_variance;
-    let sigma = z / xi;
+    let z_low = (((square - back) - back_error) + square_low) * inv_twice_variance;
+    // One division for ρ = R/d, 1/ρ and 1/ξ = s²/(dR).
+    let inv_product = 1.0 / (distance * radius);
+    let inv_xi = variance * inv_product;
+    let sigma = z * inv_xi;
     if !(sigma <= MAX_SIGMA && z <= MAX_Z) {
         return None;
     }
-    let rho = radius / distance;
-    let inv_rho = distance / radius;
-    // e^{−z} with the low part folded in, and erfc(√z) corrected likewise:
-    // √(z + z_low) = w + w_low, erfc(w + δ) = erfc(w) − (2/√π) e^{−w²} δ.
+    let rho = radius * radius * inv_product;
+    let inv_rho = distance * distance * inv_product;
+    // e^{−z} with the low part folded in; erfc(√z) = e^{−z} erfcx(√z), where
+    // rounding √z moves erfcx only by O(eps) relative (d ln erfcx/dw ≈ −1/w).
     let exp_neg_z = (-z).exp() * (1.0 - z_low);
     let w = z.sqrt();
-    let erfc_w = if w > 0.0 {
-        let (w_square, w_square_error) = two_product(w, w);
-        let w_low = (((z - w_square) - w_square_error) + z_low) / (2.0 * w);
-        libm::erfc(w) - std::f64::consts::FRAC_2_SQRT_PI * exp_neg_z * w_low
+    let scaled_erfc = if w > 0.46875 {
+        erfcx(w)
     } else {
-        1.0
+        libm::erfc(w) / exp_neg_z
     };
-    let rho_pow_h = rho_power(rho, dimension); // ρ^h
-    let psi0 = 0.5 * rho_pow_h * inv_rho.sqrt() * erfc_w; // ½ ρ^{h−½} erfc
+    let sqrt_rho = rho.sqrt();
+    let rho_pow_h_minus_half = half_power(rho, sqrt_rho, dimension - 1); // ρ^{h−½}
+    let rho_pow_h = rho_pow_h_minus_half * sqrt_rho; // ρ^h
+    let psi0 = 0.5 * rho_pow_h_minus_half * exp_neg_z * scaled_erfc; // ½ ρ^{h−½} erfc
     const INV_SQRT_8PI: f64 = 0.199_471_140_200_716_34; // 1/√(8π)
-    let prefactor = rho_pow_h * INV_SQRT_8PI;
+    const SQRT_TAU: f64 = 2.506_628_274_631_000_5; // √(2π)
+    const SQRT_PI: f64 = 1.772_453_850_905_516; // √π
+    let sqrt_xi = xi.sqrt();
 
-    let inv_xi = 1.0 / xi;
-    let n_sq = (dimension * dimension) as f64; // 4h²
-    let m_sq = (dimension as f64 - 2.0) * (dimension as f64 - 2.0); // 4(h−1)²
     // Σ_{k≥1} Ψ_k = ρ^h/√(8π) · e^{−z} √ξ · Σ_k (A_k − B_k/ρ) φ̂_k with
     // A_k = α_k ξ^{−k}, B_k = β_k ξ^{−k} (the Hankel terms) and the scaled
     // φ̂_k = Φ_k e^{z} ξ^{k−½} = z^{k−½} e^{z} Γ(½−k, z), which obey
-    // φ̂_k = (1 − z φ̂_{k−1})/(k − ½), z φ̂₀ = √(πz) e^{z} erfc(√z).
-    let scale = prefactor * exp_neg_z * xi.sqrt();
-    let threshold = TOLERANCE * psi0 / scale;
-    let mut z_phi = (std::f64::consts::PI * z).sqrt() * erfc_w / exp_neg_z;
+    // φ̂_k = (1 − z φ̂_{k−1})/(k − ½), z φ̂₀ = √(πz) erfcx(√z).
+    let scale = rho_pow_h * INV_SQRT_8PI * exp_neg_z * sqrt_xi;
+    // |Ψ_k| ≤ TOLERANCE·Ψ₀ ⟺ |term_k| ≤ TOLERANCE·√(2π) erfcx(√z)/b, since
+    // Ψ₀/scale = √(2π) erfcx/√(ρξ) and ρξ = b².
+    let threshold = TOLERANCE * SQRT_TAU * scaled_erfc / b;
+    let mut z_phi = SQRT_PI * w * scaled_erfc;
+    let coefficients = HANKEL_COEFFICIENTS.get(dimension as usize - 1);
+    let n_sq = (dimension * dimension) as f64; // 4h²
+    let m_sq = (dimension as f64 - 2.0) * (dimension as f64 - 2.0); // 4(h−1)²
     let (mut a_term, mut b_term) = (1.0, 1.0);
     let mut tail = 0.0; // Σ (A_k − B_k/ρ) φ̂_k
     let mut tail_abs = 0.0; // Σ |(A_k − B_k/ρ) φ̂_k|
@@ -154,12 +168,18 @@ pub(super) fn large_xi_expansion(
     let mut last_b = f64::INFINITY;
     let mut converged = false;
     for k in 1..MAX_TERMS {
-        let odd_sq = ODD_SQUARES[k];
-        let step = INV_EIGHT_K[k] * inv_xi;
+        let [ratio_a, ratio_b] = match coefficients {
+            Some(table) => table[k],
+            None => {
+                let odd_sq = ((2 * k - 1) * (2 * k - 1)) as f64;
+                let inv_eight_k = 0.125 / k as f64;
+                [(odd_sq - m_sq) * inv_eight_k, (odd_sq - n_sq) * inv_eight_k]
+            }
+        };
         let phi = (1.0 - z_phi) * INV_K_MINUS_HALF[k];
         z_phi = z * phi;
-        a_term *= (odd_sq - m_sq) * step;
-        b_term *= (odd_sq - n_sq) * step;
+        a_term *= ratio_a * inv_xi;
+        b_term *= ratio_b * inv_xi;
         let term = (a_term - b_term * inv_rho) * phi;
         tail += term;
         tail_abs += term.abs();
@@ -180,7 +200,8 @@ pub(super) fn large_xi_expansion(
     }
     let (tail, tail_abs) = (scale * tail, scale * tail_abs);
     const INV_SQRT_TAU: f64 = 0.398_942_280_401_432_7; // 1/√(2π)
-    let bessel_sum = exp_neg_z * rho_pow_h * hankel * INV_SQRT_TAU * inv_xi.sqrt();
+    // G = e^{−z} ρ^h (2πξ)^{−½} Σ B_k, with 1/√ξ = √ξ/ξ.
+    let bessel_sum = exp_neg_z * rho_pow_h * hankel * INV_SQRT_TAU * (sqrt_xi * inv_xi);
     if radius >= distance {
         let complement = psi0 + tail;
         Some((1.0 - complement, complement, bessel_sum))
@@ -193,15 +214,16 @@ pub(super) fn large_xi_expansion(
     }
 }
 
-/// `ρ^{n/2}` by multiplications and at most one square root.
+/// `ρ^{k/2}` from `ρ` and `√ρ` by multiplications (`k ≥ 0`).
 #[inline]
-fn rho_power(rho: f64, dimension: u32) -> f64 {
-    let whole = rho.powi((dimension / 2) as i32);
-    if dimension % 2 == 1 {
-        whole * rho.sqrt()
-    } else {
-        whole
-    }
+fn half_power(rho: f64, sqrt_rho: f64, k: u32) -> f64 {
+    let whole = match k / 2 {
+        0 => 1.0,
+        1 => rho,
+        2 => rho * rho,
+        p => rho.powi(p as i32),
+    };
+    if k % 2 == 1 { whole * sqrt_rho } else { whole }
 }
 
 /// `x − y` as an unevaluated sum `(difference, error)`, exactly (Knuth's TwoSum).

@@ -205,6 +205,98 @@ pub fn normal_cdf_pair(z: f64) -> (f64, f64) {
     (lower, upper)
 }
 
+/// The scaled complementary error function `erfcx(x) = e^{x²} erfc(x)` for
+/// `x ≥ 0`, accurate to a few ulps in relative terms and free of overflow.
+///
+/// W. J. Cody's rational Chebyshev approximations (Math. Comp. 23 (1969)
+/// 631–637; the coefficient sets of Netlib SPECFUN `CALERF`): `erf` on
+/// `[0, 0.46875]` (then `erfcx = e^{x²}(1 − erf)`), `erfcx` directly on
+/// `(0.46875, 4]`, and in `1/x²` with the `1/(x√π)` asymptote beyond. Callers
+/// that already hold `e^{−x²}` accurately get `erfc(x)` as their product with
+/// one exponential instead of the two inside `libm::erfc`.
+#[allow(clippy::excessive_precision)] // Cody's coefficients as published
+pub fn erfcx(x: f64) -> f64 {
+    const A: [f64; 5] = [
+        3.16112374387056560e0,
+        1.13864154151050156e2,
+        3.77485237685302021e2,
+        3.20937758913846947e3,
+        1.85777706184603153e-1,
+    ];
+    const B: [f64; 4] = [
+        2.36012909523441209e1,
+        2.44024637934444173e2,
+        1.28261652607737228e3,
+        2.84423683343917062e3,
+    ];
+    const C: [f64; 9] = [
+        5.64188496988670089e-1,
+        8.88314979438837594e0,
+        6.61191906371416295e1,
+        2.98635138197400131e2,
+        8.81952221241769090e2,
+        1.71204761263407058e3,
+        2.05107837782607147e3,
+        1.23033935479799725e3,
+        2.15311535474403846e-8,
+    ];
+    const D: [f64; 8] = [
+        1.57449261107098347e1,
+        1.17693950891312499e2,
+        5.37181101862009858e2,
+        1.62138957456669019e3,
+        3.29079923573345963e3,
+        4.36261909014324716e3,
+        3.43936767414372164e3,
+        1.23033935480374942e3,
+    ];
+    const P: [f64; 6] = [
+        3.05326634961232344e-1,
+        3.60344899949804439e-1,
+        1.25781726111229246e-1,
+        1.60837851487422766e-2,
+        6.58749161529837803e-4,
+        1.63153871373020978e-2,
+    ];
+    const Q: [f64; 5] = [
+        2.56852019228982242e0,
+        1.87295284992346047e0,
+        5.27905102951428412e-1,
+        6.05183413124413191e-2,
+        2.33520497626869185e-3,
+    ];
+    const INV_SQRT_PI: f64 = 0.564_189_583_547_756_286_95;
+    if x <= 0.46875 {
+        let square = x * x;
+        let mut numerator = A[4] * square;
+        let mut denominator = square;
+        for i in 0..3 {
+            numerator = (numerator + A[i]) * square;
+            denominator = (denominator + B[i]) * square;
+        }
+        let erf = x * (numerator + A[3]) / (denominator + B[3]);
+        square.exp() * (1.0 - erf)
+    } else if x <= 4.0 {
+        let mut numerator = C[8] * x;
+        let mut denominator = x;
+        for i in 0..7 {
+            numerator = (numerator + C[i]) * x;
+            denominator = (denominator + D[i]) * x;
+        }
+        (numerator + C[7]) / (denominator + D[7])
+    } else {
+        let inv_square = 1.0 / (x * x);
+        let mut numerator = P[5] * inv_square;
+        let mut denominator = inv_square;
+        for i in 0..4 {
+            numerator = (numerator + P[i]) * inv_square;
+            denominator = (denominator + Q[i]) * inv_square;
+        }
+        let correction = inv_square * (numerator + P[4]) / (denominator + Q[4]);
+        (INV_SQRT_PI - correction) / x
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -281,5 +373,32 @@ mod tests {
         let (lower, upper) = normal_cdf_pair(-30.0);
         assert!((lower - 4.906713927148187e-198).abs() <= 1e-13 * 4.906713927148187e-198);
         assert_eq!(upper, 1.0);
+    }
+
+    /// erfcx against mpmath (`exp(x**2)*erfc(x)` at 40 digits) across Cody's
+    /// three intervals and their seams; Cody's approximations are accurate
+    /// to about 1e-17, so the evaluation must agree to 4 ulps (9e-16).
+    #[test]
+    fn erfcx_matches_high_precision_values() {
+        let table = [
+            (0.0, 1.0),
+            (0.1, 0.896_456_979_969_126_64),
+            (0.46875, 0.632_069_689_249_556_08),
+            (0.5, 0.615_690_344_192_925_87),
+            (1.0, 0.427_583_576_155_807_00),
+            (2.0, 0.255_395_676_310_505_74),
+            (4.0, 0.136_999_457_625_061_39),
+            (4.5, 0.122_484_804_273_841_42),
+            (10.0, 0.056_140_992_743_822_586),
+            (26.5, 0.021_275_046_685_371_106),
+            (100.0, 0.005_641_613_782_989_432_9),
+        ];
+        for (x, want) in table {
+            let got = erfcx(x);
+            assert!(
+                (got - want).abs() <= 9e-16 * want,
+                "erfcx({x}) = {got:e}, want {want:e}"
+            );
+        }
     }
 }
