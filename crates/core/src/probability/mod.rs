@@ -156,6 +156,17 @@ pub fn collision_probability(
             std_dev,
         ));
     }
+    if dimension == 3 {
+        if let Some((probability, complement, derivative_a)) =
+            sphere::sphere_closed_form(scaled_distance, scaled_radius)
+        {
+            return Ok(CollisionProbability {
+                probability,
+                complement,
+                derivative: derivative_a / std_dev,
+            });
+        }
+    }
     if let Some((probability, complement, bessel_sum)) = asymptotic::large_xi_expansion(
         dimension,
         distance,
@@ -169,17 +180,6 @@ pub fn collision_probability(
             complement,
             derivative: -(distance / variance) * bessel_sum + 0.0,
         });
-    }
-    if dimension == 3 {
-        if let Some((probability, complement, derivative_a)) =
-            sphere::sphere_closed_form(scaled_distance, scaled_radius)
-        {
-            return Ok(CollisionProbability {
-                probability,
-                complement,
-                derivative: derivative_a / std_dev,
-            });
-        }
     }
     let mu = 0.5 * (distance * distance) / variance;
     let y = 0.5 * (radius * radius) / variance;

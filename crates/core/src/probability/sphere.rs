@@ -1,64 +1,103 @@
-//! Closed form for `n = 3` (spheres), used where it is well conditioned.
+//! Closed form for `n = 3` (spheres), used wherever it is well conditioned.
 //!
-//! With `a = d/s`, `b = R/s`, `φ` and `Φ` the standard normal density and
-//! distribution, the radial density of `|X|` is `(r/a)[φ(r−a) − φ(r+a)]`,
-//! which integrates to
+//! With `a = d/s`, `b = R/s`, `t = a − b`, `φ` the standard normal density,
+//! `M(x) = Φ̄(x)/φ(x)` Mills' ratio (from `erfcx`, no cancellation) and
+//! `E = e^{−2ab}`, the radial density of `|X|` is `(r/a)[φ(r−a) − φ(r+a)]`
+//! (note `φ(a+b) = φ(t)·E`), which integrates to
 //!
-//! * `1 − F = Φ̄(b−a) + Φ̄(a+b) + φ(a−b)(1 − e^{−2ab})/a` — a sum of positive
-//!   terms (`Φ̄ = 1 − Φ` from `erfc`, `1 − e^{−2ab}` from `expm1`), accurate
-//!   everywhere;
-//! * `F = Φ̄(a−b) − Φ̄(a+b) − [φ(a−b) − φ(a+b)]/a`, which cancels when `F` is
-//!   small. `F = 1 − (1 − F)` is used when `1 − F ≤ 0.9`; otherwise the direct
-//!   formula, only when its cancellation `κ = (Φ̄(a−b) + φ(a−b)/a)/F` times
-//!   `1 + (a−b)²` (the error `erfc` and `exp` make from rounding their
-//!   arguments, relative to `eps`) is at most [`MAX_CANCELLATION`];
-//! * `∂F/∂a = −(b/a)[φ(a−b) + φ(a+b)] + [φ(a−b) − φ(a+b)]/a²`, which cancels
-//!   near `ab = 1`, hence the domain `ab ≥` [`MIN_AB`].
+//! * for `b ≥ a`: `1 − F = φ(t)·[M(b−a) + E·M(a+b) + (1 − E)/a]`, a sum of
+//!   positive terms, accurate everywhere (`1 − E` from `expm1`). `F` is then
+//!   `1 − (1 − F)`, used only while `1 − F ≤ 0.9` (at most one digit lost);
+//! * for `a > b`: `F = φ(t)·[M(t) − E·M(a+b) − (1 − E)/a]`, which cancels
+//!   when the ball is small or far (`F` of order `b³`): it is used only while
+//!   the cancellation factor `κ = (M(t) + E·M(a+b) + (1 − E)/a)/[…]` is at
+//!   most [`MAX_CANCELLATION`] (error `≲ 3·κ·eps ≤ 1.1e-14`), and
+//!   `1 − F = 1 − F` (no loss: `F < ½` there);
+//! * `∂F/∂a = −(φ(t)/a²)·B(ab)` with `B(ξ) = ξ(1 + e^{−2ξ}) − (1 − e^{−2ξ})
+//!   = 2e^{−ξ}(ξ cosh ξ − sinh ξ)`, from its power series
+//!   `2e^{−ξ} Σ_{k≥1} 2k ξ^{2k+1}/(2k+1)!` below `ξ = 1` (where the two parts
+//!   cancel) and directly above (cancellation at most a factor 4).
 //!
-//! Outside that domain (or where any part would lose accuracy) it returns
-//! `None` and the caller sums the series. The reference README warns that
-//! this closed form "loses all accuracy in parts of the everyday range" when
-//! used unguarded; the guards above are what makes it safe, and the
-//! reference-table test checks the result on every row.
+//! Where `F` is small and the subtraction would cancel, or the exponent
+//! nears the subnormal range, it returns `None` and the caller sums the
+//! series. The reference README warns that the closed form "loses all
+//! accuracy in parts of the everyday range" when used unguarded; the guards
+//! above are what makes it safe, and the reference-table tests check the
+//! result on every row.
 
-use super::special::normal_cdf_pair;
+use super::special::erfcx;
 
-/// Smallest `ab` for which the closed form is used (the derivative's
-/// bracket then cancels at most by a factor `1/(1 − 1/MIN_AB)`).
-pub const MIN_AB: f64 = 8.0;
-/// Largest cancellation factor `κ·(1 + (a−b)²)` accepted in the direct
-/// formula for `F` (its error is then about `2 eps` times this, `≤ 9e-14`).
-pub const MAX_CANCELLATION: f64 = 200.0;
-/// Largest `|a − b|` handled: beyond it `φ(a−b)` nears the subnormal range.
-const MAX_SEPARATION: f64 = 30.0;
+/// Largest cancellation factor `κ` accepted in the direct formula for `F`.
+pub const MAX_CANCELLATION: f64 = 16.0;
+/// Largest `|a − b|` handled: beyond it `φ(a − b)` nears the subnormal range.
+const MAX_SEPARATION: f64 = 37.0;
+/// Below this `ξ = ab` the derivative's bracket is summed as a power series.
+const SERIES_BELOW: f64 = 1.0;
+
+/// `M(x) = Φ̄(x)/φ(x)` for `x ≥ 0`: `√(π/2)·erfcx(x/√2)`.
+#[inline]
+fn mills_ratio(x: f64) -> f64 {
+    const SQRT_HALF_PI: f64 = 1.253_314_137_315_500_3; // √(π/2)
+    SQRT_HALF_PI * erfcx(x * std::f64::consts::FRAC_1_SQRT_2)
+}
+
+/// `B(ξ) = ξ(1 + e^{−2ξ}) − (1 − e^{−2ξ})` without cancellation, given
+/// `e^{−2ξ} − 1` (`expm1(−2ξ)`).
+#[inline]
+fn derivative_bracket(xi: f64, expm1_neg_two_xi: f64) -> f64 {
+    if xi >= SERIES_BELOW {
+        xi * (2.0 + expm1_neg_two_xi) + expm1_neg_two_xi
+    } else {
+        // 2e^{−ξ} Σ_{k≥1} 2k ξ^{2k+1}/(2k+1)!; the terms fall by ≥ 10× each
+        // from k = 1 for ξ < 1, so 16 terms reach far below one ulp.
+        let xi_sq = xi * xi;
+        let mut power = xi * xi_sq / 6.0; // ξ³/3!
+        let mut sum = 2.0 * power;
+        let mut k = 1.0;
+        while k < 16.0 {
+            k += 1.0;
+            power *= xi_sq / ((2.0 * k) * (2.0 * k + 1.0));
+            let term = 2.0 * k * power;
+            sum += term;
+            if term <= 1e-17 * sum {
+                break;
+            }
+        }
+        // e^{−ξ} = √(1 + expm1(−2ξ)) to full relative precision.
+        2.0 * (1.0 + expm1_neg_two_xi).sqrt() * sum
+    }
+}
 
 /// `(F, 1 − F, ∂F/∂a)` for `n = 3`, or `None` outside the safe domain.
 #[inline]
 pub fn sphere_closed_form(a: f64, b: f64) -> Option<(f64, f64, f64)> {
     let separation = a - b;
-    // Where the ball is more than one standard deviation beyond reach
-    // (a − b > 1) F is mostly small and the direct formula cancels: the
-    // series is cheaper than computing the closed form only to reject it.
-    if !(a * b >= MIN_AB && (-MAX_SEPARATION..=1.0).contains(&separation)) {
+    if !(a > 0.0 && separation.abs() <= MAX_SEPARATION) {
         return None;
     }
     const INV_SQRT_TAU: f64 = 0.398_942_280_401_432_7; // 1/√(2π)
-    let density_near = INV_SQRT_TAU * (-0.5 * separation * separation).exp(); // φ(a−b)
-    let far_ratio = (-2.0 * a * b).exp(); // φ(a+b)/φ(a−b) = e^{−2ab} ≤ e^{−16}
-    let one_minus_far = 1.0 - far_ratio; // no cancellation: far_ratio ≤ 1.2e-7
-    let (upper_near, lower_near) = normal_cdf_pair(separation); // Φ̄(b−a), Φ̄(a−b)
-    let (_, upper_far) = normal_cdf_pair(a + b); // Φ̄(a+b)
-    let complement = upper_near + upper_far + density_near * one_minus_far / a;
-    let probability = if complement <= 0.9 {
-        1.0 - complement
-    } else {
-        let direct = lower_near - upper_far - density_near * one_minus_far / a;
-        let scale = lower_near + density_near / a;
-        if !(direct > 0.0 && scale * (1.0 + separation * separation) <= MAX_CANCELLATION * direct) {
+    let density = INV_SQRT_TAU * (-0.5 * separation * separation).exp(); // φ(t)
+    let xi = a * b;
+    let expm1_neg = (-2.0 * xi).exp_m1(); // E − 1
+    let far = 1.0 + expm1_neg; // E
+    let inv_a = 1.0 / a;
+    let wide = -expm1_neg * inv_a; // (1 − E)/a
+    let far_term = far * mills_ratio(a + b); // E·M(a+b)
+    let (probability, complement) = if separation <= 0.0 {
+        let complement = density * (mills_ratio(-separation) + far_term + wide);
+        if complement > 0.9 {
             return None;
         }
-        direct
+        (1.0 - complement, complement)
+    } else {
+        let near = mills_ratio(separation);
+        let bracket = near - far_term - wide;
+        if !(bracket > 0.0 && near + far_term + wide <= MAX_CANCELLATION * bracket) {
+            return None;
+        }
+        let probability = density * bracket;
+        (probability, 1.0 - probability)
     };
-    let derivative_a = -density_near * ((b / a) * (1.0 + far_ratio) - one_minus_far / (a * a));
+    let derivative_a = -density * inv_a * inv_a * derivative_bracket(xi, expm1_neg);
     Some((probability, complement, derivative_a))
 }
