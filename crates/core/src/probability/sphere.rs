@@ -31,6 +31,8 @@ use super::special::erfcx;
 pub const MAX_CANCELLATION: f64 = 16.0;
 /// Largest `|a − b|` handled: beyond it `φ(a − b)` nears the subnormal range.
 const MAX_SEPARATION: f64 = 37.0;
+/// Smallest `a` handled (`1/a²` must stay finite); the series takes `a → 0`.
+const MIN_SCALED_DISTANCE: f64 = 1e-100;
 /// Below this `ξ = ab` the derivative's bracket is summed as a power series.
 const SERIES_BELOW: f64 = 1.0;
 
@@ -72,7 +74,7 @@ fn derivative_bracket(xi: f64, expm1_neg_two_xi: f64) -> f64 {
 #[inline]
 pub fn sphere_closed_form(a: f64, b: f64) -> Option<(f64, f64, f64)> {
     let separation = a - b;
-    if !(a > 0.0 && separation.abs() <= MAX_SEPARATION) {
+    if !(a >= MIN_SCALED_DISTANCE && separation.abs() <= MAX_SEPARATION) {
         return None;
     }
     const INV_SQRT_TAU: f64 = 0.398_942_280_401_432_7; // 1/√(2π)
