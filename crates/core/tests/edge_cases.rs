@@ -130,3 +130,32 @@ fn results_are_always_finite_and_consistent() {
         }
     }
 }
+
+/// Huge but finite scales where intermediate products (d·R, (R − d)²) would
+/// overflow if formed unscaled: d = R = 1e158 with s² = 1e308 (a = b = 1e4
+/// standard deviations) and neighbours must still give finite, consistent
+/// results, and the symmetric point F at d = R must be near ½ for n = 1
+/// (large-argument form: F ≈ Φ(0) = ½ to O(1/a²)).
+#[test]
+fn huge_scales_do_not_overflow_intermediates() {
+    for n in 1..=7 {
+        for &(d, r, s2) in &[
+            (1e158, 1e158, 1e308),
+            (1e157, 1.2e157, 1e308),
+            (3e156, 2.5e156, 1.7e308),
+            (1e-140, 1.1e-140, 1e-300),
+        ] {
+            let v = collision_probability(n, d, r, s2).expect("valid input");
+            assert!(
+                v.probability.is_finite() && v.complement.is_finite() && v.derivative.is_finite(),
+                "n={n} d={d} R={r} s2={s2}: {v:?}"
+            );
+            assert!(
+                (v.probability + v.complement - 1.0).abs() <= 4.0 * f64::EPSILON,
+                "n={n} d={d} R={r} s2={s2}: {v:?}"
+            );
+        }
+    }
+    let v = collision_probability(1, 1e158, 1e158, 1e308).expect("valid input");
+    assert!((v.probability - 0.5).abs() < 1e-6, "{v:?}");
+}

@@ -109,7 +109,10 @@ pub(super) fn large_xi_expansion(
     b: f64,
 ) -> Option<(f64, f64, f64)> {
     let xi = a * b;
-    if xi < MIN_XI {
+    // The double-double exponent squares R − d (up to ~37 s): keep s² well
+    // inside the range where that square and its split cannot overflow or
+    // underflow; the series takes the rest.
+    if !(xi >= MIN_XI && (1e-250..=1e250).contains(&variance)) {
         return None;
     }
     // z = (R − d)²/(2 s²) in double-double: exact difference, exact square,
@@ -122,15 +125,14 @@ pub(super) fn large_xi_expansion(
     let z = square * inv_twice_variance;
     let (back, back_error) = two_product(z, twice_variance);
     let z_low = (((square - back) - back_error) + square_low) * inv_twice_variance;
-    // One division for ρ = R/d, 1/ρ and 1/ξ = s²/(dR).
-    let inv_product = 1.0 / (distance * radius);
-    let inv_xi = variance * inv_product;
+    // One division for 1/ξ, ρ = b/a = b²/ξ and 1/ρ = a²/ξ.
+    let inv_xi = 1.0 / xi;
     let sigma = z * inv_xi;
     if !(sigma <= MAX_SIGMA && z <= MAX_Z) {
         return None;
     }
-    let rho = radius * radius * inv_product;
-    let inv_rho = distance * distance * inv_product;
+    let rho = b * b * inv_xi;
+    let inv_rho = a * a * inv_xi;
     // e^{−z} with the low part folded in; erfc(√z) = e^{−z} erfcx(√z), where
     // rounding √z moves erfcx only by O(eps) relative (d ln erfcx/dw ≈ −1/w).
     let exp_neg_z = (-z).exp() * (1.0 - z_low);

@@ -181,8 +181,17 @@ pub fn collision_probability(
             derivative: -(distance / variance) * bessel_sum + 0.0,
         });
     }
-    let mu = 0.5 * (distance * distance) / variance;
-    let y = 0.5 * (radius * radius) / variance;
+    // μ = d²/(2s²), y = R²/(2s²); from the scaled a, b only where d² or R²
+    // would overflow (the unscaled form rounds once less).
+    let half_square_over_variance = |length: f64, scaled: f64| {
+        if length < 1e150 {
+            0.5 * (length * length) / variance
+        } else {
+            0.5 * scaled * scaled
+        }
+    };
+    let mu = half_square_over_variance(distance, scaled_distance);
+    let y = half_square_over_variance(radius, scaled_radius);
     if y == 0.0 {
         // R/s below ~1e-154: F ~ (R/s)^n underflows for n ≥ 2; treat R as 0.
         return Ok(CollisionProbability {
