@@ -379,6 +379,7 @@ mod tests {
     /// three intervals and their seams; Cody's approximations are accurate
     /// to about 1e-17, so the evaluation must agree to 4 ulps (9e-16).
     #[test]
+    #[allow(clippy::excessive_precision)] // digits as printed by mpmath
     fn erfcx_matches_high_precision_values() {
         let table = [
             (0.0, 1.0),
