@@ -23,6 +23,7 @@
 
 mod asymptotic;
 mod series;
+mod small_peak;
 pub mod special;
 mod sphere;
 
@@ -130,7 +131,12 @@ pub fn collision_probability(
     // with E ≤ √n, and Gaussian concentration gives P(|X − g| ≥ t) ≤
     // e^{−(t−√n)²/2}, below 1e-300 once t − √n > 37.2. Then F (or 1 − F)
     // and ∂F/∂d are below 1e-300 and are returned as 0.
-    let reach = (dimension as f64).sqrt() + FAR_TAIL;
+    let reach = match dimension {
+        1 => 1.0,
+        2 => std::f64::consts::SQRT_2,
+        3 => 1.732_050_807_568_877_2,
+        _ => (dimension as f64).sqrt(),
+    } + FAR_TAIL;
     if scaled_distance - scaled_radius > reach {
         return Ok(CollisionProbability {
             probability: 0.0,

@@ -37,17 +37,17 @@
 //! The two sweeps are interleaved in one loop so that their dependency
 //! chains overlap in the processor.
 
-use super::special::{log_poisson_like, lower_gamma_series, upper_gamma_fraction};
+use super::special::{log_poisson_like, lower_gamma_series};
 
 /// Relative size of a neglected tail at which a series stops.
-const TOLERANCE: f64 = 2e-17;
+pub(super) const TOLERANCE: f64 = 2e-17;
 /// Largest number of terms on either side of the peak before giving up.
 const MAX_TERMS: usize = 2_000_000;
 /// Size of the table of reciprocals `1/k` (replaces divisions in the sweeps).
 const RECIPROCAL_TABLE_SIZE: usize = 4096;
 
 /// `1/k` for `k < RECIPROCAL_TABLE_SIZE` (entry 0 unused), each correctly rounded.
-static RECIPROCALS: [f64; RECIPROCAL_TABLE_SIZE] = reciprocal_table();
+pub(super) static RECIPROCALS: [f64; RECIPROCAL_TABLE_SIZE] = reciprocal_table();
 
 const fn reciprocal_table() -> [f64; RECIPROCAL_TABLE_SIZE] {
     let mut table = [0.0; RECIPROCAL_TABLE_SIZE];
@@ -62,7 +62,7 @@ const fn reciprocal_table() -> [f64; RECIPROCAL_TABLE_SIZE] {
 /// The upward sweep's step factors `μ/m` and `y/(h+m)` for `m = j₀+1, j₀+2, …`,
 /// from the reciprocal table while it lasts, by division after.
 #[derive(Debug, Clone, Copy)]
-struct UpwardFactors {
+pub(super) struct UpwardFactors {
     mu: f64,
     twice_y: f64,
     /// `m` as an index into the table.
@@ -72,7 +72,7 @@ struct UpwardFactors {
 }
 
 impl UpwardFactors {
-    fn new(dimension: u32, top: usize, mu: f64, y: f64) -> Self {
+    pub(super) fn new(dimension: u32, top: usize, mu: f64, y: f64) -> Self {
         Self {
             mu,
             twice_y: 2.0 * y,
@@ -82,7 +82,7 @@ impl UpwardFactors {
     }
 
     #[inline(always)]
-    fn next(&mut self) -> (f64, f64) {
+    pub(super) fn next(&mut self) -> (f64, f64) {
         self.m += 1;
         self.twice_shifted += 2;
         match (RECIPROCALS.get(self.m), RECIPROCALS.get(self.twice_shifted)) {
@@ -152,7 +152,7 @@ const CHECK_EVERY: usize = 8;
 /// `exp(log_scale) · sum` for each sum, without the `exp` underflowing while
 /// a product is still representable.
 #[inline]
-fn rescale(log_scale: f64, sums: [f64; 2]) -> [f64; 2] {
+pub(super) fn rescale(log_scale: f64, sums: [f64; 2]) -> [f64; 2] {
     if log_scale > -700.0 {
         let scale = log_scale.exp();
         sums.map(|sum| scale * sum)
@@ -164,7 +164,7 @@ fn rescale(log_scale: f64, sums: [f64; 2]) -> [f64; 2] {
 /// `ln(p(x₁; m₁) p(x₂; m₂))` for two [`log_poisson_like`] factors, with one
 /// logarithm for both normalising square roots.
 #[inline]
-fn log_poisson_pair(x1: f64, m1: f64, x2: f64, m2: f64) -> f64 {
+pub(super) fn log_poisson_pair(x1: f64, m1: f64, x2: f64, m2: f64) -> f64 {
     use super::special::{deviance, stirling_error};
     let (mut log, mut product) = (0.0, 1.0);
     for (x, m) in [(x1, m1), (x2, m2)] {
@@ -180,14 +180,23 @@ fn log_poisson_pair(x1: f64, m1: f64, x2: f64, m2: f64) -> f64 {
 
 /// `Q(h, y)/t_{j₀}` for the lump term of the complement, given
 /// `t₀/t_{j₀}` (`weight_ratio`, the downward sweep's last weight) and
-/// `j₀`, `t_m = e^{−y} y^{h+m}/Γ(h+m+1)`.
+/// `j₀`, `t_m = e^{−y} y^{h+m}/Γ(h+m+1)`, for `h = n/2` and `y ≥ h` (the
+/// complement side).
 ///
-/// `Q(h, y)/t₀` is a finite sum of positive terms for integer `h` (even `n`),
-/// `Σ_{i=1}^{h} h!/((h−i)! y^i)`, and the continued fraction for `y > h + 1`;
-/// neither needs an exponential. Only for odd `n` with `y ≤ h + 1` is `Q`
-/// formed as `1 − P` from the lower series and scaled by `exp`.
-fn scaled_upper_gamma(h: f64, y: f64, j0: f64, weight_ratio: f64) -> Option<f64> {
-    if h == h.floor() {
+/// `Q(h, y)/t₀` needs no exponential: for integer `h` (even `n`) it is the
+/// finite sum `Σ_{i=1}^{h} h!/((h−i)! y^i)`; for `h = k + ½` (odd `n`),
+/// `Q(h, y) = erfc(√y) + e^{−y} Σ_{i=1}^{k} y^{i−½}/Γ(i+½)` gives
+/// `Q/t₀ = Γ(h+1) y^{−h} [erfcx(√y) + Σ_{i=1}^{k} y^{i−½}/Γ(i+½)]`, every term
+/// positive. For `y < h` (not reached from the complement side) it falls
+/// back to the lower series.
+pub(super) fn scaled_upper_gamma(
+    dimension: u32,
+    y: f64,
+    j0: f64,
+    weight_ratio: f64,
+) -> Option<f64> {
+    let h = 0.5 * dimension as f64;
+    if dimension % 2 == 0 {
         let (mut term, mut sum) = (1.0, 0.0);
         let mut factor = h;
         while factor >= 1.0 {
@@ -196,8 +205,22 @@ fn scaled_upper_gamma(h: f64, y: f64, j0: f64, weight_ratio: f64) -> Option<f64>
             factor -= 1.0;
         }
         Some(weight_ratio * sum)
-    } else if y > h + 1.0 {
-        Some(weight_ratio * upper_gamma_fraction(h, y)?)
+    } else if y >= h {
+        const SQRT_PI: f64 = 1.772_453_850_905_516;
+        let root = y.sqrt();
+        // Bracket: erfcx(√y) + Σ_{i=1}^{k} y^{i−½}/Γ(i+½), from 2√y/√π upwards.
+        let mut term = 2.0 * root / SQRT_PI;
+        let mut bracket = super::special::erfcx(root);
+        // Γ(h+1)/y^h = (√π/√y)·½·Π_{i=1}^{k} (i+½)/y.
+        let mut prefactor = 0.5 * SQRT_PI / root;
+        let mut i = 1.0;
+        while i < h {
+            bracket += term;
+            term *= y / (i + 0.5);
+            prefactor *= (i + 0.5) / y;
+            i += 1.0;
+        }
+        Some(weight_ratio * prefactor * bracket)
     } else {
         let weight = log_poisson_like(h, y).exp();
         let upper = 1.0 - weight * lower_gamma_series(h, y)?;
@@ -276,9 +299,15 @@ pub(super) fn poisson_mixture(dimension: u32, mu: f64, y: f64) -> Option<Mixture
     let j0 = if mu == 0.0 {
         0.0
     } else {
-        (0.5 * ((h * h + 4.0 * mu * y).sqrt() - h)).round().max(0.0)
+        // Nearest integer by truncation (an `as` cast, no libm call; NaN → 0).
+        ((0.5 * ((h * h + 4.0 * mu * y).sqrt() - h)).max(0.0) + 0.5) as usize as f64
     };
     let top = j0 as usize;
+    if top <= super::small_peak::MAX_PEAK {
+        if let Some(sums) = super::small_peak::small_peak_mixture(dimension, mu, y, top) {
+            return Some(sums);
+        }
+    }
     let log_peak = log_poisson_pair(j0, mu, h + j0, y); // ln(p_{j0} t_{j0})
     let mut up_factors = UpwardFactors::new(dimension, top, mu, y);
     let mut down_factors = DownwardFactors {
@@ -473,7 +502,7 @@ pub(super) fn poisson_mixture(dimension: u32, mu: f64, y: f64) -> Option<Mixture
         let mut lump = 0.0;
         if down_factors.remaining() == 0.0 {
             // The sweep reached the bottom (or j0 = 0): add Q(h,y) exactly.
-            let base = scaled_upper_gamma(h, y, j0, t_dn)?; // Q(h,y)/t_{j0}
+            let base = scaled_upper_gamma(dimension, y, j0, t_dn)?; // Q(h,y)/t_{j0}
             anchor += base;
             if top > 0 {
                 lump = base * (acc_dn + p_dn); // U_{-1} = U_0 + p_0
