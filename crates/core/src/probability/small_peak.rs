@@ -30,7 +30,7 @@ use super::series::{
 };
 
 /// Largest peak index summed here (the general routine takes larger ones).
-pub(super) const MAX_PEAK: usize = 16;
+pub(super) const MAX_PEAK: usize = 40;
 /// Dimensions for which `1/(j!·Γ(n/2 + j + 1))` is tabulated.
 const TABULATED_DIMENSIONS: usize = 8;
 /// Largest `μ + y` for which the peak weight is formed directly (below it
