@@ -22,6 +22,8 @@
 //! ```
 
 mod asymptotic;
+#[cfg(test)]
+mod cross_checks;
 mod series;
 mod small_peak;
 pub mod special;

@@ -308,6 +308,15 @@ pub(super) fn poisson_mixture(dimension: u32, mu: f64, y: f64) -> Option<Mixture
             return Some(sums);
         }
     }
+    peak_mixture(dimension, mu, y, j0)
+}
+
+/// The general routine: both sweeps interleaved from the peak index `j0`
+/// (any `j0 ≥ 0`; the caller passes the Bessel peak). `None` only if a
+/// series fails to converge within `MAX_TERMS` terms.
+pub(super) fn peak_mixture(dimension: u32, mu: f64, y: f64, j0: f64) -> Option<MixtureSums> {
+    let h = 0.5 * dimension as f64;
+    let top = j0 as usize;
     let log_peak = log_poisson_pair(j0, mu, h + j0, y); // ln(p_{j0} t_{j0})
     let mut up_factors = UpwardFactors::new(dimension, top, mu, y);
     let mut down_factors = DownwardFactors {

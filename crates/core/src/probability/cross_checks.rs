@@ -1,0 +1,145 @@
+//! Cross-checks between the methods of this module where their domains
+//! overlap: each fast method against the general peak-started series
+//! (`series::peak_mixture`, a different algorithm: both sweeps interleaved,
+//! Loader's saddle-point prefactor), at seeded random points. The accuracy
+//! itself is pinned by the reference tables (`tests/reference_table.rs`);
+//! these tests guard the seams, where a method must agree with its
+//! neighbour to near rounding.
+//!
+//! Tolerance: both sides are accurate to a few `eps·cond` (cond the
+//! reference README's condition number, at most about `(a + b)·|a − b| + 1`
+//! for these points), so they must agree to
+//! `2e-14·(1 + (a + b)·|a − b|)` relative — a hundredth of the tests'
+//! accuracy tolerance `8·eps·cond`, and well above rounding.
+
+use super::{asymptotic, series, small_peak, sphere};
+use rand::{RngExt, SeedableRng, rngs::StdRng};
+
+/// Relative difference, zero when both are zero.
+fn relative_difference(x: f64, y: f64) -> f64 {
+    if x == y { 0.0 } else { ((x - y) / y).abs() }
+}
+
+/// Agreement tolerance for scaled distance `a` and radius `b` (module doc).
+fn tolerance(a: f64, b: f64) -> f64 {
+    2e-14 * (1.0 + (a + b) * (a - b).abs())
+}
+
+/// The general series' `(F, 1 − F, G)` at `a = d/s`, `b = R/s` (s = 1).
+fn general(dimension: u32, a: f64, b: f64) -> (f64, f64, f64) {
+    let (mu, y) = (0.5 * a * a, 0.5 * b * b);
+    let h = 0.5 * dimension as f64;
+    let j0 = (0.5 * ((h * h + 4.0 * mu * y).sqrt() - h)).round().max(0.0);
+    let sums = series::peak_mixture(dimension, mu, y, j0).expect("converges");
+    (sums.probability, sums.complement, sums.bessel_sum)
+}
+
+/// Asserts the smaller of F, 1 − F (the side computed directly) and G agree.
+fn assert_agrees(label: &str, dimension: u32, a: f64, b: f64, got: (f64, f64, f64)) {
+    let want = general(dimension, a, b);
+    let tol = tolerance(a, b);
+    let (got_small, want_small) = if want.0 <= want.1 {
+        (got.0, want.0)
+    } else {
+        (got.1, want.1)
+    };
+    let errors = [
+        relative_difference(got_small, want_small),
+        relative_difference(got.2, want.2),
+    ];
+    assert!(
+        errors[0] <= tol && errors[1] <= tol,
+        "{label}: n={dimension} a={a} b={b}: got {got:?}, general series {want:?}, \
+         relative differences {errors:?} > {tol:e}"
+    );
+}
+
+/// The large-ab expansion (forward and, for odd n, downward recurrence)
+/// agrees with the general series wherever it accepts a point: 4000 points
+/// with ab log-uniform in [12, 600] (so across its threshold ab = 18) and
+/// b/a log-uniform in [0.05, 20] (across σ = 2), n = 1…12 (n > 8 takes the
+/// untabulated Hankel ratios). At least half of the points must be
+/// accepted, so the test cannot pass vacuously.
+#[test]
+fn large_ab_expansion_agrees_with_the_general_series() {
+    let mut rng = StdRng::seed_from_u64(2026);
+    let mut accepted = 0;
+    let total = 4000;
+    for _ in 0..total {
+        let dimension = rng.random_range(1..=12u32);
+        let xi = 10f64.powf(rng.random_range(12f64.log10()..600f64.log10()));
+        let rho = 10f64.powf(rng.random_range(-1.3..1.3));
+        let (a, b) = ((xi / rho).sqrt(), (xi * rho).sqrt());
+        if (a - b).abs() > 37.0 {
+            continue;
+        }
+        if let Some(got) = asymptotic::large_xi_expansion(dimension, a, b, 1.0, a, b) {
+            accepted += 1;
+            assert_agrees("expansion", dimension, a, b, got);
+        }
+    }
+    assert!(accepted * 2 >= total, "only {accepted} of {total} accepted");
+}
+
+/// The small-peak series agrees with the general series for every peak
+/// index it takes (0…16): 3000 points with ab log-uniform in [1e-3, 34] and
+/// b/a log-uniform in [1e-2, 1e2], n = 1…12 (n > 8 forms the peak weight
+/// from its logarithm).
+#[test]
+fn small_peak_series_agrees_with_the_general_series() {
+    let mut rng = StdRng::seed_from_u64(7);
+    let mut checked = 0;
+    for _ in 0..3000 {
+        let dimension = rng.random_range(1..=12u32);
+        let xi = 10f64.powf(rng.random_range(-3.0..34f64.log10()));
+        let rho = 10f64.powf(rng.random_range(-2.0..2.0));
+        let (a, b) = ((xi / rho).sqrt(), (xi * rho).sqrt());
+        if (a - b).abs() > 37.0 {
+            continue;
+        }
+        let (mu, y) = (0.5 * a * a, 0.5 * b * b);
+        let h = 0.5 * dimension as f64;
+        let j0 = (0.5 * ((h * h + 4.0 * mu * y).sqrt() - h)).round().max(0.0) as usize;
+        if j0 > small_peak::MAX_PEAK {
+            continue;
+        }
+        let sums = small_peak::small_peak_mixture(dimension, mu, y, j0).expect("converges");
+        checked += 1;
+        assert_agrees(
+            "small peak",
+            dimension,
+            a,
+            b,
+            (sums.probability, sums.complement, sums.bessel_sum),
+        );
+    }
+    assert!(checked >= 2000, "only {checked} points checked");
+}
+
+/// The n = 3 closed form agrees with the general series wherever it accepts
+/// a point (its derivative ∂F/∂a equals −a·G): 3000 points with a uniform in
+/// [1e-3, 40] and b uniform in [1e-3, 40]; at least a third accepted.
+#[test]
+fn sphere_closed_form_agrees_with_the_general_series() {
+    let mut rng = StdRng::seed_from_u64(3);
+    let mut accepted = 0;
+    let total = 3000;
+    for _ in 0..total {
+        let a: f64 = rng.random_range(1e-3..40.0);
+        let b: f64 = rng.random_range(1e-3..40.0);
+        if (a - b).abs() > 37.0 {
+            continue;
+        }
+        if let Some((probability, complement, derivative_a)) = sphere::sphere_closed_form(a, b) {
+            accepted += 1;
+            assert_agrees(
+                "sphere",
+                3,
+                a,
+                b,
+                (probability, complement, -derivative_a / a),
+            );
+        }
+    }
+    assert!(accepted * 3 >= total, "only {accepted} of {total} accepted");
+}
