@@ -1,8 +1,16 @@
-//! Guards the accuracy of `collision_probability` against an independent
-//! reference: the 50-digit mpmath table `tests/data/collision_probability_reference.csv`,
-//! copied unchanged from `shared/reference/` (its README: Poisson-mixture
-//! series at 80 digits with a rigorous tail bound, cross-checked by tanh-sinh
-//! quadrature to 1e-38 and, for n = 1 and 3, erfc closed forms).
+//! Guards the accuracy of `collision_probability` against independent
+//! references:
+//!
+//! * the 50-digit mpmath table `tests/data/collision_probability_reference.csv`,
+//!   copied unchanged from `shared/reference/` (its README: Poisson-mixture
+//!   series at 80 digits with a rigorous tail bound, cross-checked by
+//!   tanh-sinh quadrature to 1e-38 and, for n = 1 and 3, erfc closed forms);
+//! * `tests/data/method_reference.csv`, 2400 points where this crate's
+//!   methods meet (the large-ab expansion's bulk, its boundaries ab = 18 and
+//!   σ = 2, a ≈ b up to ab = 2·10⁴, its tails ρ < 0.2 or > 5, and the
+//!   small-ab series), made by `tests/data/method_reference.py`: the same
+//!   series summed from j = 0 in mpmath at 420 digits (agreeing with the
+//!   shared table to 5e-50 where both have values).
 //!
 //! Tolerance, per the table's README: relative error ≤ max(1e-13, 8·eps·cond),
 //! eps = 2⁻⁵², with `cond_F` for F and dF/dg and `cond_1mF` for 1 − F. A
@@ -26,8 +34,7 @@ struct Row {
     cond_1mf: f64,
 }
 
-fn rows() -> Vec<Row> {
-    let text = include_str!("data/collision_probability_reference.csv");
+fn rows(text: &str) -> Vec<Row> {
     let mut out = Vec::new();
     for (index, line) in text.lines().enumerate().skip(1) {
         let c: Vec<&str> = line.split(',').collect();
@@ -66,11 +73,23 @@ fn relative_error(got: f64, want: f64) -> f64 {
 
 #[test]
 fn every_row_of_the_reference_table_is_within_tolerance() {
-    let rows = rows();
+    let rows = rows(include_str!("data/collision_probability_reference.csv"));
     assert_eq!(rows.len(), 3140, "the table has 3140 rows");
+    check_rows("collision_probability_reference.csv", &rows);
+}
+
+#[test]
+fn every_row_of_the_method_table_is_within_tolerance() {
+    let rows = rows(include_str!("data/method_reference.csv"));
+    assert_eq!(rows.len(), 2400, "the table has 2400 rows");
+    check_rows("method_reference.csv", &rows);
+}
+
+/// Checks every row against `max(1e-13, 8·eps·cond)`, reporting all failures.
+fn check_rows(table: &str, rows: &[Row]) {
     let mut failures = Vec::new();
     let mut worst = [0.0f64; 3];
-    for row in &rows {
+    for row in rows {
         let value = collision_probability(row.n, row.g, row.r, row.s2)
             .unwrap_or_else(|e| panic!("line {}: {e}", row.line));
         let checks = [
@@ -107,12 +126,12 @@ fn every_row_of_the_reference_table_is_within_tolerance() {
         }
     }
     eprintln!(
-        "worst error / tolerance: F {:.3}, 1-F {:.3}, dF/dg {:.3}",
+        "{table}: worst error / tolerance: F {:.3}, 1-F {:.3}, dF/dg {:.3}",
         worst[0], worst[1], worst[2]
     );
     assert!(
         failures.is_empty(),
-        "{} failures:\n{}",
+        "{table}: {} failures:\n{}",
         failures.len(),
         failures.join("\n")
     );

@@ -14,7 +14,7 @@ where it is 1e-300), until past the Poisson mode the weight is below 1e-360
 of the total. Condition numbers cond = (|g dF/dg| + |R dF/dR|)/F (and /(1-F))
 use dF/dR from a difference quotient at step 1e-60 relative. Inputs g, R, s2
 are the exact doubles written in the file. Spot check: on 150 random rows of
-the shared 50-digit table this agrees to 3e-50.
+the shared 50-digit table (inputs read as doubles) this agrees to 5e-50.
 
 Usage: python3 method_reference.py > method_reference.csv  (needs mpmath;
 about 15 minutes on one core). Deterministic: fixed seeds per sample.
