@@ -50,7 +50,7 @@
 //! `erfc(√z)` carry only their own rounding even when `z` is in the hundreds
 //! (a plain `z` would err by `z·eps` in the exponent).
 
-use super::special::erfcx;
+use super::special::{erfcx, half_scaled_square_difference};
 
 /// Smallest `ξ = ab` for which the expansion is used.
 pub const MIN_XI: f64 = 18.0;
@@ -132,14 +132,7 @@ pub(super) fn large_xi_expansion(
     }
     // z = (R − d)²/(2 s²) in double-double: exact difference, exact square,
     // and the exact residual of the scaling.
-    let (diff, diff_low) = two_difference(radius, distance);
-    let (square, square_error) = two_product(diff, diff);
-    let square_low = square_error + 2.0 * diff * diff_low;
-    let twice_variance = 2.0 * variance;
-    let inv_twice_variance = 0.5 / variance;
-    let z = square * inv_twice_variance;
-    let (back, back_error) = two_product(z, twice_variance);
-    let z_low = (((square - back) - back_error) + square_low) * inv_twice_variance;
+    let (z, z_low) = half_scaled_square_difference(radius, distance, variance);
     // One division for 1/ξ, ρ = b/a = b²/ξ and 1/ρ = a²/ξ.
     let inv_xi = 1.0 / xi;
     let sigma = z * inv_xi;
@@ -398,32 +391,4 @@ fn half_power(rho: f64, sqrt_rho: f64, k: u32) -> f64 {
         p => rho.powi(p as i32),
     };
     if k % 2 == 1 { whole * sqrt_rho } else { whole }
-}
-
-/// `x − y` as an unevaluated sum `(difference, error)`, exactly (Knuth's TwoSum).
-#[inline]
-fn two_difference(x: f64, y: f64) -> (f64, f64) {
-    let difference = x - y;
-    let virtual_x = difference + y;
-    let virtual_y = virtual_x - difference;
-    let error = (x - virtual_x) + (virtual_y - y);
-    (difference, error)
-}
-
-/// `x·y` as an unevaluated sum `(product, error)`, exactly (Dekker's product
-/// with Veltkamp's split; no fused multiply-add needed). Exact unless the
-/// product over- or underflows, far outside the range used here.
-#[inline]
-fn two_product(x: f64, y: f64) -> (f64, f64) {
-    const SPLITTER: f64 = 134_217_729.0; // 2^27 + 1
-    let split = |v: f64| {
-        let scaled = SPLITTER * v;
-        let high = scaled - (scaled - v);
-        (high, v - high)
-    };
-    let product = x * y;
-    let (x_high, x_low) = split(x);
-    let (y_high, y_low) = split(y);
-    let error = ((x_high * y_high - product) + x_high * y_low + x_low * y_high) + x_low * y_low;
-    (product, error)
 }

@@ -12,7 +12,7 @@
 //! `2e-14·(1 + (a + b)·|a − b|)` relative — a hundredth of the tests'
 //! accuracy tolerance `8·eps·cond`, and well above rounding.
 
-use super::{asymptotic, series, small_peak, sphere};
+use super::{asymptotic, neumann, series, small_peak, sphere};
 use rand::{RngExt, SeedableRng, rngs::StdRng};
 
 /// Relative difference, zero when both are zero.
@@ -142,4 +142,27 @@ fn sphere_closed_form_agrees_with_the_general_series() {
         }
     }
     assert!(accepted * 3 >= total, "only {accepted} of {total} accepted");
+}
+
+/// The n = 2 Neumann series agrees with the general series wherever it
+/// accepts a point: 3000 points with ab log-uniform in [1e-3, 18] and b/a
+/// log-uniform in [1e-2, 1e2]; at least half accepted.
+#[test]
+fn neumann_series_agrees_with_the_general_series() {
+    let mut rng = StdRng::seed_from_u64(11);
+    let mut accepted = 0;
+    let total = 3000;
+    for _ in 0..total {
+        let xi = 10f64.powf(rng.random_range(-3.0..18f64.log10()));
+        let rho = 10f64.powf(rng.random_range(-2.0..2.0));
+        let (a, b) = ((xi / rho).sqrt(), (xi * rho).sqrt());
+        if (a - b).abs() > 37.0 {
+            continue;
+        }
+        if let Some(got) = neumann::neumann_series(a, b, 1.0, a, b) {
+            accepted += 1;
+            assert_agrees("neumann", 2, a, b, got);
+        }
+    }
+    assert!(accepted * 2 >= total, "only {accepted} of {total} accepted");
 }

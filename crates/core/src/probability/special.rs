@@ -297,6 +297,53 @@ pub fn erfcx(x: f64) -> f64 {
     }
 }
 
+/// `(R − d)²/(2s²)` as a double-double `(z, z_low)`: exact difference, exact
+/// square, and the exact residual of the scaling, so that `e^{−z}` computed
+/// as `exp(−z)·(1 − z_low)` carries only its own rounding even when `z` is
+/// in the hundreds (a plain `z` would err by `z·eps` in the exponent).
+/// Requires `s²` in about `[1e-250, 1e250]` and `|R − d| ≲ 40 s` (no over-
+/// or underflow in the square and its split).
+#[inline]
+pub fn half_scaled_square_difference(radius: f64, distance: f64, variance: f64) -> (f64, f64) {
+    let (diff, diff_low) = two_difference(radius, distance);
+    let (square, square_error) = two_product(diff, diff);
+    let square_low = square_error + 2.0 * diff * diff_low;
+    let twice_variance = 2.0 * variance;
+    let inv_twice_variance = 0.5 / variance;
+    let z = square * inv_twice_variance;
+    let (back, back_error) = two_product(z, twice_variance);
+    let z_low = (((square - back) - back_error) + square_low) * inv_twice_variance;
+    (z, z_low)
+}
+
+/// `x − y` as an unevaluated sum `(difference, error)`, exactly (Knuth's TwoSum).
+#[inline]
+pub fn two_difference(x: f64, y: f64) -> (f64, f64) {
+    let difference = x - y;
+    let virtual_x = difference + y;
+    let virtual_y = virtual_x - difference;
+    let error = (x - virtual_x) + (virtual_y - y);
+    (difference, error)
+}
+
+/// `x·y` as an unevaluated sum `(product, error)`, exactly (Dekker's product
+/// with Veltkamp's split; no fused multiply-add needed). Exact unless the
+/// product over- or underflows, far outside the range used here.
+#[inline]
+pub fn two_product(x: f64, y: f64) -> (f64, f64) {
+    const SPLITTER: f64 = 134_217_729.0; // 2^27 + 1
+    let split = |v: f64| {
+        let scaled = SPLITTER * v;
+        let high = scaled - (scaled - v);
+        (high, v - high)
+    };
+    let product = x * y;
+    let (x_high, x_low) = split(x);
+    let (y_high, y_low) = split(y);
+    let error = ((x_high * y_high - product) + x_high * y_low + x_low * y_high) + x_low * y_low;
+    (product, error)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
