@@ -145,15 +145,16 @@ fn sphere_closed_form_agrees_with_the_general_series() {
 }
 
 /// The n = 2 Neumann series agrees with the general series wherever it
-/// accepts a point: 3000 points with ab log-uniform in [1e-3, 18] and b/a
-/// log-uniform in [1e-2, 1e2]; at least half accepted.
+/// accepts a point: 3000 points with ab log-uniform in [1e-3, 64] (its bulk
+/// below 18, its tails above) and b/a log-uniform in [1e-2, 1e2]; at least
+/// half accepted.
 #[test]
 fn neumann_series_agrees_with_the_general_series() {
     let mut rng = StdRng::seed_from_u64(11);
     let mut accepted = 0;
     let total = 3000;
     for _ in 0..total {
-        let xi = 10f64.powf(rng.random_range(-3.0..18f64.log10()));
+        let xi = 10f64.powf(rng.random_range(-3.0..64f64.log10()));
         let rho = 10f64.powf(rng.random_range(-2.0..2.0));
         let (a, b) = ((xi / rho).sqrt(), (xi * rho).sqrt());
         if (a - b).abs() > 37.0 {

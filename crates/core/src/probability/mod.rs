@@ -176,6 +176,17 @@ pub fn collision_probability(
             });
         }
     }
+    if dimension == 2 {
+        if let Some((probability, complement, bessel_sum)) =
+            neumann::neumann_series(distance, radius, variance, scaled_distance, scaled_radius)
+        {
+            return Ok(CollisionProbability {
+                probability,
+                complement,
+                derivative: -(distance / variance) * bessel_sum + 0.0,
+            });
+        }
+    }
     if let Some((probability, complement, bessel_sum)) = asymptotic::large_xi_expansion(
         dimension,
         distance,
@@ -189,17 +200,6 @@ pub fn collision_probability(
             complement,
             derivative: -(distance / variance) * bessel_sum + 0.0,
         });
-    }
-    if dimension == 2 {
-        if let Some((probability, complement, bessel_sum)) =
-            neumann::neumann_series(distance, radius, variance, scaled_distance, scaled_radius)
-        {
-            return Ok(CollisionProbability {
-                probability,
-                complement,
-                derivative: -(distance / variance) * bessel_sum + 0.0,
-            });
-        }
     }
     // μ = d²/(2s²), y = R²/(2s²); from the scaled a, b only where d² or R²
     // would overflow (the unscaled form rounds once less).

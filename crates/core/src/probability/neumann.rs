@@ -13,13 +13,13 @@
 //! come from `I_{k−1} = I_{k+1} + (2k/ξ) I_k` run downwards from
 //! `r_{N+1} = 0, r_N = 1` (stable in that direction; the start's error decays
 //! like `(I_N/I_k)²`), normalised by `e^{ξ} = I₀ + 2 Σ_{k≥1} I_k`, all positive
-//! again. `N` comes from [`START_INDEX`], found by comparing with mpmath:
-//! the smallest `N` giving `Ĩ₀`, `Ĩ₁` and `Σ Ĩ_k` to 1e-15 on a grid of each
-//! unit interval of `ξ`, plus 3. Two steps are taken per pass (the second
+//! again. `N` comes from [`START_INDEX`], calibrated against mpmath. Two steps are taken per pass (the second
 //! from the pass's inputs), so the dependency chains advance two indices per
 //! multiply-add.
 //!
-//! Used for `ξ ∈ [`[`MIN_XI`]`, 18)`, `b < a` or `b² ≥ a² + 2`: for `a < b <
+//! Used for `ξ ∈ [`[`MIN_XI`]`, `[`BULK_MAX_XI`]`)`, and on to [`MAX_XI`] in
+//! the tails (`σ = (b − a)²/(2ab) > 2`, where the large-ab expansion would
+//! need a slow downward recurrence), when `b < a` or `b² ≥ a² + 2`: for `a < b <
 //! √(a² + 2)` the direct side is `F` (it can be tiny when `a` and `b` are),
 //! which this series cannot give without cancellation; the caller then sums
 //! the Poisson mixture.
@@ -29,12 +29,21 @@ use super::special::half_scaled_square_difference;
 /// Smallest `ξ = ab` handled (below it the Poisson series needs only a few
 /// terms, and `2k/ξ` grows large).
 pub const MIN_XI: f64 = 1e-3;
-/// Largest `ξ` handled (exclusive): the large-ab expansion's threshold.
-pub const MAX_XI: f64 = super::asymptotic::MIN_XI;
+/// Largest `ξ` handled (exclusive): the end of [`START_INDEX`].
+pub const MAX_XI: f64 = 64.0;
+/// Below this `ξ` (the large-ab expansion's threshold) the Neumann series
+/// is used everywhere; above it, up to [`MAX_XI`], only in the tails
+/// (`σ > 2`). Measured: in the bulk at `ξ ∈ [18, 40]` the expansion is ~1.5×
+/// faster (this recurrence is latency-bound, 20–25 dependent passes).
+pub const BULK_MAX_XI: f64 = super::asymptotic::MIN_XI;
 
-/// Miller start index `N` for `ξ ∈ (c − 1, c]`, entry `c − 1`, `c = 1..=18`.
-const START_INDEX: [usize; 18] = [
-    16, 19, 22, 24, 26, 27, 28, 30, 31, 32, 33, 35, 36, 36, 38, 39, 39, 40,
+/// Miller start index `N` for `ξ ∈ (c − 1, c]`, entry `c − 1`, `c = 1..=64`:
+/// the smallest `N` giving `Ĩ₀`, `Ĩ₁` and `Σ Ĩ_k` to 1e-15 at
+/// `ξ = c − 1, c − ¾, …, c` (mpmath, 30 digits), plus 3.
+const START_INDEX: [usize; 64] = [
+    16, 19, 22, 24, 26, 27, 28, 30, 31, 32, 34, 35, 36, 37, 38, 39, 40, 40, 41, 42, 43, 44, 45, 45,
+    46, 47, 48, 48, 49, 50, 50, 51, 52, 53, 53, 54, 54, 55, 56, 56, 57, 58, 58, 59, 59, 60, 60, 61,
+    62, 62, 63, 63, 64, 64, 65, 65, 66, 66, 67, 67, 68, 68, 69, 69,
 ];
 
 /// `(F, 1 − F, G)` for `n = 2` with `∂F/∂d = −(d/s²) G`, or `None` outside
@@ -49,14 +58,19 @@ pub(super) fn neumann_series(
 ) -> Option<(f64, f64, f64)> {
     let xi = a * b;
     let outside = b > a && b * b < a * a + 2.0;
-    if !(MIN_XI..MAX_XI).contains(&xi) || outside || !(1e-250..=1e250).contains(&variance) {
+    let bulk_or_tail = xi < BULK_MAX_XI || (b - a) * (b - a) > 4.0 * xi; // σ > 2
+    if !(MIN_XI..MAX_XI).contains(&xi)
+        || !bulk_or_tail
+        || outside
+        || !(1e-250..=1e250).contains(&variance)
+    {
         return None;
     }
     let (z, z_low) = half_scaled_square_difference(radius, distance, variance);
     let exp_neg_z = (-z).exp() * (1.0 - z_low);
     let ratio = if b > a { a / b } else { b / a }; // ζ < 1
     // An even start index, so that the passes end exactly at (r₁, r₀).
-    let start = (START_INDEX[(xi.ceil() as usize).clamp(1, 18) - 1] + 1) & !1;
+    let start = (START_INDEX[(xi.ceil() as usize).clamp(1, START_INDEX.len()) - 1] + 1) & !1;
     let two_over_xi = 2.0 / xi;
     let ratio_sq = ratio * ratio;
     let (mut r_above, mut r) = (0.0, 1.0); // (r_{k+1}, r_k)
