@@ -10,8 +10,23 @@
 //! complement `1 − F` computed *directly* (never as `1 − F` where `F ≈ 1`)
 //! and the exact derivative `∂F/∂d = −(d/s²) Σ_j p_j t_j` (DESIGN.md §2: the
 //! paper's Eq. grad_p_tot is not this derivative). Accuracy: relative error
-//! within `max(1e-13, 8·eps·cond)` of the 50-digit reference table, tails
-//! included (see `tests/reference_table.rs`).
+//! within `max(1e-13, 8·eps·cond)` of the 50-digit reference table and of a
+//! 420-digit table where the methods below meet, tails included (see
+//! `tests/reference_table.rs`).
+//!
+//! Methods, with `a = d/s`, `b = R/s` and each tried only where it is
+//! accurate, else the next:
+//! 1. n = 3: the closed form from Mills ratios (`sphere`), guarded against
+//!    cancellation;
+//! 2. n = 2: the Neumann series of the Marcum Q function with Miller's
+//!    recurrence (`neumann`) for `ab < 18`, and in the tails up to `ab = 64`;
+//! 3. `ab ≥ 18`: the large-ab expansion (`asymptotic`, Gil, Segura and
+//!    Temme 2014), about a dozen terms;
+//! 4. otherwise the Poisson-mixture series summed from its peak in positive
+//!    terms (`small_peak` for peak index ≤ 16, `series` beyond).
+//!
+//! Each is checked against the general series where their domains overlap
+//! (`cross_checks`), and all against the reference tables.
 //!
 //! ```
 //! use pnf_core::probability::collision_probability;
