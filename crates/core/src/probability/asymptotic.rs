@@ -50,7 +50,7 @@
 //! `erfc(√z)` carry only their own rounding even when `z` is in the hundreds
 //! (a plain `z` would err by `z·eps` in the exponent).
 
-use super::special::{erfcx, half_scaled_square_difference};
+use super::special::{TailExponent, erfcx};
 
 /// Smallest `ξ = ab` for which the expansion is used.
 pub const MIN_XI: f64 = 18.0;
@@ -124,15 +124,13 @@ pub(super) fn large_xi_expansion(
     b: f64,
 ) -> Option<(f64, f64, f64)> {
     let xi = a * b;
-    // The double-double exponent squares R − d (up to ~37 s): keep s² well
-    // inside the range where that square and its split cannot overflow or
-    // underflow; the series takes the rest.
-    if !(xi >= MIN_XI && (1e-250..=1e250).contains(&variance)) {
+    if xi < MIN_XI {
         return None;
     }
-    // z = (R − d)²/(2 s²) in double-double: exact difference, exact square,
-    // and the exact residual of the scaling.
-    let (z, z_low) = half_scaled_square_difference(radius, distance, variance);
+    // z = (R − d)²/(2 s²) in double-double (`None` for extreme s²: the series
+    // takes those).
+    let tail_exponent = TailExponent::new(radius, distance, variance)?;
+    let z = tail_exponent.z;
     // One division for 1/ξ, ρ = b/a = b²/ξ and 1/ρ = a²/ξ.
     let inv_xi = 1.0 / xi;
     let sigma = z * inv_xi;
@@ -146,7 +144,7 @@ pub(super) fn large_xi_expansion(
     let inv_rho = a * a * inv_xi;
     // e^{−z} with the low part folded in; erfc(√z) = e^{−z} erfcx(√z), where
     // rounding √z moves erfcx only by O(eps) relative (d ln erfcx/dw ≈ −1/w).
-    let exp_neg_z = (-z).exp() * (1.0 - z_low);
+    let exp_neg_z = tail_exponent.exp_neg();
     let w = z.sqrt();
     let scaled_erfc = if w > 0.46875 {
         erfcx(w)

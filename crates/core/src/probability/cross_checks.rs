@@ -28,8 +28,7 @@ fn tolerance(a: f64, b: f64) -> f64 {
 /// The general series' `(F, 1 − F, G)` at `a = d/s`, `b = R/s` (s = 1).
 fn general(dimension: u32, a: f64, b: f64) -> (f64, f64, f64) {
     let (mu, y) = (0.5 * a * a, 0.5 * b * b);
-    let h = 0.5 * dimension as f64;
-    let j0 = (0.5 * ((h * h + 4.0 * mu * y).sqrt() - h)).round().max(0.0);
+    let j0 = series::peak_index(dimension, mu, y) as f64;
     let sums = series::peak_mixture(dimension, mu, y, j0).expect("converges");
     (sums.probability, sums.complement, sums.bessel_sum)
 }
@@ -98,8 +97,7 @@ fn small_peak_series_agrees_with_the_general_series() {
             continue;
         }
         let (mu, y) = (0.5 * a * a, 0.5 * b * b);
-        let h = 0.5 * dimension as f64;
-        let j0 = (0.5 * ((h * h + 4.0 * mu * y).sqrt() - h)).round().max(0.0) as usize;
+        let j0 = series::peak_index(dimension, mu, y);
         if j0 > small_peak::MAX_PEAK {
             continue;
         }

@@ -195,11 +195,12 @@ pub fn collision_probability(
         if let Some((probability, complement, bessel_sum)) =
             neumann::neumann_series(distance, radius, variance, scaled_distance, scaled_radius)
         {
-            return Ok(CollisionProbability {
+            return Ok(from_bessel_sum(
                 probability,
                 complement,
-                derivative: -(distance / variance) * bessel_sum + 0.0,
-            });
+                distance / variance,
+                bessel_sum,
+            ));
         }
     }
     if let Some((probability, complement, bessel_sum)) = asymptotic::large_xi_expansion(
@@ -210,11 +211,12 @@ pub fn collision_probability(
         scaled_distance,
         scaled_radius,
     ) {
-        return Ok(CollisionProbability {
+        return Ok(from_bessel_sum(
             probability,
             complement,
-            derivative: -(distance / variance) * bessel_sum + 0.0,
-        });
+            distance / variance,
+            bessel_sum,
+        ));
     }
     // μ = d²/(2s²), y = R²/(2s²); from the scaled a, b only where d² or R²
     // would overflow (the unscaled form rounds once less).
@@ -241,12 +243,28 @@ pub fn collision_probability(
             scaled_distance,
             scaled_radius,
         })?;
-    Ok(CollisionProbability {
-        probability: sums.probability.clamp(0.0, 1.0),
-        complement: sums.complement.clamp(0.0, 1.0),
-        // `+ 0.0` turns the -0 of an underflowed product into +0.
-        derivative: -(distance / variance) * sums.bessel_sum + 0.0,
-    })
+    Ok(from_bessel_sum(
+        sums.probability.clamp(0.0, 1.0),
+        sums.complement.clamp(0.0, 1.0),
+        distance / variance,
+        sums.bessel_sum,
+    ))
+}
+
+/// The result from `F`, `1 − F` and the Bessel sum `G = Σ p_j t_j`, with
+/// `∂F/∂d = −(d/s²) G` (`+ 0.0` turns the −0 of an underflowed product into +0).
+#[inline]
+fn from_bessel_sum(
+    probability: f64,
+    complement: f64,
+    distance_over_variance: f64,
+    bessel_sum: f64,
+) -> CollisionProbability {
+    CollisionProbability {
+        probability,
+        complement,
+        derivative: -distance_over_variance * bessel_sum + 0.0,
+    }
 }
 
 /// The zero-variance limit: an indicator of `d ≤ R`.

@@ -24,7 +24,7 @@
 //! which this series cannot give without cancellation; the caller then sums
 //! the Poisson mixture.
 
-use super::special::half_scaled_square_difference;
+use super::special::TailExponent;
 
 /// Smallest `ξ = ab` handled (below it the Poisson series needs only a few
 /// terms, and `2k/ξ` grows large).
@@ -59,15 +59,10 @@ pub(super) fn neumann_series(
     let xi = a * b;
     let outside = b > a && b * b < a * a + 2.0;
     let bulk_or_tail = xi < BULK_MAX_XI || (b - a) * (b - a) > 4.0 * xi; // σ > 2
-    if !(MIN_XI..MAX_XI).contains(&xi)
-        || !bulk_or_tail
-        || outside
-        || !(1e-250..=1e250).contains(&variance)
-    {
+    if !(MIN_XI..MAX_XI).contains(&xi) || !bulk_or_tail || outside {
         return None;
     }
-    let (z, z_low) = half_scaled_square_difference(radius, distance, variance);
-    let exp_neg_z = (-z).exp() * (1.0 - z_low);
+    let exp_neg_z = TailExponent::new(radius, distance, variance)?.exp_neg();
     let ratio = if b > a { a / b } else { b / a }; // ζ < 1
     // An even start index, so that the passes end exactly at (r₁, r₀).
     let start = (START_INDEX[(xi.ceil() as usize).clamp(1, START_INDEX.len()) - 1] + 1) & !1;

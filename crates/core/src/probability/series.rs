@@ -47,7 +47,7 @@ const MAX_TERMS: usize = 2_000_000;
 const RECIPROCAL_TABLE_SIZE: usize = 4096;
 
 /// `1/k` for `k < RECIPROCAL_TABLE_SIZE` (entry 0 unused), each correctly rounded.
-pub(super) static RECIPROCALS: [f64; RECIPROCAL_TABLE_SIZE] = reciprocal_table();
+static RECIPROCALS: [f64; RECIPROCAL_TABLE_SIZE] = reciprocal_table();
 
 const fn reciprocal_table() -> [f64; RECIPROCAL_TABLE_SIZE] {
     let mut table = [0.0; RECIPROCAL_TABLE_SIZE];
@@ -59,8 +59,9 @@ const fn reciprocal_table() -> [f64; RECIPROCAL_TABLE_SIZE] {
     table
 }
 
-/// The upward sweep's step factors `μ/m` and `y/(h+m)` for `m = j₀+1, j₀+2, …`,
-/// from the reciprocal table while it lasts, by division after.
+/// The upward sweep's step factors `μ/m` and `y/(h+m) = 2y/(n+2m)` for
+/// `m = j₀+1, j₀+2, …`, from the reciprocal table while it lasts (`m < n + 2m`,
+/// so one comparison bounds both lookups), by division after.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct UpwardFactors {
     mu: f64,
@@ -85,12 +86,16 @@ impl UpwardFactors {
     pub(super) fn next(&mut self) -> (f64, f64) {
         self.m += 1;
         self.twice_shifted += 2;
-        match (RECIPROCALS.get(self.m), RECIPROCALS.get(self.twice_shifted)) {
-            (Some(&inv_m), Some(&inv_shifted)) => (self.mu * inv_m, self.twice_y * inv_shifted),
-            _ => (
+        if self.twice_shifted < RECIPROCAL_TABLE_SIZE {
+            (
+                self.mu * RECIPROCALS[self.m],
+                self.twice_y * RECIPROCALS[self.twice_shifted],
+            )
+        } else {
+            (
                 self.mu / self.m as f64,
                 self.twice_y / self.twice_shifted as f64,
-            ),
+            )
         }
     }
 }
@@ -295,20 +300,24 @@ impl SweepSums {
 /// terms, which does not happen for `μ, y ≤ 5·10⁷` (the range the caller
 /// sends here).
 pub(super) fn poisson_mixture(dimension: u32, mu: f64, y: f64) -> Option<MixtureSums> {
-    let h = 0.5 * dimension as f64;
-    let j0 = if mu == 0.0 {
-        0.0
-    } else {
-        // Nearest integer by truncation (an `as` cast, no libm call; NaN → 0).
-        ((0.5 * ((h * h + 4.0 * mu * y).sqrt() - h)).max(0.0) + 0.5) as usize as f64
-    };
-    let top = j0 as usize;
+    let top = peak_index(dimension, mu, y);
     if top <= super::small_peak::MAX_PEAK {
         if let Some(sums) = super::small_peak::small_peak_mixture(dimension, mu, y, top) {
             return Some(sums);
         }
     }
-    peak_mixture(dimension, mu, y, j0)
+    peak_mixture(dimension, mu, y, top as f64)
+}
+
+/// The peak index of `p_j t_j`, `j₀ = round((√(h² + 4μy) − h)/2)` (0 for
+/// `μ = 0`), by truncation of `x + ½` (an `as` cast, no libm call).
+#[inline]
+pub(super) fn peak_index(dimension: u32, mu: f64, y: f64) -> usize {
+    if mu == 0.0 {
+        return 0;
+    }
+    let h = 0.5 * dimension as f64;
+    ((0.5 * ((h * h + 4.0 * mu * y).sqrt() - h)).max(0.0) + 0.5) as usize
 }
 
 /// The general routine: both sweeps interleaved from the peak index `j0`

@@ -25,7 +25,7 @@
 //! `r` the last ratio; a sweep stops once that is below `TOLERANCE` of the
 //! total for each sum it carries.
 
-use super::series::{MixtureSums, RECIPROCALS, log_poisson_pair, rescale, scaled_upper_gamma};
+use super::series::{MixtureSums, UpwardFactors, log_poisson_pair, rescale, scaled_upper_gamma};
 
 /// Relative size of the last term at which an upward sum stops (its rest is
 /// then at most that term): 1e-16, a thousandth of the accuracy goal.
@@ -110,52 +110,14 @@ fn scale_by_peak(dimension: u32, mu: f64, y: f64, j0: usize, sums: [f64; 2]) -> 
     }
 }
 
-/// The upward sweep's step factors `(μ/m, y/(h+m)) = (μ·(1/m), 2y·(1/(n+2m)))`
-/// for `m = j₀+1, j₀+2, …` from the reciprocal table, as long as it lasts
-/// (about 2000 terms; the sweep stops far sooner wherever the peak index is
-/// small).
-#[derive(Debug, Clone, Copy)]
-struct UpwardSteps {
-    mu: f64,
-    twice_y: f64,
-    m: usize,
-    twice_shifted: usize,
-}
-
-impl UpwardSteps {
-    fn new(dimension: u32, j0: usize, mu: f64, y: f64) -> Self {
-        Self {
-            mu,
-            twice_y: 2.0 * y,
-            m: j0,
-            twice_shifted: dimension as usize + 2 * j0,
-        }
-    }
-}
-
-impl Iterator for UpwardSteps {
-    type Item = (f64, f64);
-
-    #[inline(always)]
-    fn next(&mut self) -> Option<(f64, f64)> {
-        self.m += 1;
-        self.twice_shifted += 2;
-        // m < n + 2m, so one comparison bounds both lookups.
-        if self.twice_shifted >= RECIPROCALS.len() {
-            return None;
-        }
-        Some((
-            self.mu * RECIPROCALS[self.m],
-            self.twice_y * RECIPROCALS[self.twice_shifted],
-        ))
-    }
-}
+/// Most terms an upward sweep takes before leaving the point to the general
+/// routine (not reached for such peaks, whose terms fall at least
+/// geometrically once `m > max(μ, y)`).
+const MAX_UPWARD_TERMS: usize = 2000;
 
 /// Sums the mixture for `n ≥ 1`, `μ ≥ 0`, `y > 0` with peak index
-/// `j0 ≤ MAX_PEAK`. `None` if the upward sweep has not converged when the
-/// reciprocal table runs out (about 2000 terms: not reached for such peaks,
-/// whose terms fall at least geometrically once `m > max(μ, y)`); the caller
-/// then uses the general routine.
+/// `j0 ≤ MAX_PEAK`. `None` if an upward sweep has not converged within
+/// [`MAX_UPWARD_TERMS`]; the caller then uses the general routine.
 pub(super) fn small_peak_mixture(
     dimension: u32,
     mu: f64,
@@ -185,7 +147,9 @@ pub(super) fn small_peak_mixture(
         let (mut upper, mut bessel_up, mut partial_poisson) = (0.0, 0.0, 0.0);
         let (mut last_upper, mut last_bessel) = (poisson, 1.0);
         let mut converged = false;
-        for (ratio_p, ratio_t) in UpwardSteps::new(dimension, j0, mu, y) {
+        let mut factors = UpwardFactors::new(dimension, j0, mu, y);
+        for _ in 0..MAX_UPWARD_TERMS {
+            let (ratio_p, ratio_t) = factors.next();
             p *= ratio_p;
             t *= ratio_t;
             partial_poisson += p; // S_m
@@ -219,7 +183,9 @@ pub(super) fn small_peak_mixture(
             (0.0, 0.0, 0.0, 0.0);
         let (mut last_p, mut last_paired, mut last_bessel) = (1.0, 0.0, 1.0);
         let mut converged = false;
-        for (ratio_p, ratio_t) in UpwardSteps::new(dimension, j0, mu, y) {
+        let mut factors = UpwardFactors::new(dimension, j0, mu, y);
+        for _ in 0..MAX_UPWARD_TERMS {
+            let (ratio_p, ratio_t) = factors.next();
             partial_gamma += t; // Q̂_{m+1} = Q̂_m + t̃_m
             p *= ratio_p;
             t *= ratio_t;

@@ -297,23 +297,43 @@ pub fn erfcx(x: f64) -> f64 {
     }
 }
 
-/// `(R − d)²/(2s²)` as a double-double `(z, z_low)`: exact difference, exact
-/// square, and the exact residual of the scaling, so that `e^{−z}` computed
-/// as `exp(−z)·(1 − z_low)` carries only its own rounding even when `z` is
-/// in the hundreds (a plain `z` would err by `z·eps` in the exponent).
-/// Requires `s²` in about `[1e-250, 1e250]` and `|R − d| ≲ 40 s` (no over-
-/// or underflow in the square and its split).
-#[inline]
-pub fn half_scaled_square_difference(radius: f64, distance: f64, variance: f64) -> (f64, f64) {
-    let (diff, diff_low) = two_difference(radius, distance);
-    let (square, square_error) = two_product(diff, diff);
-    let square_low = square_error + 2.0 * diff * diff_low;
-    let twice_variance = 2.0 * variance;
-    let inv_twice_variance = 0.5 / variance;
-    let z = square * inv_twice_variance;
-    let (back, back_error) = two_product(z, twice_variance);
-    let z_low = (((square - back) - back_error) + square_low) * inv_twice_variance;
-    (z, z_low)
+/// The tail exponent `z = (R − d)²/(2s²)` as a double-double `z + z_low`:
+/// exact difference, exact square and the exact residual of the scaling, so
+/// that [`TailExponent::exp_neg`] carries only its own rounding even when `z`
+/// is in the hundreds (a plain `z` would err by `z·eps` in the exponent).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TailExponent {
+    /// `z`, rounded.
+    pub z: f64,
+    /// `z − z_rounded`, the low part.
+    pub z_low: f64,
+}
+
+impl TailExponent {
+    /// The exponent for radius `R`, distance `d` and variance `s²`, or
+    /// `None` for `s²` outside `[1e-250, 1e250]`, where the square of
+    /// `R − d` (up to ~40 s) or its split could over- or underflow.
+    #[inline]
+    pub fn new(radius: f64, distance: f64, variance: f64) -> Option<Self> {
+        if !(1e-250..=1e250).contains(&variance) {
+            return None;
+        }
+        let (diff, diff_low) = two_difference(radius, distance);
+        let (square, square_error) = two_product(diff, diff);
+        let square_low = square_error + 2.0 * diff * diff_low;
+        let twice_variance = 2.0 * variance;
+        let inv_twice_variance = 0.5 / variance;
+        let z = square * inv_twice_variance;
+        let (back, back_error) = two_product(z, twice_variance);
+        let z_low = (((square - back) - back_error) + square_low) * inv_twice_variance;
+        Some(Self { z, z_low })
+    }
+
+    /// `e^{−(z + z_low)} = exp(−z)·(1 − z_low)` to rounding.
+    #[inline]
+    pub fn exp_neg(&self) -> f64 {
+        (-self.z).exp() * (1.0 - self.z_low)
+    }
 }
 
 /// `x − y` as an unevaluated sum `(difference, error)`, exactly (Knuth's TwoSum).
