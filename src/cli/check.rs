@@ -2,72 +2,68 @@
 //! command line — is convergence guaranteed for this scene at its `k`, and
 //! if not, why, and which `k` would certify it (`pnf_core::convergence`).
 //! The scene is the one a run's controller starts from (prior beliefs,
-//! PNF, the scenario's threshold); `k = "auto"` is checked at k = 2 and
-//! searched upwards.
+//! PNF, the scenario's threshold); `k = "auto"` is resolved by the same
+//! search a run uses and reported at the k it certified. An inadmissible
+//! scene is a verdict (INADMISSIBLE, exit 1), not an input error.
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use pnf_core::convergence::{
-    AdmissibilityIssue, CheckOptions, ConvergenceReport, CriticalKind, Verdict, check_convergence,
+    CheckOptions, ConvergenceReport, CriticalKind, Verdict, check_convergence,
 };
 use pnf_sim::scenario::KChoice;
-use pnf_sim::{ControllerKind, PhysicsAdapter, Scenario, Simulation};
+use pnf_sim::{ControllerKind, Scenario, ScenarioVisitor, SimError, TypedScenario};
 use serde_json::json;
 use std::io::Write;
 use std::path::Path;
 
-/// Runs the check and prints the report; `Ok(false)` if not guaranteed.
+/// Runs the check and prints the report; `Ok(false)` if not guaranteed
+/// (or inadmissible).
 pub fn run(path: &Path, json: bool, mut out: impl Write) -> Result<bool> {
     let scenario = Scenario::from_file(path)?;
-    let k = match scenario.controller.k {
-        KChoice::Value(k) => k,
-        KChoice::Auto => 2.0,
-    };
-    let report = match scenario.dimension {
-        2 => report::<2, pnf_sim::Planar>(&scenario, k)?,
-        3 => report::<3, pnf_sim::Spatial>(&scenario, k)?,
-        other => bail!("{}: dimension: must be 2 or 3, got {other}", path.display()),
-    };
-    let guaranteed = report.0 == Verdict::Guaranteed;
+    let report = scenario.visit(Check)?;
+    let guaranteed = report.verdict == Verdict::Guaranteed;
     if json {
-        serde_json::to_writer_pretty(&mut out, &report.1)?;
+        serde_json::to_writer_pretty(&mut out, &report.json)?;
         writeln!(out)?;
     } else {
-        for line in report.2 {
+        for line in report.lines {
             writeln!(out, "{line}")?;
         }
     }
     Ok(guaranteed)
 }
 
-fn issue_text(issue: &AdmissibilityIssue) -> String {
-    match issue {
-        AdmissibilityIssue::EmptyFreeWorld => {
-            "the free world is empty (exit probability too high everywhere)".into()
-        }
-        AdmissibilityIssue::StartInRegion { obstacle } => {
-            format!("the start is inside obstacle {obstacle}'s Δ-region")
-        }
-        AdmissibilityIssue::TargetInRegion { obstacle } => {
-            format!("the target is inside obstacle {obstacle}'s Δ-region")
-        }
-        AdmissibilityIssue::StartOutsideWorld => "the start is outside the free world".into(),
-        AdmissibilityIssue::TargetOutsideWorld => "the target is outside the free world".into(),
-        AdmissibilityIssue::RegionsOverlap { first, second } => {
-            format!("the Δ-regions of obstacles {first} and {second} overlap")
-        }
-        AdmissibilityIssue::RegionTouchesBoundary { obstacle } => {
-            format!("obstacle {obstacle}'s Δ-region reaches the workspace boundary")
-        }
+/// The check's verdict, its JSON form and its text lines.
+struct Report {
+    verdict: Verdict,
+    json: serde_json::Value,
+    lines: Vec<String>,
+}
+
+/// The check at the scenario's dimension.
+struct Check;
+
+impl ScenarioVisitor for Check {
+    type Output = Result<Report>;
+    fn visit<const N: usize>(self, scenario: TypedScenario<'_, N>) -> Result<Report> {
+        // `k = "auto"`: the k a run would use (the same search), then the
+        // report at that k. A search that certifies nothing reports at
+        // k = 1, where it started.
+        let (k, auto) = match scenario.controller().k {
+            KChoice::Value(k) => (k, false),
+            KChoice::Auto => match pnf_sim::simulation::resolve_k_typed(&scenario) {
+                Ok(k) => (k, true),
+                Err(SimError::NoCertifiedK { .. }) => (1.0, true),
+                Err(other) => return Err(other.into()),
+            },
+        };
+        report(&scenario, k, auto)
     }
 }
 
-type Report = (Verdict, serde_json::Value, Vec<String>);
-
-fn report<const N: usize, P: PhysicsAdapter<N>>(scenario: &Scenario, k: f64) -> Result<Report> {
-    let probe = Simulation::<N, P>::with_k(scenario, scenario.seed, Some(ControllerKind::Pnf), k)?;
-    let belief = probe.belief();
-    let scene = probe.controller_config().scene(belief);
-    let start = belief.robot.mean;
+fn report<const N: usize>(scenario: &TypedScenario<'_, N>, k: f64, auto: bool) -> Result<Report> {
+    let scene = scenario.prior_scene(ControllerKind::Pnf, k);
+    let start = scenario.robot_mean();
     let report: ConvergenceReport<N> = check_convergence(&scene, &start, &CheckOptions::default())?;
     let verdict = report.verdict;
     let mut lines = Vec::new();
@@ -77,8 +73,9 @@ fn report<const N: usize, P: PhysicsAdapter<N>>(scenario: &Scenario, k: f64) -> 
         Verdict::Inadmissible => "INADMISSIBLE",
     };
     lines.push(format!(
-        "{}: convergence at k = {k}: {verdict_text}",
-        scenario.file
+        "{}: convergence at k = {k}{}: {verdict_text}",
+        scenario.file(),
+        if auto { " (k = \"auto\")" } else { "" }
     ));
     let admissibility = &report.admissibility;
     for (index, radius) in admissibility.region_radii.iter().enumerate() {
@@ -87,8 +84,8 @@ fn report<const N: usize, P: PhysicsAdapter<N>>(scenario: &Scenario, k: f64) -> 
             None => format!("  obstacle {index}: never binds (its collision probability stays below the threshold)"),
         });
     }
-    for issue in &admissibility.issues {
-        lines.push(format!("  inadmissible: {}", issue_text(issue)));
+    if !admissibility.issues.is_empty() {
+        lines.push(format!("  inadmissible: {admissibility}"));
     }
     if let Some(bound) = &report.paper_bound {
         lines.push(format!(
@@ -129,15 +126,20 @@ fn report<const N: usize, P: PhysicsAdapter<N>>(scenario: &Scenario, k: f64) -> 
         _ => {}
     }
     let value = json!({
-        "scenario": scenario.file,
+        "scenario": scenario.file(),
         "k": k,
+        "k_auto": auto,
         "verdict": verdict_text.to_lowercase().replace(' ', "_"),
         "region_radii": admissibility.region_radii,
         "free_world_radius": admissibility.free_world_radius,
-        "issues": admissibility.issues.iter().map(issue_text).collect::<Vec<_>>(),
+        "issues": admissibility.issues.iter().map(|issue| issue.to_string()).collect::<Vec<_>>(),
         "paper_bound": report.paper_bound.as_ref().map(|b| json!({"n_epsilon": b.n_epsilon, "epsilon": b.epsilon})),
         "spurious_minima": minima,
         "smallest_certified_k": report.smallest_certified_k,
     });
-    Ok((verdict, value, lines))
+    Ok(Report {
+        verdict,
+        json: value,
+        lines,
+    })
 }

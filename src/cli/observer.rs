@@ -2,14 +2,15 @@
 //! frames: the one place where `pnf-sim` and `pnf-log` types meet.
 
 use nalgebra::SVector;
-use pnf_core::threshold::level_radius;
 use pnf_log::frame::{
     ContactEvent, ContactPhase, Observation, Observed, ObstacleFrame, ObstacleInfo, Point, RunInfo,
     StepFrame,
 };
 use pnf_log::{LogError, Recorder};
+use pnf_sim::controller::DeltaRegions;
 use pnf_sim::sensor::Body;
-use pnf_sim::{ContactStats, Observer, Outcome, PhysicsAdapter, Scenario, Simulation, Snapshot};
+use pnf_sim::{
+    ContactPhase as SimPhase, ContactTransition, ControllerConfig, Observer, Outcome, Scenario, Simulation, Snapshot};
 use std::path::{Path, PathBuf};
 
 fn point<const N: usize>(v: &SVector<f64, N>) -> Point {
@@ -29,12 +30,12 @@ fn point_from_slice(v: &[f64]) -> Point {
 }
 
 /// The run's fixed facts for the log header.
-pub fn run_info<const N: usize, P: PhysicsAdapter<N>>(
+pub fn run_info<const N: usize>(
     scenario: &Scenario,
     path: &Path,
     text: &str,
     seed: u64,
-    simulation: &Simulation<N, P>,
+    simulation: &Simulation<N>,
 ) -> RunInfo {
     let threshold = simulation.controller_config().threshold;
     RunInfo {
@@ -44,11 +45,11 @@ pub fn run_info<const N: usize, P: PhysicsAdapter<N>>(
         controller: simulation.controller_config().kind.as_str().to_string(),
         dimension: N as u32,
         version: env!("CARGO_PKG_VERSION").to_string(),
-        world_radius: scenario.world_radius,
-        robot_radius: scenario.robot.radius,
-        target: point_from_slice(&scenario.target),
+        world_radius: scenario.world_radius(),
+        robot_radius: scenario.robot().radius,
+        target: point_from_slice(scenario.target_components()),
         obstacles: scenario
-            .obstacles
+            .obstacles()
             .iter()
             .zip(simulation.true_obstacles())
             .map(|(spec, truth)| ObstacleInfo {
@@ -69,41 +70,56 @@ const REGION_INTERVAL: f64 = 0.05;
 pub struct LogObserver<const N: usize> {
     recorder: Option<Recorder>,
     error: Option<LogError>,
-    robot_radius: f64,
     target: SVector<f64, N>,
-    radii: Vec<f64>,
-    threshold: pnf_core::threshold::Threshold,
-    regions: Vec<Option<f64>>,
+    config: ControllerConfig<N>,
+    regions: DeltaRegions,
     regions_time: Option<f64>,
-    region_variances: Vec<f64>,
-    previous: Vec<ContactStats>,
     last_frame: Option<StepFrame>,
 }
 
 impl<const N: usize> LogObserver<N> {
     /// An observer feeding `recorder` (or doing nothing without one).
-    pub fn new<P: PhysicsAdapter<N>>(
-        recorder: Option<Recorder>,
-        scenario: &Scenario,
-        simulation: &Simulation<N, P>,
-    ) -> Self {
-        let mut target = SVector::<f64, N>::zeros();
-        for (slot, value) in target.iter_mut().zip(&scenario.target) {
-            *slot = *value;
-        }
+    pub fn new(recorder: Option<Recorder>, simulation: &Simulation<N>) -> Self {
+        let config = simulation.controller_config().clone();
         Self {
             recorder,
             error: None,
-            robot_radius: scenario.robot.radius,
-            target,
-            radii: scenario.obstacles.iter().map(|o| o.radius).collect(),
-            threshold: simulation.controller_config().threshold,
-            regions: vec![None; scenario.obstacles.len()],
+            target: config.target,
+            config,
+            regions: DeltaRegions::new(),
             regions_time: None,
-            region_variances: vec![f64::NAN; scenario.obstacles.len()],
-            previous: simulation.contacts().obstacles().to_vec(),
             last_frame: None,
         }
+    }
+
+    /// Records episodes still open at the end of the run (their `ended`
+    /// record at the last time, with the episode's own largest depth).
+    pub fn close_episodes(&mut self, transitions: &[ContactTransition]) {
+        if self.error.is_some() {
+            return;
+        }
+        if let Err(error) = self.record_transitions(transitions) {
+            self.error = Some(error);
+        }
+    }
+
+    fn record_transitions(&mut self, transitions: &[ContactTransition]) -> Result<(), LogError> {
+        let Some(recorder) = self.recorder.as_mut() else {
+            return Ok(());
+        };
+        for transition in transitions {
+            recorder.record_contact(&ContactEvent {
+                time: transition.time,
+                obstacle: Some(transition.obstacle),
+                phase: match transition.phase {
+                    SimPhase::Began => ContactPhase::Began,
+                    SimPhase::Ended | SimPhase::EndedAtFinish => ContactPhase::Ended,
+                },
+                depth: transition.depth,
+                episode: transition.episode as usize,
+            })?;
+        }
+        Ok(())
     }
 
     /// The first recording error, if any.
@@ -123,27 +139,9 @@ impl<const N: usize> LogObserver<N> {
         let due = self
             .regions_time
             .is_none_or(|t| snapshot.time - t >= REGION_INTERVAL);
-        if !due {
-            return;
-        }
-        self.regions_time = Some(snapshot.time);
-        let robot_variance = snapshot.belief.robot.variance;
-        for (index, obstacle) in snapshot.belief.obstacles.iter().enumerate() {
-            let variance = robot_variance + obstacle.variance;
-            if variance == self.region_variances[index] {
-                continue;
-            }
-            self.region_variances[index] = variance;
-            let radius = self.robot_radius + self.radii[index];
-            self.regions[index] = self
-                .threshold
-                .obstacle_level(N as u32, radius, variance)
-                .ok()
-                .and_then(|level| {
-                    level_radius(N as u32, radius, variance, level)
-                        .ok()
-                        .flatten()
-                });
+        if due {
+            self.regions_time = Some(snapshot.time);
+            self.regions.update(&self.config, snapshot.belief);
         }
     }
 
@@ -171,7 +169,7 @@ impl<const N: usize> LogObserver<N> {
                 .map(|(index, belief)| ObstacleFrame {
                     belief_mean: point(&belief.mean),
                     belief_std: belief.variance.sqrt(),
-                    delta_region_radius: self.regions[index],
+                    delta_region_radius: self.regions.radii().get(index).copied().flatten(),
                     collision_probability: snapshot
                         .field
                         .collision_probabilities
@@ -180,7 +178,7 @@ impl<const N: usize> LogObserver<N> {
                         .unwrap_or(0.0),
                 })
                 .collect(),
-            threshold: self.threshold.value(),
+            threshold: self.config.threshold.value(),
             phi: snapshot.field.value,
             gradient_norm: snapshot.field.gradient.norm(),
             speed: snapshot.command.velocity.norm(),
@@ -203,30 +201,7 @@ impl<const N: usize> LogObserver<N> {
                 .collect(),
         };
         recorder.record_step(&frame)?;
-        for (index, (now, before)) in snapshot.contacts.iter().zip(&self.previous).enumerate() {
-            let phase = match (before.touching, now.touching) {
-                (false, true) => Some(ContactPhase::Began),
-                (true, false) => Some(ContactPhase::Ended),
-                _ if now.episodes > before.episodes => Some(ContactPhase::Began),
-                _ => None,
-            };
-            if let Some(phase) = phase {
-                let depth = match phase {
-                    ContactPhase::Began => {
-                        (-snapshot.distances.get(index).copied().unwrap_or(0.0)).max(0.0)
-                    }
-                    ContactPhase::Ended => now.max_penetration,
-                };
-                recorder.record_contact(&ContactEvent {
-                    time: snapshot.time,
-                    obstacle: Some(index),
-                    phase,
-                    depth,
-                    episode: now.episodes as usize,
-                })?;
-            }
-        }
-        self.previous.clone_from_slice(snapshot.contacts);
+        self.record_transitions(snapshot.contact_transitions)?;
         self.last_frame = Some(frame);
         Ok(())
     }

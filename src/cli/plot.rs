@@ -17,7 +17,10 @@ use anyhow::{Context, Result, bail};
 use pnf_core::field::{NfField, PnfField, Scene};
 use pnf_core::planner::{Path as PlannedPath, PlannerOptions, StopReason, plan};
 use pnf_plot::{ContourOptions, Disc, FieldFigure, LabelledPath, PALETTE, PlotScene};
-use pnf_sim::{ControllerKind, PhysicsAdapter, Scenario, Simulation, Snapshot};
+use pnf_sim::{
+    ControllerKind, Outcome, PriorScene, Scenario, ScenarioVisitor, Simulation, Snapshot,
+    TypedScenario,
+};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -49,13 +52,11 @@ pub fn run(args: &PlotArgs, mut out: impl Write) -> Result<()> {
     let scenario = Scenario::from_file(&args.scenario)?;
     let k = pnf_sim::resolve_k(&scenario)
         .with_context(|| format!("{}: controller.k", args.scenario.display()))?;
-    let (figure, lines) = match scenario.dimension {
-        2 => build::<2, pnf_sim::Planar>(&scenario, &args.scenario, k, args)?,
-        3 => build::<3, pnf_sim::Spatial>(&scenario, &args.scenario, k, args)?,
-        other => bail!(
-            "{}: dimension: must be 2 or 3, got {other}",
-            args.scenario.display()
-        ),
+    let (figure, lines) = match pnf_sim::prior_scene(&scenario, ControllerKind::Pnf, k) {
+        PriorScene::Two(scene, start) => build(&scenario, scene, start, &args.scenario, k, args)?,
+        PriorScene::Three(scene, start) => {
+            build(&scenario, scene, start, &args.scenario, k, args)?
+        }
     };
     let svg = pnf_plot::field_figure(&figure)
         .with_context(|| format!("{}: cannot draw the figure", args.scenario.display()))?;
@@ -82,8 +83,10 @@ fn check_extension(path: &Path) -> Result<()> {
 }
 
 /// The figure and one summary line per path.
-fn build<const N: usize, P: PhysicsAdapter<N>>(
+fn build<const N: usize>(
     scenario: &Scenario,
+    scene: Scene<N>,
+    start: nalgebra::SVector<f64, N>,
     file: &Path,
     k: f64,
     args: &PlotArgs,
@@ -91,21 +94,12 @@ fn build<const N: usize, P: PhysicsAdapter<N>>(
 where
     Scene<N>: Into<PlotScene>,
 {
-    // The prior belief and controller config exactly as a run builds them
-    // (the belief does not depend on the seed).
-    let probe = Simulation::<N, P>::with_k(
-        scenario,
-        args.seed.unwrap_or(scenario.seed),
-        Some(ControllerKind::Pnf),
-        k,
-    )?;
-    let belief = probe.belief();
-    let scene = probe.controller_config().scene(belief);
-    let start = belief.robot.mean;
+    // The prior scene exactly as a run's controller starts from it (the
+    // belief does not depend on the seed).
     let step = (scene.world_radius / 500.0).min(0.1 * scene.robot.radius.max(1e-3));
     let options = PlannerOptions {
         step,
-        goal_tolerance: step.min(scenario.target_tolerance),
+        goal_tolerance: step.min(scenario.target_tolerance()),
         max_steps: 200_000,
         ..PlannerOptions::default()
     };
@@ -140,21 +134,14 @@ where
 
     if let Some(seed) = args.seed {
         figure.title = format!("{stem}: PNF contours, k = {}, truth of seed {seed}", num(k));
-        figure.true_obstacles = probe
-            .true_obstacles()
+        let runs = scenario.visit(TrueRuns { seed, k })?;
+        figure.true_obstacles = runs
+            .obstacles
             .iter()
-            .zip(&scenario.obstacles)
-            .filter_map(|(center, o)| slice_disc(center.as_slice(), o.radius, &scene))
+            .zip(scenario.obstacles())
+            .filter_map(|(center, o)| slice_disc(center, o.radius, &scene))
             .collect();
-        for (kind, color) in [
-            (ControllerKind::Pnf, PALETTE[2]),
-            (ControllerKind::Nf, PALETTE[4]),
-        ] {
-            let mut simulation = Simulation::<N, P>::with_k(scenario, seed, Some(kind), k)?;
-            let mut points = vec![simulation.physics().robot_position()];
-            let outcome = simulation
-                .run(&mut |snapshot: &Snapshot<'_, N>| points.push(snapshot.truth.robot_position))
-                .with_context(|| format!("running {} with seed {seed}", kind.as_str()))?;
+        for (kind, color, points, outcome) in runs.paths {
             let name = kind.as_str().to_ascii_uppercase();
             lines.push(format!(
                 "{name} true path (seed {seed}): {}, length {:.3}, contacts {}",
@@ -177,6 +164,48 @@ where
         }
     }
     Ok((figure, lines))
+}
+
+/// The true closed-loop runs of both controllers with one seed.
+struct TrueRuns {
+    seed: u64,
+    k: f64,
+}
+
+/// The true obstacle centres and, per controller, its colour, the true
+/// robot positions (x, y) and the outcome.
+struct TrueRunsResult {
+    obstacles: Vec<Vec<f64>>,
+    paths: Vec<(ControllerKind, pnf_plot::Rgb, Vec<nalgebra::SVector<f64, 2>>, Outcome)>,
+}
+
+impl ScenarioVisitor for TrueRuns {
+    type Output = Result<TrueRunsResult>;
+    fn visit<const N: usize>(self, scenario: TypedScenario<'_, N>) -> Self::Output {
+        let TrueRuns { seed, k } = self;
+        let mut result = TrueRunsResult {
+            obstacles: Vec::new(),
+            paths: Vec::new(),
+        };
+        for (kind, color) in [
+            (ControllerKind::Pnf, PALETTE[2]),
+            (ControllerKind::Nf, PALETTE[4]),
+        ] {
+            let mut simulation = Simulation::with_k(&scenario, seed, Some(kind), k)?;
+            result.obstacles = simulation
+                .true_obstacles()
+                .iter()
+                .map(|c| c.as_slice().to_vec())
+                .collect();
+            let xy = |p: &nalgebra::SVector<f64, N>| nalgebra::SVector::<f64, 2>::new(p[0], p[1]);
+            let mut points = vec![xy(&simulation.physics().robot_position())];
+            let outcome = simulation
+                .run(&mut |snapshot: &Snapshot<'_, N>| points.push(xy(&snapshot.truth.robot_position)))
+                .with_context(|| format!("running {} with seed {seed}", kind.as_str()))?;
+            result.paths.push((kind, color, points, outcome));
+        }
+        Ok(result)
+    }
 }
 
 /// The disc a true obstacle cuts from the plotted plane (`None` for a

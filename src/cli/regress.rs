@@ -21,13 +21,15 @@
 //! `--update-golden` rewrites the `digest = "0x…"` line of each runnable
 //! scenario's `[expect]` table with the measured trajectory digest (adding
 //! the line, or the table, when absent); the rows then report the digest
-//! as passing. Only the `digest` line is touched, as a text edit, so
-//! comments and layout survive.
+//! as passing. The file is edited as a TOML document (`toml_edit`): only
+//! the `digest` value changes, comments and layout survive, and any
+//! spelling of the header (`[ expect ]`, `expect.digest` dotted keys) is
+//! the same table.
 
 use super::Status;
 use anyhow::{Context, Result, bail};
 use pnf_sim::Scenario;
-use pnf_sim::outcome::format_digest;
+use pnf_sim::TrajectoryDigest;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -124,7 +126,7 @@ impl Row {
 /// `[expect.trials]` on a study), and, for `--update-golden`, the measured
 /// trajectory digest. A scenario without expectations is still run once
 /// (one passing `run` row), so that a run error shows up.
-pub fn check_file(file: &Path, want_digest: bool) -> (Vec<Row>, Option<u64>) {
+pub fn check_file(file: &Path, want_digest: bool) -> (Vec<Row>, Option<TrajectoryDigest>) {
     let name = file.display().to_string();
     let row = |check: &str, expected: &str, measured: String, passed: bool, error: bool| Row {
         scenario: name.clone(),
@@ -163,10 +165,10 @@ pub fn check_file(file: &Path, want_digest: bool) -> (Vec<Row>, Option<u64>) {
     let measured_digest = rows
         .iter()
         .find(|row| row.check == "expect.digest")
-        .and_then(|row| parse_digest(&row.measured));
+        .and_then(|row| TrajectoryDigest::parse(&row.measured));
     let mut digest = measured_digest;
     if rows.is_empty() || (want_digest && digest.is_none()) {
-        match pnf_sim::run_scenario(&scenario, scenario.seed, None) {
+        match pnf_sim::run_scenario(&scenario, scenario.seed(), None) {
             Ok(outcome) => {
                 digest = Some(outcome.digest);
                 if rows.is_empty() {
@@ -186,10 +188,6 @@ pub fn check_file(file: &Path, want_digest: bool) -> (Vec<Row>, Option<u64>) {
     (rows, digest)
 }
 
-fn parse_digest(text: &str) -> Option<u64> {
-    u64::from_str_radix(text.strip_prefix("0x")?, 16).ok()
-}
-
 /// Runs the command; see the module documentation.
 pub fn run(args: &RegressArgs, mut output: impl Write) -> Result<Status> {
     let files = collect_files(&args.paths)?;
@@ -202,8 +200,8 @@ pub fn run(args: &RegressArgs, mut output: impl Write) -> Result<Status> {
             file_rows.push(Row {
                 scenario: file.display().to_string(),
                 check: "expect.digest".to_string(),
-                expected: format_digest(digest),
-                measured: format_digest(digest),
+                expected: digest.to_string(),
+                measured: digest.to_string(),
                 passed: true,
                 error: false,
             });
@@ -364,11 +362,11 @@ pub fn junit_xml(rows: &[Row]) -> String {
     xml
 }
 
-/// Sets the `digest` line of `file`'s `[expect]` table to `digest`.
-pub fn update_golden(file: &Path, digest: u64) -> Result<()> {
-    let text = std::fs::read_to_string(file)
-        .with_context(|| format!("{}: cannot read", file.display()))?;
-    let updated = set_digest_line(&text, digest);
+/// Sets the `digest` of `file`'s `[expect]` table to `digest`.
+pub fn update_golden(file: &Path, digest: TrajectoryDigest) -> Result<()> {
+    let text = pnf_sim::scenario::read_scenario_text(file)?;
+    let updated = set_digest(&text, digest)
+        .with_context(|| format!("{}: cannot update [expect] digest", file.display()))?;
     if updated != text {
         std::fs::write(file, updated)
             .with_context(|| format!("{}: cannot write", file.display()))?;
@@ -376,53 +374,29 @@ pub fn update_golden(file: &Path, digest: u64) -> Result<()> {
     Ok(())
 }
 
-/// The text edit behind [`update_golden`]: replaces `digest = …` inside
-/// `[expect]` (keeping any trailing comment), or inserts it right after the
-/// `[expect]` header, or appends the table.
-pub fn set_digest_line(text: &str, digest: u64) -> String {
-    let new_line = format!("digest = \"{}\"", format_digest(digest));
-    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    let mut header = None;
-    let mut in_expect = false;
-    for (index, line) in lines.iter_mut().enumerate() {
-        let trimmed = line.trim();
-        if trimmed.starts_with('[') {
-            in_expect = trimmed.split('#').next().map(str::trim) == Some("[expect]");
-            if in_expect {
-                header = Some(index);
-            }
-            continue;
+/// The document edit behind [`update_golden`]: sets `expect.digest` (in
+/// place, keeping its comments), adding the key or the `[expect]` table
+/// when absent. Fails if the text is not TOML or `expect` is not a table.
+pub fn set_digest(text: &str, digest: TrajectoryDigest) -> Result<String> {
+    let mut document: toml_edit::DocumentMut = text.parse().context("not a TOML document")?;
+    let expect = document
+        .entry("expect")
+        .or_insert_with(|| toml_edit::Item::Table(toml_edit::Table::new()));
+    let Some(table) = expect.as_table_like_mut() else {
+        bail!("`expect` is not a table");
+    };
+    let value = digest.to_string();
+    match table.get_mut("digest").and_then(|item| item.as_value_mut()) {
+        Some(existing) => {
+            let decor = existing.decor().clone();
+            *existing = toml_edit::Value::from(value);
+            *existing.decor_mut() = decor;
         }
-        let key = trimmed.split('=').next().map(str::trim);
-        if in_expect && trimmed.contains('=') && key == Some("digest") {
-            let comment = line
-                .find('#')
-                .filter(|&at| line[..at].matches('"').count() % 2 == 0)
-                .map(|at| format!(" {}", &line[at..]))
-                .unwrap_or_default();
-            *line = format!("{new_line}{comment}");
-            return join_lines(&lines, text);
-        }
-    }
-    match header {
-        Some(index) => lines.insert(index + 1, new_line),
         None => {
-            if lines.last().is_some_and(|line| !line.trim().is_empty()) {
-                lines.push(String::new());
-            }
-            lines.push("[expect]".to_string());
-            lines.push(new_line);
+            table.insert("digest", toml_edit::value(value));
         }
     }
-    join_lines(&lines, text)
-}
-
-fn join_lines(lines: &[String], original: &str) -> String {
-    let mut text = lines.join("\n");
-    if original.ends_with('\n') || original.is_empty() {
-        text.push('\n');
-    }
-    text
+    Ok(document.to_string())
 }
 
 #[cfg(test)]
@@ -455,23 +429,31 @@ mod tests {
         );
     }
 
-    // Guards `--update-golden`'s text edit: replace in place (keeping a
-    // comment), insert after the header, or append a table; other tables'
-    // `digest` keys are left alone.
+    // Guards `--update-golden`'s document edit: replace in place (keeping
+    // a comment), add the key to an existing table however its header is
+    // spelt (`[ expect ]` was once not recognised and a second `[expect]`
+    // appended, which is invalid TOML), or append a table; other tables'
+    // `digest` keys are left alone. Every result must parse as TOML.
     #[test]
-    fn digest_line_is_replaced_inserted_or_appended() {
+    fn digest_is_replaced_inserted_or_appended() {
+        let digest = TrajectoryDigest::from_value(0xab);
         let text = "[other]\ndigest = 1\n[expect]\nreached = true\ndigest = \"0x1\" # golden\n";
         assert_eq!(
-            set_digest_line(text, 0xab),
+            set_digest(text, digest).expect("valid TOML"),
             "[other]\ndigest = 1\n[expect]\nreached = true\ndigest = \"0x00000000000000ab\" # golden\n"
         );
-        assert_eq!(
-            set_digest_line("a = 1\n[expect]\nreached = true\n", 0xab),
-            "a = 1\n[expect]\ndigest = \"0x00000000000000ab\"\nreached = true\n"
-        );
-        assert_eq!(
-            set_digest_line("a = 1\n", 0xab),
-            "a = 1\n\n[expect]\ndigest = \"0x00000000000000ab\"\n"
-        );
+        let spaced = set_digest("a = 1\n[ expect ]\nreached = true\n", digest).expect("valid TOML");
+        assert_eq!(spaced.matches("expect").count(), 1, "{spaced}");
+        assert!(spaced.contains("digest = \"0x00000000000000ab\""), "{spaced}");
+        let appended = set_digest("a = 1\n", digest).expect("valid TOML");
+        assert!(appended.contains("[expect]\ndigest = \"0x00000000000000ab\""), "{appended}");
+        for out in [spaced, appended] {
+            let parsed: toml_edit::DocumentMut = out.parse().expect("result parses");
+            assert_eq!(
+                parsed["expect"]["digest"].as_str(),
+                Some("0x00000000000000ab")
+            );
+        }
+        assert!(set_digest("expect = 3\n", digest).is_err());
     }
 }

@@ -13,7 +13,7 @@ use super::Status;
 use super::observer::LogObserver;
 use anyhow::{Context, Result, bail};
 use pnf_log::{Recorder, RecorderOptions};
-use pnf_sim::{ControllerKind, Observer, PhysicsAdapter, Scenario, Simulation};
+use pnf_sim::{ControllerKind, Observer, Scenario, ScenarioVisitor, Simulation, TypedScenario};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -65,59 +65,84 @@ pub fn default_log_path(scenario: &Path, controller: ControllerKind, seed: u64) 
 
 /// Runs the command; see the module documentation.
 pub fn run(args: &RunArgs, interrupted: Arc<AtomicBool>) -> Result<Status> {
-    let scenario = Scenario::from_file(&args.scenario)?;
-    let text = std::fs::read_to_string(&args.scenario)
-        .with_context(|| format!("{}: cannot read", args.scenario.display()))?;
-    let seed = args.seed.unwrap_or(scenario.seed);
-    let controller = args.controller.unwrap_or(scenario.controller.kind);
+    // Read once: the same text is parsed and attached to the log.
+    let text = pnf_sim::scenario::read_scenario_text(&args.scenario)?;
+    let scenario = Scenario::from_toml_str(&text, &args.scenario.display().to_string())?;
+    let seed = args.seed.unwrap_or(scenario.seed());
+    let controller = args.controller.unwrap_or(scenario.controller().kind);
     let log_path = match &args.log {
         LogTarget::Default => Some(default_log_path(&args.scenario, controller, seed)),
         LogTarget::Path(path) => Some(path.clone()),
         LogTarget::Disabled => None,
     };
-    if let Some(path) = &log_path
-        && path.exists()
-        && !args.force
-    {
+    if let Some(path) = &log_path {
+        check_log_path(path, &args.scenario, args.force)?;
+    }
+    scenario.visit(Drive {
+        scenario: &scenario,
+        text: &text,
+        args,
+        seed,
+        controller,
+        log_path,
+        interrupted,
+    })
+}
+
+/// Refuses a log path that is a directory, the run's own scenario file, or
+/// an existing file without `--force`.
+fn check_log_path(path: &Path, scenario: &Path, force: bool) -> Result<()> {
+    if path.is_dir() {
+        bail!("{}: --log: is a directory (give a file path such as {}/run.mcap)", path.display(), path.display());
+    }
+    let same_file = match (std::fs::canonicalize(path), std::fs::canonicalize(scenario)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same_file {
+        bail!(
+            "{}: --log: is the scenario file being run; refusing to overwrite it (even with --force)",
+            path.display()
+        );
+    }
+    if path.exists() && !force {
         bail!(
             "{}: log file already exists (use --force to overwrite, or --log PATH / --no-log)",
             path.display()
         );
     }
-    match scenario.dimension {
-        2 => {
-            let simulation = pnf_sim::PlanarSimulation::new(&scenario, seed, Some(controller))?;
-            drive(
-                simulation,
-                &scenario,
-                &text,
-                args,
-                seed,
-                log_path,
-                interrupted,
-            )
-        }
-        3 => {
-            let simulation = pnf_sim::SpatialSimulation::new(&scenario, seed, Some(controller))?;
-            drive(
-                simulation,
-                &scenario,
-                &text,
-                args,
-                seed,
-                log_path,
-                interrupted,
-            )
-        }
-        other => bail!(
-            "{}: dimension: must be 2 or 3, got {other}",
-            args.scenario.display()
-        ),
+    Ok(())
+}
+
+/// The run at the scenario's dimension.
+struct Drive<'a> {
+    scenario: &'a Scenario,
+    text: &'a str,
+    args: &'a RunArgs,
+    seed: u64,
+    controller: ControllerKind,
+    log_path: Option<PathBuf>,
+    interrupted: Arc<AtomicBool>,
+}
+
+impl ScenarioVisitor for Drive<'_> {
+    type Output = Result<Status>;
+    fn visit<const N: usize>(self, typed: TypedScenario<'_, N>) -> Result<Status> {
+        let simulation = Simulation::new(&typed, self.seed, Some(self.controller))?;
+        drive(
+            simulation,
+            self.scenario,
+            self.text,
+            self.args,
+            self.seed,
+            self.log_path,
+            self.interrupted,
+        )
     }
 }
 
-fn drive<const N: usize, P: PhysicsAdapter<N>>(
-    mut simulation: Simulation<N, P>,
+fn drive<const N: usize>(
+    mut simulation: Simulation<N>,
     scenario: &Scenario,
     text: &str,
     args: &RunArgs,
@@ -136,7 +161,7 @@ fn drive<const N: usize, P: PhysicsAdapter<N>>(
         }
         None => None,
     };
-    let mut observer = LogObserver::new(recorder, scenario, &simulation);
+    let mut observer = LogObserver::new(recorder, &simulation);
     let step_result = loop {
         if interrupted.load(Ordering::SeqCst) {
             break Ok(None);
@@ -179,7 +204,14 @@ fn drive<const N: usize, P: PhysicsAdapter<N>>(
         }
         return Ok(Status::Interrupted);
     };
-    let failures = scenario.expect.check(&outcome);
+    // A file's single-run `[expect]` describes its own seed and controller:
+    // checked only for that run (`pnf regress` checks every expectation).
+    let own_run = seed == scenario.seed() && outcome.controller == scenario.controller().kind;
+    let failures = if own_run {
+        scenario.expect().run.check(&outcome)
+    } else {
+        Vec::new()
+    };
     if args.json {
         let mut value = serde_json::to_value(&outcome)?;
         if let Some(object) = value.as_object_mut() {
@@ -219,7 +251,7 @@ fn drive<const N: usize, P: PhysicsAdapter<N>>(
             outcome.path_length,
             outcome.contacts,
             outcome.max_collision_probability,
-            pnf_sim::outcome::format_digest(outcome.digest)
+            outcome.digest
         )?;
         if let Some(path) = &written {
             writeln!(stdout, "  log: {}", path.display())?;

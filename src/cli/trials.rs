@@ -20,7 +20,9 @@ use pnf_log::{Recorder, RecorderOptions};
 use pnf_sim::trials::{
     ControllerSummary, Shard, Stats, Study, StudyHooks, StudyOptions, TrialRow, run_study,
 };
-use pnf_sim::{ControllerKind, PhysicsAdapter, Scenario, Simulation};
+use pnf_sim::{
+    ControllerKind, Scenario, ScenarioVisitor, Simulation, TrajectoryDigest, TypedScenario,
+};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -212,10 +214,12 @@ pub fn run(command: &TrialsCommand, interrupted: Arc<AtomicBool>) -> Result<Stat
 }
 
 fn run_trials(args: &TrialsArgs, interrupted: Arc<AtomicBool>) -> Result<Status> {
-    let scenario = Scenario::from_file(&args.scenario)?;
+    // Read once: the same text is parsed and attached to recorded logs.
+    let text = pnf_sim::scenario::read_scenario_text(&args.scenario)?;
+    let scenario = Scenario::from_toml_str(&text, &args.scenario.display().to_string())?;
     let options = StudyOptions {
         trials: args.trials,
-        seed: args.seed.unwrap_or(scenario.seed),
+        seed: args.seed.unwrap_or(scenario.seed()),
         controllers: args.controllers.clone(),
         jobs: args.jobs,
         shard: args.shard,
@@ -239,15 +243,13 @@ fn run_trials(args: &TrialsArgs, interrupted: Arc<AtomicBool>) -> Result<Status>
 
     let mut recorded = Vec::new();
     if args.record != Record::None {
-        let text = std::fs::read_to_string(&args.scenario)
-            .with_context(|| format!("{}: cannot read", args.scenario.display()))?;
         for row in &study.rows {
             if interrupted.load(Ordering::SeqCst) {
                 break;
             }
             if args.record == Record::All || row.failed() {
                 let path = args.record_dir.join(trial_log_name(&args.scenario, row));
-                record_trial(&scenario, &args.scenario, &text, row, &path)?;
+                record_trial(&scenario, &args.scenario, &text, row, study.k, &path)?;
                 recorded.push(path);
             }
         }
@@ -279,36 +281,28 @@ pub fn trial_log_name(scenario: &Path, row: &TrialRow) -> String {
     )
 }
 
-/// Re-runs one trial with the recorder of `pnf run` (overwriting `path`).
+/// Re-runs one trial with the recorder of `pnf run` (overwriting `path`),
+/// with the study's resolved `k` (no second `k = "auto"` search).
 fn record_trial(
     scenario: &Scenario,
     scenario_path: &Path,
     text: &str,
     row: &TrialRow,
+    k: f64,
     path: &Path,
 ) -> Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create directory", dir.display()))?;
     }
-    let digest = match scenario.dimension {
-        2 => record_with(
-            pnf_sim::PlanarSimulation::new(scenario, row.seed, Some(row.controller))?,
-            scenario,
-            scenario_path,
-            text,
-            row.seed,
-            path,
-        )?,
-        _ => record_with(
-            pnf_sim::SpatialSimulation::new(scenario, row.seed, Some(row.controller))?,
-            scenario,
-            scenario_path,
-            text,
-            row.seed,
-            path,
-        )?,
-    };
+    let digest = scenario.visit(RecordTrial {
+        scenario,
+        scenario_path,
+        text,
+        row,
+        k,
+        path,
+    })?;
     if digest != row.digest {
         bail!(
             "{}: the recorded re-run of trial {} has digest {digest}, the study run {}",
@@ -320,33 +314,48 @@ fn record_trial(
     Ok(())
 }
 
-fn record_with<const N: usize, P: PhysicsAdapter<N>>(
-    mut simulation: Simulation<N, P>,
-    scenario: &Scenario,
-    scenario_path: &Path,
-    text: &str,
-    seed: u64,
-    path: &Path,
-) -> Result<String> {
-    let info = super::observer::run_info(scenario, scenario_path, text, seed, &simulation);
-    let options = RecorderOptions {
-        overwrite: true,
-        ..RecorderOptions::default()
-    };
-    let recorder = Recorder::create(path, info, options)?;
-    let mut observer = LogObserver::new(Some(recorder), scenario, &simulation);
-    let result = simulation.run(&mut observer);
-    let outcome_json = match &result {
-        Ok(outcome) => serde_json::to_value(outcome)?,
-        Err(error) => serde_json::json!({ "error": error.to_string() }),
-    };
-    if let Some(error) = observer.take_error() {
-        let _ = observer.finish(&outcome_json);
-        return Err(error).context("recording the log failed");
+/// One recorded re-run at the scenario's dimension.
+struct RecordTrial<'a> {
+    scenario: &'a Scenario,
+    scenario_path: &'a Path,
+    text: &'a str,
+    row: &'a TrialRow,
+    k: f64,
+    path: &'a Path,
+}
+
+impl ScenarioVisitor for RecordTrial<'_> {
+    type Output = Result<TrajectoryDigest>;
+    fn visit<const N: usize>(self, typed: TypedScenario<'_, N>) -> Self::Output {
+        let RecordTrial {
+            scenario,
+            scenario_path,
+            text,
+            row,
+            k,
+            path,
+        } = self;
+        let mut simulation = Simulation::with_k(&typed, row.seed, Some(row.controller), k)?;
+        let info = super::observer::run_info(scenario, scenario_path, text, row.seed, &simulation);
+        let options = RecorderOptions {
+            overwrite: true,
+            ..RecorderOptions::default()
+        };
+        let recorder = Recorder::create(path, info, options)?;
+        let mut observer = LogObserver::new(Some(recorder), &simulation);
+        let result = simulation.run(&mut observer);
+        observer.close_episodes(&simulation.contacts().close_open_episodes(simulation.time()));
+        let outcome_json = match &result {
+            Ok(outcome) => serde_json::to_value(outcome)?,
+            Err(error) => serde_json::json!({ "error": error.to_string() }),
+        };
+        if let Some(error) = observer.take_error() {
+            let _ = observer.finish(&outcome_json);
+            return Err(error).context("recording the log failed");
+        }
+        observer.finish(&outcome_json)?;
+        Ok(result?.digest)
     }
-    observer.finish(&outcome_json)?;
-    let outcome = result?;
-    Ok(pnf_sim::outcome::format_digest(outcome.digest))
 }
 
 /// Prints the summary (table or JSON) and writes the CSV.

@@ -928,3 +928,72 @@ fn flow<const N: usize>(
         slowest,
     })
 }
+
+impl std::fmt::Display for AdmissibilityIssue {
+    /// One clause naming the bodies involved (`obstacles[i]`, the start,
+    /// the target), without values; [`Admissibility`]'s `Display` adds them.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            AdmissibilityIssue::EmptyFreeWorld => {
+                f.write_str("the free world is empty (leaving the world is too likely everywhere)")
+            }
+            AdmissibilityIssue::StartInRegion { obstacle } => {
+                write!(f, "the start is inside obstacles[{obstacle}]'s Δ-region")
+            }
+            AdmissibilityIssue::TargetInRegion { obstacle } => {
+                write!(f, "the target is inside obstacles[{obstacle}]'s Δ-region")
+            }
+            AdmissibilityIssue::StartOutsideWorld => f.write_str("the start is outside the free world"),
+            AdmissibilityIssue::TargetOutsideWorld => {
+                f.write_str("the target is outside the free world")
+            }
+            AdmissibilityIssue::RegionsOverlap { first, second } => {
+                write!(f, "the Δ-regions of obstacles[{first}] and obstacles[{second}] overlap")
+            }
+            AdmissibilityIssue::RegionTouchesBoundary { obstacle } => write!(
+                f,
+                "obstacles[{obstacle}]'s Δ-region reaches the workspace boundary"
+            ),
+        }
+    }
+}
+
+impl std::fmt::Display for Admissibility {
+    /// Every issue with the radii it involves, `; `-separated (`admissible`
+    /// when there is none).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.issues.is_empty() {
+            return f.write_str("admissible");
+        }
+        let region = |i: usize| match self.region_radii.get(i).copied().flatten() {
+            Some(r) => format!("Δ-region radius {r:.3}"),
+            None => "no Δ-region".to_string(),
+        };
+        let free = self
+            .free_world_radius
+            .map_or("empty".to_string(), |r| format!("{r:.3}"));
+        for (position, issue) in self.issues.iter().enumerate() {
+            if position > 0 {
+                f.write_str("; ")?;
+            }
+            write!(f, "{issue}")?;
+            match *issue {
+                AdmissibilityIssue::EmptyFreeWorld => Ok(()),
+                AdmissibilityIssue::StartInRegion { obstacle }
+                | AdmissibilityIssue::TargetInRegion { obstacle } => {
+                    write!(f, " ({})", region(obstacle))
+                }
+                AdmissibilityIssue::StartOutsideWorld | AdmissibilityIssue::TargetOutsideWorld => {
+                    write!(f, " (free world radius {free})")
+                }
+                AdmissibilityIssue::RegionsOverlap { first, second } => {
+                    write!(f, " ({} and {})", region(first), region(second))
+                }
+                AdmissibilityIssue::RegionTouchesBoundary { obstacle } => {
+                    write!(f, " ({}, free world radius {free})", region(obstacle))
+                }
+            }?;
+        }
+        Ok(())
+    }
+}

@@ -25,6 +25,7 @@
 
 pub mod convergence;
 pub mod field;
+pub mod hashing;
 pub mod planner;
 pub mod probability;
 mod roots;

@@ -27,11 +27,11 @@ use nalgebra::SVector;
 use pnf_core::field::{
     FieldSample, NavigationField, NfField, ObstacleBelief, PnfField, Robot, Scene,
 };
-use pnf_core::threshold::Threshold;
+use pnf_core::threshold::{Threshold, level_radius};
 
 use crate::belief::Belief;
 use crate::error::SimError;
-use crate::scenario::{ControllerKind, Scenario, ThresholdSpec};
+use crate::scenario::{ControllerKind, ThresholdSpec, TypedScenario};
 
 /// A velocity command for the robot.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -90,23 +90,19 @@ pub struct ControllerConfig<const N: usize> {
 
 impl<const N: usize> ControllerConfig<N> {
     /// The belief-side settings of `scenario` with exponent `k` and field
-    /// `kind`. Fails if the scenario's dimension is not `N`.
-    pub fn from_scenario(
-        scenario: &Scenario,
-        kind: ControllerKind,
-        k: f64,
-    ) -> Result<Self, SimError> {
-        Ok(ControllerConfig {
+    /// `kind`.
+    pub fn from_scenario(scenario: &TypedScenario<'_, N>, kind: ControllerKind, k: f64) -> Self {
+        ControllerConfig {
             kind,
             k,
-            threshold: threshold_of(scenario.controller.threshold),
-            world_radius: scenario.world_radius,
-            robot_radius: scenario.robot.radius,
-            obstacle_radii: scenario.obstacles.iter().map(|o| o.radius).collect(),
-            target: to_vector(&scenario.target, scenario.dimension)?,
-            speed_limit: scenario.robot.speed_limit,
-            slow_radius: scenario.controller.slow_radius,
-        })
+            threshold: threshold_of(scenario.controller().threshold),
+            world_radius: scenario.world_radius(),
+            robot_radius: scenario.robot().radius,
+            obstacle_radii: scenario.obstacles().iter().map(|o| o.radius).collect(),
+            target: scenario.target(),
+            speed_limit: scenario.robot().speed_limit,
+            slow_radius: scenario.controller().slow_radius,
+        }
     }
 
     /// The `pnf-core` scene for `belief` (obstacle radii from the config).
@@ -134,26 +130,69 @@ impl<const N: usize> ControllerConfig<N> {
     }
 }
 
+impl<const N: usize> ControllerConfig<N> {
+    /// The radius of obstacle `index`'s Δ-region for the combined offset
+    /// variance `variance` (robot + obstacle): the distance from the
+    /// obstacle's mean at which its collision probability reaches the
+    /// obstacle's own level. `None` if the obstacle never binds (or the
+    /// index or variance is invalid).
+    pub fn delta_region_radius(&self, index: usize, variance: f64) -> Option<f64> {
+        let radius = self.robot_radius + self.obstacle_radii.get(index)?;
+        let level = self
+            .threshold
+            .obstacle_level(N as u32, radius, variance)
+            .ok()?;
+        level_radius(N as u32, radius, variance, level).ok().flatten()
+    }
+}
+
+/// The Δ-region radii of a changing belief, recomputed only for obstacles
+/// whose combined variance changed (a root solve each).
+#[derive(Debug, Clone, Default)]
+pub struct DeltaRegions {
+    radii: Vec<Option<f64>>,
+    variances: Vec<f64>,
+}
+
+impl DeltaRegions {
+    /// No radii yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The radii for `belief` under `config` (scenario order).
+    pub fn update<const N: usize>(
+        &mut self,
+        config: &ControllerConfig<N>,
+        belief: &Belief<N>,
+    ) -> &[Option<f64>] {
+        let count = belief.obstacles.len();
+        if self.radii.len() != count {
+            self.radii = vec![None; count];
+            self.variances = vec![f64::NAN; count];
+        }
+        for (index, obstacle) in belief.obstacles.iter().enumerate() {
+            let variance = belief.robot.variance + obstacle.variance;
+            if variance.to_bits() != self.variances[index].to_bits() {
+                self.variances[index] = variance;
+                self.radii[index] = config.delta_region_radius(index, variance);
+            }
+        }
+        &self.radii
+    }
+
+    /// The radii last computed.
+    pub fn radii(&self) -> &[Option<f64>] {
+        &self.radii
+    }
+}
+
 /// The scenario's threshold as a `pnf-core` [`Threshold`].
 pub fn threshold_of(spec: ThresholdSpec) -> Threshold {
     match spec {
         ThresholdSpec::MaxCollisionProbability(delta) => Threshold::MaxCollisionProbability(delta),
         ThresholdSpec::Confidence(c) => Threshold::Confidence(c),
     }
-}
-
-/// A scenario vector as an `SVector`; fails unless it has `N` components.
-pub(crate) fn to_vector<const N: usize>(
-    values: &[f64],
-    dimension: usize,
-) -> Result<SVector<f64, N>, SimError> {
-    if values.len() != N || dimension != N {
-        return Err(SimError::DimensionMismatch {
-            scenario: dimension,
-            simulation: N,
-        });
-    }
-    Ok(SVector::<f64, N>::from_column_slice(values))
 }
 
 /// Either field behind one type (static dispatch).

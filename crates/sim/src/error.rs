@@ -1,10 +1,11 @@
 //! Errors of a simulation run.
 
-use pnf_core::convergence::CheckError;
+use pnf_core::convergence::{Admissibility, CheckError};
 use pnf_core::field::FieldError;
 use thiserror::Error;
 
 use crate::scenario::ScenarioError;
+use crate::trials::TrialsError;
 
 /// Why a run could not be set up or continued.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -18,36 +19,58 @@ pub enum SimError {
     /// The convergence check behind `k = "auto"` failed to run.
     #[error("k = \"auto\": convergence check failed: {0}")]
     Convergence(#[from] CheckError),
-    /// `k = "auto"` found no certified `k` (the message says why).
-    #[error("k = \"auto\": {0}")]
-    NoCertifiedK(String),
-    /// A [`crate::Simulation`] of dimension `simulation` was given a
-    /// scenario of dimension `scenario`.
-    #[error("the scenario has dimension {scenario} but the simulation has dimension {simulation}")]
-    DimensionMismatch {
-        /// The scenario's dimension.
-        scenario: usize,
-        /// The simulation's `N`.
-        simulation: usize,
+    /// `k = "auto"` found no certified `k`.
+    #[error("{file}: controller.k = \"auto\": {reason}")]
+    NoCertifiedK {
+        /// The scenario file.
+        file: String,
+        /// Why.
+        reason: NoCertifiedK,
     },
     /// The scene violates the paper's admissibility conditions and the
     /// scenario does not say `controller.admissibility = "ignore"`.
     #[error(
-        "{file}: {issues} (the convergence guarantee needs disjoint Δ-regions and a start and target in the free set; set controller.admissibility = \"ignore\" to run anyway)"
+        "{file}: the prior scene is not admissible: {admissibility} (the convergence guarantee needs disjoint Δ-regions and a start and target in the free set; set controller.admissibility = \"ignore\" to run anyway)"
     )]
     Inadmissible {
         /// The scenario file.
         file: String,
-        /// Every violated condition, naming the fields and values.
-        issues: String,
+        /// The admissibility report: every violated condition and the
+        /// Δ-region radii involved.
+        admissibility: Admissibility,
     },
-    /// A Monte-Carlo study could not be set up (the message says why).
+    /// A Monte-Carlo study could not be set up.
     #[error("study: {0}")]
-    Study(String),
+    Study(Box<TrialsError>),
     /// The physics engine produced a non-finite robot state.
     #[error("physics: the robot state became non-finite at step {step}")]
     NonFiniteState {
         /// The step at which it happened.
         step: u64,
     },
+}
+
+/// Why `k = "auto"` certified no `k`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NoCertifiedK {
+    /// The search reached its limit with spurious minima left.
+    NoneUpTo {
+        /// The largest `k` tried.
+        max_k: f64,
+    },
+    /// The prior scene is not admissible, so no `k` can be certified.
+    Inadmissible(Admissibility),
+}
+
+impl std::fmt::Display for NoCertifiedK {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            NoCertifiedK::NoneUpTo { max_k } => {
+                write!(f, "no k up to {max_k} removes the spurious minima")
+            }
+            NoCertifiedK::Inadmissible(admissibility) => {
+                write!(f, "the prior scene is not admissible: {admissibility}")
+            }
+        }
+    }
 }

@@ -18,10 +18,23 @@
 //! * [`controller`]: the field on the belief → velocity command;
 //! * [`monitor`]: contact episodes, time in contact, penetration depth;
 //! * [`outcome`]: termination, path length, clearance, believed risk,
-//!   trajectory digest; comparison with the scenario's `[expect]`;
-//! * [`simulation`]: the stepping API with an [`Observer`] hook and
-//!   [`run_scenario`];
+//!   trajectory digest;
+//! * [`expect`]: the scenario's `[expect]` table and its checks;
+//! * [`simulation`]: the stepping API with an [`Observer`] hook,
+//!   [`run_scenario`] and the prior scene ([`prior_scene`]);
 //! * [`trials`]: parallel Monte-Carlo studies, shards and summaries.
+//!
+//! **Dimensions.** Scenario files are 2-D or 3-D; the choice is made once,
+//! in [`Scenario::visit`], which calls a [`ScenarioVisitor`] with the
+//! scenario typed at its dimension ([`TypedScenario<N>`]). Everything
+//! downstream ([`Simulation<N>`], observers, fields) is generic over `N`
+//! only; the rapier/parry adapter for `N` travels with the typed scenario,
+//! so callers never name a physics type.
+//!
+//! **Reproducibility.** Same scenario, seed and controller ⇒ the same
+//! outcome and trajectory digest, with any number of threads. Random
+//! streams are ChaCha12 seeded through SplitMix64 (`rng.rs`); see the
+//! README's "Reproducibility" section for what the golden digests promise.
 //!
 //! ```
 //! use pnf_sim::{Scenario, Termination, run_scenario};
@@ -63,6 +76,7 @@ pub mod belief;
 pub mod controller;
 pub mod error;
 pub mod estimator;
+pub mod expect;
 pub mod monitor;
 pub mod outcome;
 pub mod physics;
@@ -74,13 +88,15 @@ pub mod trials;
 
 pub use belief::{Belief, BodyBelief};
 pub use controller::{Command, CommandMode, Controller, ControllerConfig, FieldCache};
-pub use error::SimError;
-pub use monitor::{ContactMonitor, ContactStats};
-pub use outcome::{CheckRow, ExpectationFailure, Outcome, Termination, TrajectoryDigest};
-pub use physics::{PhysicsAdapter, planar::Planar, spatial::Spatial};
-pub use scenario::{ControllerKind, Scenario, ScenarioError, TrialExpectation};
-pub use simulation::{
-    NoObserver, Observer, PlanarSimulation, Simulation, Snapshot, SpatialSimulation, TruthView,
-    resolve_k, run_scenario,
+pub use error::{NoCertifiedK, SimError};
+pub use expect::{CheckRow, Expectation, ExpectationFailure, RunExpectation, check_expectations};
+pub use monitor::{ContactMonitor, ContactPhase, ContactStats, ContactTransition};
+pub use outcome::{Outcome, Termination, TrajectoryDigest};
+pub use physics::PhysicsAdapter;
+pub use scenario::{
+    ControllerKind, Dimension, Scenario, ScenarioError, ScenarioVisitor, TypedScenario,
 };
-pub use trials::check_expectations;
+pub use simulation::{
+    NoObserver, Observer, PriorScene, Simulation, Snapshot, TruthView, prior_scene, resolve_k,
+    run_scenario,
+};

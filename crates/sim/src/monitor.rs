@@ -8,6 +8,11 @@
 //! contact (steps in contact × time step), the largest penetration depth,
 //! the time of the first contact and the smallest clearance. It also tracks
 //! the clearance to the world boundary (`ρ_0 − r_r − |x|`).
+//!
+//! Each step also yields its [`ContactTransition`]s: an episode *began*
+//! (with the depth at that step) or *ended* (with that episode's own largest
+//! depth). An episode still open when the run ends is closed by
+//! [`ContactMonitor::close_open_episodes`], flagged as such.
 
 use serde::Serialize;
 
@@ -26,6 +31,36 @@ pub struct ContactStats {
     pub min_clearance: f64,
     /// Whether the robot touches the obstacle after the latest step.
     pub touching: bool,
+    /// Largest penetration depth of the current (or last) episode.
+    pub episode_max_penetration: f64,
+}
+
+/// Whether an episode began or ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactPhase {
+    /// Apart → touching.
+    Began,
+    /// Touching → apart.
+    Ended,
+    /// Still touching when the run ended: the episode is closed at the last
+    /// time.
+    EndedAtFinish,
+}
+
+/// A change of contact state with one obstacle during one step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ContactTransition {
+    /// The obstacle, scenario order.
+    pub obstacle: usize,
+    /// Began or ended.
+    pub phase: ContactPhase,
+    /// Simulation time of the step at which it was seen.
+    pub time: f64,
+    /// Began: the depth at that step. Ended: the episode's largest depth.
+    pub depth: f64,
+    /// The episode's number with this obstacle (1 = the first).
+    pub episode: u64,
 }
 
 impl Default for ContactStats {
@@ -37,6 +72,7 @@ impl Default for ContactStats {
             first_contact: None,
             min_clearance: f64::INFINITY,
             touching: false,
+            episode_max_penetration: 0.0,
         }
     }
 }
@@ -46,6 +82,7 @@ impl Default for ContactStats {
 pub struct ContactMonitor {
     obstacles: Vec<ContactStats>,
     min_boundary_clearance: f64,
+    transitions: Vec<ContactTransition>,
 }
 
 impl ContactMonitor {
@@ -54,26 +91,68 @@ impl ContactMonitor {
         ContactMonitor {
             obstacles: vec![ContactStats::default(); obstacle_count],
             min_boundary_clearance: f64::INFINITY,
+            transitions: Vec::new(),
         }
     }
 
     /// Record one step ending at `time` and lasting `dt`: the signed distance
     /// to every obstacle and the clearance to the world boundary.
     pub fn record(&mut self, time: f64, dt: f64, distances: &[f64], boundary_clearance: f64) {
-        for (stats, &distance) in self.obstacles.iter_mut().zip(distances) {
+        self.transitions.clear();
+        for (index, (stats, &distance)) in self.obstacles.iter_mut().zip(distances).enumerate() {
             stats.min_clearance = stats.min_clearance.min(distance);
             let touching = distance < 0.0;
             if touching {
                 if !stats.touching {
                     stats.episodes += 1;
                     stats.first_contact.get_or_insert(time);
+                    stats.episode_max_penetration = 0.0;
+                    self.transitions.push(ContactTransition {
+                        obstacle: index,
+                        phase: ContactPhase::Began,
+                        time,
+                        depth: -distance,
+                        episode: stats.episodes,
+                    });
                 }
                 stats.time_in_contact += dt;
                 stats.max_penetration = stats.max_penetration.max(-distance);
+                stats.episode_max_penetration = stats.episode_max_penetration.max(-distance);
+            } else if stats.touching {
+                self.transitions.push(ContactTransition {
+                    obstacle: index,
+                    phase: ContactPhase::Ended,
+                    time,
+                    depth: stats.episode_max_penetration,
+                    episode: stats.episodes,
+                });
             }
             stats.touching = touching;
         }
         self.min_boundary_clearance = self.min_boundary_clearance.min(boundary_clearance);
+    }
+
+    /// The transitions of the last [`ContactMonitor::record`]ed step.
+    pub fn transitions(&self) -> &[ContactTransition] {
+        &self.transitions
+    }
+
+    /// Closes every episode still open at `time` (the end of the run):
+    /// one [`ContactPhase::EndedAtFinish`] transition each, with the
+    /// episode's largest depth. The statistics are unchanged.
+    pub fn close_open_episodes(&self, time: f64) -> Vec<ContactTransition> {
+        self.obstacles
+            .iter()
+            .enumerate()
+            .filter(|(_, stats)| stats.touching)
+            .map(|(index, stats)| ContactTransition {
+                obstacle: index,
+                phase: ContactPhase::EndedAtFinish,
+                time,
+                depth: stats.episode_max_penetration,
+                episode: stats.episodes,
+            })
+            .collect()
     }
 
     /// Per-obstacle records, scenario order.
@@ -133,5 +212,32 @@ mod tests {
         assert_eq!(monitor.min_clearance(), Some(-1.5));
         assert_eq!(monitor.min_boundary_clearance(), 6.0);
         assert_eq!(ContactMonitor::new(0).min_clearance(), None);
+    }
+
+    // Guards per-episode depths (issue: an `ended` record carried the
+    // run's largest depth): two episodes on one obstacle, the first deep
+    // (1.5), the second shallow (0.2) and still open at the end.
+    #[test]
+    fn transitions_carry_their_own_episode_depth() {
+        let mut monitor = ContactMonitor::new(1);
+        let mut seen = Vec::new();
+        for (step, d) in [1.0, -0.5, -1.5, 0.5, -0.2, -0.1].iter().enumerate() {
+            monitor.record(step as f64, 1.0, &[*d], 10.0);
+            seen.extend_from_slice(monitor.transitions());
+        }
+        seen.extend(monitor.close_open_episodes(5.0));
+        let summary: Vec<(ContactPhase, f64, u64)> =
+            seen.iter().map(|t| (t.phase, t.depth, t.episode)).collect();
+        assert_eq!(
+            summary,
+            vec![
+                (ContactPhase::Began, 0.5, 1),
+                (ContactPhase::Ended, 1.5, 1),
+                (ContactPhase::Began, 0.2, 2),
+                (ContactPhase::EndedAtFinish, 0.2, 2),
+            ]
+        );
+        assert_eq!(seen[3].time, 5.0);
+        assert_eq!(monitor.obstacles()[0].max_penetration, 1.5);
     }
 }

@@ -1,11 +1,12 @@
 //! What a run did: termination, true path, contacts, believed risk, and a
-//! digest of the true trajectory; plus the comparison with a scenario's
-//! `[expect]` table.
+//! digest of the true trajectory (the comparison with a scenario's
+//! `[expect]` table is in [`crate::expect`]).
 
-use serde::{Deserialize, Serialize, Serializer};
+use pnf_core::hashing::Fnv1a;
+use serde::{Deserialize, Serialize};
 
 use crate::monitor::ContactStats;
-use crate::scenario::{ControllerKind, Expectation};
+use crate::scenario::ControllerKind;
 
 /// Why a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -47,33 +48,64 @@ impl std::fmt::Display for Termination {
 pub const STALL_WINDOW: f64 = 2.0;
 
 /// 64-bit FNV-1a over the true robot positions, each component rounded to
-/// a multiple of 1e-9 and hashed as a little-endian `i64`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// a multiple of 1e-9 and hashed as a little-endian `i64`. Written (and
+/// serialised) as `0x` followed by 16 lower-case hex digits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct TrajectoryDigest(u64);
 
 impl TrajectoryDigest {
-    const OFFSET_BASIS: u64 = 0xcbf2_9ce4_8422_2325;
-    const PRIME: u64 = 0x0000_0100_0000_01b3;
-
     /// The digest of the empty trajectory.
     pub fn new() -> Self {
-        TrajectoryDigest(Self::OFFSET_BASIS)
+        TrajectoryDigest(Fnv1a::new().finish())
     }
 
     /// Absorb one position.
     pub fn push(&mut self, position: &[f64]) {
+        let mut hash = Fnv1a::from_state(self.0);
         for &x in position {
             let rounded = (x * 1e9).round() as i64;
-            for byte in rounded.to_le_bytes() {
-                self.0 ^= u64::from(byte);
-                self.0 = self.0.wrapping_mul(Self::PRIME);
-            }
+            hash.write(&rounded.to_le_bytes());
         }
+        self.0 = hash.finish();
     }
 
     /// The current value.
     pub fn value(&self) -> u64 {
         self.0
+    }
+
+    /// A digest with the given value (e.g. parsed from a file).
+    pub fn from_value(value: u64) -> Self {
+        TrajectoryDigest(value)
+    }
+
+    /// Parses `0x` followed by 1 to 16 hex digits.
+    pub fn parse(text: &str) -> Option<Self> {
+        let hex = text.strip_prefix("0x")?;
+        if hex.is_empty() || hex.len() > 16 || !hex.bytes().all(|b| b.is_ascii_hexdigit()) {
+            return None;
+        }
+        u64::from_str_radix(hex, 16).ok().map(TrajectoryDigest)
+    }
+}
+
+impl std::fmt::Display for TrajectoryDigest {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "0x{:016x}", self.0)
+    }
+}
+
+impl Serialize for TrajectoryDigest {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for TrajectoryDigest {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(deserializer)?;
+        TrajectoryDigest::parse(&text)
+            .ok_or_else(|| serde::de::Error::custom(format!("not a digest: `{text}`")))
     }
 }
 
@@ -81,15 +113,6 @@ impl Default for TrajectoryDigest {
     fn default() -> Self {
         Self::new()
     }
-}
-
-/// `0x` followed by 16 lower-case hex digits.
-pub fn format_digest(digest: u64) -> String {
-    format!("0x{digest:016x}")
-}
-
-fn serialize_digest<S: Serializer>(digest: &u64, serializer: S) -> Result<S::Ok, S::Error> {
-    serializer.serialize_str(&format_digest(*digest))
 }
 
 /// The result of one run. Same scenario, seed and controller ⇒ equal
@@ -136,136 +159,8 @@ pub struct Outcome {
     pub final_position: Vec<f64>,
     /// Final true distance to the target.
     pub final_distance: f64,
-    /// Trajectory digest ([`TrajectoryDigest`]), `"0x…"` in JSON.
-    #[serde(serialize_with = "serialize_digest")]
-    pub digest: u64,
-}
-
-/// One entry of `[expect]` that an outcome does not meet.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ExpectationFailure {
-    /// The `[expect]` key, e.g. `max_contacts`.
-    pub key: &'static str,
-    /// The expectation as written.
-    pub expected: String,
-    /// What the run produced.
-    pub actual: String,
-}
-
-impl std::fmt::Display for ExpectationFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "expect.{}: expected {}, got {}",
-            self.key, self.expected, self.actual
-        )
-    }
-}
-
-/// One checked expectation: what was expected, what was measured, and
-/// whether it held (consumed by `pnf regress`).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-pub struct CheckRow {
-    /// The expectation, e.g. `expect.max_contacts` or
-    /// `expect.trials.failure_rate_max[pnf]`.
-    pub check: String,
-    /// The expectation as written (`<= 0`, `in [42.5, 45.2]`, …).
-    pub expected: String,
-    /// What the run or study produced.
-    pub measured: String,
-    /// Whether the measurement meets the expectation.
-    pub passed: bool,
-}
-
-impl Expectation {
-    /// One row per single-run entry of `[expect]` (not `[expect.trials]`),
-    /// passing or not, in the file's documented order.
-    pub fn rows(&self, outcome: &Outcome) -> Vec<CheckRow> {
-        self.entries(outcome)
-            .into_iter()
-            .map(|(key, expected, measured, passed)| CheckRow {
-                check: format!("expect.{key}"),
-                expected,
-                measured,
-                passed,
-            })
-            .collect()
-    }
-
-    /// Every entry that `outcome` fails (empty if all are met).
-    pub fn check(&self, outcome: &Outcome) -> Vec<ExpectationFailure> {
-        self.entries(outcome)
-            .into_iter()
-            .filter(|entry| !entry.3)
-            .map(|(key, expected, actual, _)| ExpectationFailure {
-                key,
-                expected,
-                actual,
-            })
-            .collect()
-    }
-
-    fn entries(&self, outcome: &Outcome) -> Vec<(&'static str, String, String, bool)> {
-        let mut rows = Vec::new();
-        if let Some(reached) = self.reached {
-            rows.push((
-                "reached",
-                reached.to_string(),
-                outcome.reached.to_string(),
-                reached == outcome.reached,
-            ));
-        }
-        if let Some(termination) = self.termination {
-            rows.push((
-                "termination",
-                termination.to_string(),
-                outcome.termination.to_string(),
-                termination == outcome.termination,
-            ));
-        }
-        if let Some(max) = self.max_contacts {
-            rows.push((
-                "max_contacts",
-                format!("<= {max}"),
-                outcome.contacts.to_string(),
-                outcome.contacts <= max,
-            ));
-        }
-        if let Some((low, high)) = self.path_length {
-            rows.push((
-                "path_length",
-                format!("in [{low}, {high}]"),
-                outcome.path_length.to_string(),
-                (low..=high).contains(&outcome.path_length),
-            ));
-        }
-        if let Some(min) = self.min_clearance {
-            let actual = outcome.min_clearance.unwrap_or(f64::INFINITY);
-            rows.push((
-                "min_clearance",
-                format!(">= {min}"),
-                actual.to_string(),
-                actual >= min,
-            ));
-        }
-        if let Some(max) = self.max_collision_probability {
-            rows.push((
-                "max_collision_probability",
-                format!("<= {max}"),
-                outcome.max_collision_probability.to_string(),
-                outcome.max_collision_probability <= max,
-            ));
-        }
-        if let Some(digest) = self.digest {
-            rows.push((
-                "digest",
-                format_digest(digest),
-                format_digest(outcome.digest),
-                digest == outcome.digest,
-            ));
-        }
-        rows
-    }
+    /// Trajectory digest, `"0x…"` in JSON.
+    pub digest: TrajectoryDigest,
 }
 
 #[cfg(test)]
@@ -278,11 +173,13 @@ mod tests {
     #[test]
     fn digest_is_fnv1a_of_rounded_positions() {
         assert_eq!(TrajectoryDigest::new().value(), 0xcbf2_9ce4_8422_2325);
-        // FNV-1a("a") = 0xaf63dc4c8601ec8c; feed the byte via a crafted i64.
-        let mut reference = TrajectoryDigest::new();
-        reference.0 ^= u64::from(b'a');
-        reference.0 = reference.0.wrapping_mul(TrajectoryDigest::PRIME);
-        assert_eq!(reference.value(), 0xaf63_dc4c_8601_ec8c);
+        // One component 1e-9 rounds to the i64 1: the digest is FNV-1a of
+        // its 8 little-endian bytes.
+        let mut one = TrajectoryDigest::new();
+        one.push(&[1e-9]);
+        let mut reference = Fnv1a::new();
+        reference.write(&1i64.to_le_bytes());
+        assert_eq!(one.value(), reference.finish());
 
         let mut a = TrajectoryDigest::new();
         a.push(&[1.0, 2.0]);
@@ -292,6 +189,14 @@ mod tests {
         c.push(&[1.0 + 2e-9, 2.0]);
         assert_eq!(a, b);
         assert_ne!(a, c);
-        assert_eq!(format_digest(0xab), "0x00000000000000ab");
+        assert_eq!(
+            TrajectoryDigest::from_value(0xab).to_string(),
+            "0x00000000000000ab"
+        );
+        assert_eq!(
+            TrajectoryDigest::parse("0xab"),
+            Some(TrajectoryDigest::from_value(0xab))
+        );
+        assert_eq!(TrajectoryDigest::parse("ab"), None);
     }
 }

@@ -1,12 +1,24 @@
 //! Deterministic random-number streams, one per purpose.
 //!
 //! Every consumer of randomness (sampling the truth, each sensor) gets its
-//! own [`StdRng`] seeded from the run seed and a fixed stream number through
+//! own generator seeded from the run seed and a fixed stream number through
 //! SplitMix64, so adding an obstacle or switching a sensor off never shifts
 //! the numbers another consumer sees.
+//!
+//! **The generator is named, not "the standard one".** Each stream is a
+//! [`ChaCha12Rng`] (the `chacha20` crate, ChaCha with 12 rounds) seeded by
+//! `rand_core`'s `SeedableRng::seed_from_u64` (a PCG32 expansion of the
+//! 64-bit seed into the 256-bit key, documented as value-stable by
+//! `rand_core`). This is bit-for-bit what `rand` 0.10's `StdRng` is today,
+//! so the golden digests did not move when it was made explicit; unlike
+//! `StdRng` it cannot silently change with a `rand` release. Normal
+//! deviates come from `rand_distr`'s ziggurat, pinned by `Cargo.lock`.
 
+use chacha20::ChaCha12Rng;
 use rand::SeedableRng;
-use rand::rngs::StdRng;
+
+/// The generator behind every random stream.
+pub(crate) type StreamRng = ChaCha12Rng;
 
 /// What a random stream is used for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -29,17 +41,11 @@ impl Stream {
     }
 }
 
-/// SplitMix64 finaliser: a bijective 64-bit mix.
-pub(crate) fn splitmix64(mut x: u64) -> u64 {
-    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    x ^ (x >> 31)
-}
+pub(crate) use pnf_core::hashing::splitmix64;
 
 /// The generator of `stream` for a run with `seed`.
-pub(crate) fn stream(seed: u64, stream: Stream) -> StdRng {
-    StdRng::seed_from_u64(splitmix64(seed ^ splitmix64(stream.id())))
+pub(crate) fn stream(seed: u64, stream: Stream) -> StreamRng {
+    StreamRng::seed_from_u64(splitmix64(seed ^ splitmix64(stream.id())))
 }
 
 #[cfg(test)]

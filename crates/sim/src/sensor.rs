@@ -7,7 +7,7 @@
 //! rate of 0 switches the sensor off.
 
 use nalgebra::SVector;
-use rand::rngs::StdRng;
+use crate::rng::StreamRng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 
@@ -41,12 +41,12 @@ pub(crate) struct Sensor {
     variance: f64,
     rate: f64,
     taken: u64,
-    rng: StdRng,
+    rng: StreamRng,
 }
 
 impl Sensor {
     /// A sensor following `spec` (already validated: finite, `>= 0`).
-    pub(crate) fn new(spec: SensorSpec, rng: StdRng) -> Sensor {
+    pub(crate) fn new(spec: SensorSpec, rng: StreamRng) -> Sensor {
         // std is finite and >= 0 (validated), for which Normal::new cannot
         // fail; were it to, the sensor would be noiseless rather than panic.
         let noise = Normal::new(0.0, spec.std).ok();

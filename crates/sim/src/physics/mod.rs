@@ -60,10 +60,17 @@ pub struct EngineEvent {
     pub started: bool,
 }
 
+/// A physics world behind a trait object: what a
+/// [`crate::Simulation`] holds, so that simulation code is generic over the
+/// dimension only.
+pub type BoxedPhysics<const N: usize> = Box<dyn PhysicsAdapter<N> + Send>;
+
 /// One physics engine world with the robot and the obstacles.
-pub trait PhysicsAdapter<const N: usize>: Sized {
+pub trait PhysicsAdapter<const N: usize> {
     /// Build the world.
-    fn new(setup: &PhysicsSetup<N>) -> Self;
+    fn new(setup: &PhysicsSetup<N>) -> Self
+    where
+        Self: Sized;
     /// Set the kinematic robot's velocity for the next step.
     fn set_velocity(&mut self, velocity: &SVector<f64, N>);
     /// Set the force on the dynamic robot for the next step.
@@ -107,7 +114,7 @@ impl<const N: usize> Actuator<N> {
     }
 
     /// Apply `velocity` to the robot in `physics`.
-    pub(crate) fn drive<P: PhysicsAdapter<N>>(
+    pub(crate) fn drive<P: PhysicsAdapter<N> + ?Sized>(
         &mut self,
         physics: &mut P,
         velocity: &SVector<f64, N>,

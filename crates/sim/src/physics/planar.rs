@@ -24,3 +24,9 @@ rapier_adapter!(
     Planar,
     2
 );
+
+/// Builds a boxed [`Planar`] world (the physics builder of
+/// [`crate::scenario::TypedScenario`] at dimension 2).
+pub(crate) fn build(setup: &crate::physics::PhysicsSetup<2>) -> crate::physics::BoxedPhysics<2> {
+    Box::new(<Planar as crate::physics::PhysicsAdapter<2>>::new(setup))
+}

@@ -24,3 +24,9 @@ rapier_adapter!(
     Spatial,
     3
 );
+
+/// Builds a boxed [`Spatial`] world (the physics builder of
+/// [`crate::scenario::TypedScenario`] at dimension 3).
+pub(crate) fn build(setup: &crate::physics::PhysicsSetup<3>) -> crate::physics::BoxedPhysics<3> {
+    Box::new(<Spatial as crate::physics::PhysicsAdapter<3>>::new(setup))
+}

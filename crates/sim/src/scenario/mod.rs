@@ -6,8 +6,15 @@
 //! builds the typed [`Scenario`]. Every error is a [`ScenarioError`] naming the
 //! file, the field path (`obstacles[2].std`) and the value; no input panics.
 //!
+//! **Parse, don't validate.** A [`Scenario`] can only be built by that
+//! validation: its fields are private and read through accessors, and its
+//! positions are stored as `SVector<f64, N>` of the scenario's own
+//! dimension. Code that needs them gets a [`TypedScenario<N>`] from
+//! [`Scenario::visit`], which matches the dimension once; nothing downstream
+//! re-checks a vector length.
+//!
 //! ```
-//! use pnf_sim::scenario::Scenario;
+//! use pnf_sim::scenario::{Dimension, Scenario};
 //! let text = r#"
 //! dimension = 2
 //! world_radius = 45.0
@@ -22,309 +29,92 @@
 //! max_collision_probability = 0.1
 //! "#;
 //! let scenario = Scenario::from_toml_str(text, "inline.toml").unwrap();
-//! assert_eq!(scenario.dimension, 2);
-//! assert!(scenario.obstacles.is_empty());
+//! assert_eq!(scenario.dimension(), Dimension::Two);
+//! assert!(scenario.obstacles().is_empty());
+//! assert_eq!(scenario.target_components(), &[20.0, 0.0]);
 //!
 //! let error = Scenario::from_toml_str(&text.replace("std = 1.0", "std = -1.0"), "inline.toml")
 //!     .unwrap_err();
 //! assert_eq!(error.to_string(), "inline.toml: robot.std: must be >= 0, got -1");
 //! ```
 
+mod canonical;
 mod error;
 mod locate;
 mod raw;
+mod spec;
+mod typed;
 mod validate;
 
 use std::path::Path;
 
 pub use error::ScenarioError;
-use serde::Serialize;
+pub use spec::{
+    AdmissibilityPolicy, ControllerKind, ControllerSpec, EstimatorKind, KChoice, ObstacleSpec,
+    PhysicsKind, RobotSpec, SensorSpec, SensorsSpec, SimulationSpec, ThresholdSpec, TruthMode,
+};
+pub use typed::{GivenTruth, ScenarioVisitor, TypedScenario};
+pub(crate) use typed::{AnyTyped, Placement, Positions};
 
-use crate::outcome::Termination;
+use crate::expect::Expectation;
 
-/// A validated scenario. All positions have exactly `dimension` components.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// Largest scenario file `Scenario::from_file` reads (bytes); larger files
+/// are refused before they are read.
+pub const MAX_SCENARIO_BYTES: u64 = 16 * 1024 * 1024;
+
+/// The dimension of a scene: discs in the plane or spheres in space.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum Dimension {
+    /// 2-D: discs (rapier2d / parry2d).
+    #[serde(rename = "2")]
+    Two,
+    /// 3-D: spheres (rapier3d / parry3d).
+    #[serde(rename = "3")]
+    Three,
+}
+
+impl Dimension {
+    /// 2 or 3.
+    pub fn get(self) -> usize {
+        match self {
+            Dimension::Two => 2,
+            Dimension::Three => 3,
+        }
+    }
+}
+
+impl std::fmt::Display for Dimension {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.get())
+    }
+}
+
+/// A validated scenario. Built only by [`Scenario::from_toml_str`] /
+/// [`Scenario::from_file`] (and the checked `with_*` edits), so every value
+/// is in range and every position has the scenario's dimension.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
-    /// The file name it was read from (or the label given to
-    /// [`Scenario::from_toml_str`]); used in messages.
-    pub file: String,
-    /// Free text from the `description` key.
-    pub description: Option<String>,
-    /// 2 (discs) or 3 (spheres).
-    pub dimension: usize,
-    /// Radius of the world ball, centred at the origin.
-    pub world_radius: f64,
-    /// The target position.
-    pub target: Vec<f64>,
-    /// The run has reached the target when the true robot centre is within
-    /// this distance of it (default 0.5).
-    pub target_tolerance: f64,
-    /// Default seed for runs and for the `[expect]` table (default 0).
-    pub seed: u64,
-    /// The robot and its start belief.
-    pub robot: RobotSpec,
-    /// The obstacles and their beliefs (may be empty).
-    pub obstacles: Vec<ObstacleSpec>,
-    /// Which field steers the robot and how.
-    pub controller: ControllerSpec,
-    /// Sensor noise and rates.
-    pub sensors: SensorsSpec,
-    /// Estimator, physics and timing.
-    pub simulation: SimulationSpec,
-    /// How the hidden true positions are chosen.
-    pub truth: TruthSpec,
-    /// The expected outcome for [`Scenario::seed`] (every entry optional).
-    pub expect: Expectation,
-}
-
-/// `[robot]`: the robot ball and its start belief.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct RobotSpec {
-    /// Radius, > 0.
-    pub radius: f64,
-    /// Mean of the start belief.
-    pub mean: Vec<f64>,
-    /// Per-axis standard deviation of the start belief, >= 0.
-    pub std: f64,
-    /// Largest commanded speed, > 0.
-    pub speed_limit: f64,
-}
-
-/// One `[[obstacles]]` entry: a fixed ball and the belief about its centre.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ObstacleSpec {
-    /// Radius, > 0.
-    pub radius: f64,
-    /// Mean of the belief about the centre.
-    pub mean: Vec<f64>,
-    /// Per-axis standard deviation of that belief, >= 0.
-    pub std: f64,
-}
-
-/// Which navigation field the controller follows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ControllerKind {
-    /// The Probability Navigation Function on the belief.
-    Pnf,
-    /// The deterministic Koditschek–Rimon navigation function with obstacles
-    /// inflated by `z` standard deviations (the paper's baseline).
-    Nf,
-}
-
-impl ControllerKind {
-    /// The word used in scenario files (`pnf`, `nf`).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            ControllerKind::Pnf => "pnf",
-            ControllerKind::Nf => "nf",
-        }
-    }
-}
-
-/// The field's exponent `k`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum KChoice {
-    /// A fixed value, >= 1.
-    Value(f64),
-    /// The smallest `k` for which the convergence check finds no spurious
-    /// minimum.
-    Auto,
-}
-
-/// The threshold that defines the free space of the field.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ThresholdSpec {
-    /// `max_collision_probability = Δ`: the free-space boundary is `p_i = Δ`.
-    MaxCollisionProbability(f64),
-    /// `confidence = c`: the paper's construction (`R_Δ` is the `c`-quantile).
-    Confidence(f64),
-}
-
-/// `[controller]`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ControllerSpec {
-    /// `kind`: `pnf` (default) or `nf`.
-    pub kind: ControllerKind,
-    /// `k`: a number >= 1 or `"auto"`.
-    pub k: KChoice,
-    /// Exactly one of `max_collision_probability` and `confidence`.
-    pub threshold: ThresholdSpec,
-    /// Within this distance of the target the commanded speed falls
-    /// linearly to zero (default 5 × `target_tolerance`).
-    pub slow_radius: f64,
-    /// `admissibility`: whether a scene that violates the paper's
-    /// admissibility conditions (Δ-regions disjoint from each other and from
-    /// the workspace boundary; start and target in the free set) is an
-    /// input error (`"require"`, the default) or runs anyway (`"ignore"`).
-    pub admissibility: AdmissibilityPolicy,
-}
-
-/// `controller.admissibility`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum AdmissibilityPolicy {
-    /// Inadmissible scenes are rejected before the run (default).
-    Require,
-    /// They run; the convergence guarantee does not hold for them.
-    Ignore,
-}
-
-/// One sensor: Gaussian noise on the true position at a fixed rate.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SensorSpec {
-    /// Per-axis noise standard deviation, >= 0.
-    pub std: f64,
-    /// Observations per second; 0 switches the sensor off.
-    pub rate: f64,
-}
-
-impl SensorSpec {
-    /// A sensor that never observes.
-    pub const OFF: SensorSpec = SensorSpec {
-        std: 0.0,
-        rate: 0.0,
-    };
-}
-
-/// `[sensors]`: one sensor for the robot, one model for every obstacle.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SensorsSpec {
-    /// Observes the robot's true position (default off).
-    pub robot: SensorSpec,
-    /// Observes each obstacle's true position (default off).
-    pub obstacles: SensorSpec,
-}
-
-/// How beliefs evolve.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EstimatorKind {
-    /// The paper's fixed beliefs: covariances never change, the robot mean
-    /// follows the commanded motion, observations are ignored.
-    Static,
-    /// An isotropic Kalman filter per body that fuses the observations.
-    Kalman,
-}
-
-impl EstimatorKind {
-    /// The word used in scenario files.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            EstimatorKind::Static => "static",
-            EstimatorKind::Kalman => "kalman",
-        }
-    }
-}
-
-/// How the robot body moves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PhysicsKind {
-    /// A kinematic velocity-based body that moves exactly as commanded
-    /// (it passes through obstacles; contacts are still counted).
-    Kinematic,
-    /// A dynamic body of unit mass pushed by a force that tracks the command
-    /// (obstacles push back).
-    Dynamic,
-}
-
-impl PhysicsKind {
-    /// The word used in scenario files.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            PhysicsKind::Kinematic => "kinematic",
-            PhysicsKind::Dynamic => "dynamic",
-        }
-    }
-}
-
-/// `[simulation]`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SimulationSpec {
-    /// `estimator` (default `static`).
-    pub estimator: EstimatorKind,
-    /// Kalman process noise on the robot, standard deviation per √s (default 0).
-    pub process_noise: f64,
-    /// `physics` (default `kinematic`).
-    pub physics: PhysicsKind,
-    /// Physics and control step in seconds (default 0.01).
-    pub time_step: f64,
-    /// The run stops with `timeout` after this many seconds (default 60).
-    pub time_limit: f64,
-}
-
-/// `[truth]`: where the bodies really are.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TruthSpec {
-    /// Drawn from the beliefs with the run's seed (default).
-    Sampled,
-    /// Given per body.
-    Given {
-        /// The robot's true start.
-        robot: Vec<f64>,
-        /// Each obstacle's true centre, in the order of `obstacles`.
-        obstacles: Vec<Vec<f64>>,
-    },
-}
-
-/// `[expect]`: the outcome a run with the scenario's seed must have. Every
-/// entry is optional; [`Expectation::check`] compares an outcome with it.
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
-pub struct Expectation {
-    /// Whether the true robot reaches the target.
-    pub reached: Option<bool>,
-    /// Why the run stops.
-    pub termination: Option<Termination>,
-    /// Most contact episodes allowed (all obstacles together).
-    pub max_contacts: Option<u64>,
-    /// Inclusive range of the true path length.
-    pub path_length: Option<(f64, f64)>,
-    /// Lower bound on the smallest true clearance to any obstacle.
-    pub min_clearance: Option<f64>,
-    /// Upper bound on the largest believed per-instant collision probability.
-    pub max_collision_probability: Option<f64>,
-    /// The trajectory digest (`"0x…"` in the file).
-    pub digest: Option<u64>,
-    /// `[expect.trials]`: bounds on a Monte-Carlo study of the scenario.
-    pub trials: Option<TrialExpectation>,
-}
-
-/// Most trials an `[expect.trials]` table may ask for.
-pub const MAX_EXPECTED_TRIALS: u64 = 100_000;
-
-/// `[expect.trials]`: a study of `trials` trials (seed `seed`, each
-/// controller) and bounds its summary must meet, per controller.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct TrialExpectation {
-    /// Number of trials, `1..=MAX_EXPECTED_TRIALS`.
-    pub trials: u64,
-    /// Study seed (`None`: the scenario's `seed`).
-    pub seed: Option<u64>,
-    /// Controllers (`controller = "…"` or `controllers = […]`; empty: the
-    /// scenario's controller).
-    pub controllers: Vec<ControllerKind>,
-    /// Largest admitted fraction of trials with a real contact.
-    pub failure_rate_max: Option<f64>,
-    /// Smallest admitted fraction of trials that reach the target.
-    pub reached_rate_min: Option<f64>,
-    /// Inclusive range of the mean true path length.
-    pub path_length_mean: Option<(f64, f64)>,
+    file: String,
+    description: Option<String>,
+    world_radius: f64,
+    target_tolerance: f64,
+    seed: u64,
+    robot: RobotSpec,
+    obstacles: Vec<ObstacleSpec>,
+    controller: ControllerSpec,
+    sensors: SensorsSpec,
+    simulation: SimulationSpec,
+    truth: TruthMode,
+    expect: Expectation,
+    placement: Placement,
 }
 
 impl Scenario {
-    /// Read and validate a scenario file.
+    /// Read and validate a scenario file (at most [`MAX_SCENARIO_BYTES`]).
     pub fn from_file(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
         let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|error| ScenarioError::Io {
-            file: file.clone(),
-            message: error.to_string(),
-        })?;
-        Scenario::from_toml_str(&text, &file)
+        let text = read_scenario_text(path)?;
+        Scenario::from_toml_str(&text, &path.display().to_string())
     }
 
     /// Parse and validate scenario text; `file` labels error messages.
@@ -333,8 +123,199 @@ impl Scenario {
         validate::validate(raw, file)
     }
 
+    /// The file name it was read from (or the label given to
+    /// [`Scenario::from_toml_str`]); used in messages.
+    pub fn file(&self) -> &str {
+        &self.file
+    }
+
+    /// Free text from the `description` key.
+    pub fn description(&self) -> Option<&str> {
+        self.description.as_deref()
+    }
+
+    /// 2 (discs) or 3 (spheres).
+    pub fn dimension(&self) -> Dimension {
+        match self.placement {
+            Placement::Planar(_) => Dimension::Two,
+            Placement::Spatial(_) => Dimension::Three,
+        }
+    }
+
+    /// Radius of the world ball, centred at the origin.
+    pub fn world_radius(&self) -> f64 {
+        self.world_radius
+    }
+
+    /// The run has reached the target when the true robot centre is within
+    /// this distance of it (default 0.5).
+    pub fn target_tolerance(&self) -> f64 {
+        self.target_tolerance
+    }
+
+    /// Default seed for runs and for the `[expect]` table (default 0).
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The robot ball, its start-belief deviation and speed limit.
+    pub fn robot(&self) -> &RobotSpec {
+        &self.robot
+    }
+
+    /// The obstacles' radii and belief deviations (may be empty).
+    pub fn obstacles(&self) -> &[ObstacleSpec] {
+        &self.obstacles
+    }
+
+    /// Which field steers the robot and how.
+    pub fn controller(&self) -> &ControllerSpec {
+        &self.controller
+    }
+
+    /// Sensor noise and rates.
+    pub fn sensors(&self) -> &SensorsSpec {
+        &self.sensors
+    }
+
+    /// Estimator, physics and timing.
+    pub fn simulation(&self) -> &SimulationSpec {
+        &self.simulation
+    }
+
+    /// How the hidden true positions are chosen.
+    pub fn truth(&self) -> TruthMode {
+        self.truth
+    }
+
+    /// The expected outcome for [`Scenario::seed`] (every entry optional).
+    pub fn expect(&self) -> &Expectation {
+        &self.expect
+    }
+
     /// Number of simulation steps until the time limit.
     pub fn max_steps(&self) -> u64 {
         (self.simulation.time_limit / self.simulation.time_step).ceil() as u64
     }
+
+    /// The target's components (for messages and logs; typed code uses
+    /// [`TypedScenario::target`]).
+    pub fn target_components(&self) -> &[f64] {
+        match &self.placement {
+            Placement::Planar(p) => p.target.as_slice(),
+            Placement::Spatial(p) => p.target.as_slice(),
+        }
+    }
+
+    /// The robot's start-belief mean, as components.
+    pub fn robot_mean_components(&self) -> &[f64] {
+        match &self.placement {
+            Placement::Planar(p) => p.robot_mean.as_slice(),
+            Placement::Spatial(p) => p.robot_mean.as_slice(),
+        }
+    }
+
+    /// Obstacle `index`'s belief mean, as components (`None` past the end).
+    pub fn obstacle_mean_components(&self, index: usize) -> Option<&[f64]> {
+        match &self.placement {
+            Placement::Planar(p) => p.obstacle_means.get(index).map(|m| m.as_slice()),
+            Placement::Spatial(p) => p.obstacle_means.get(index).map(|m| m.as_slice()),
+        }
+    }
+
+    /// Calls `visitor` with this scenario typed at its own dimension: the
+    /// one place where generic code is instantiated for 2-D or 3-D.
+    pub fn visit<V: ScenarioVisitor>(&self, visitor: V) -> V::Output {
+        match self.typed() {
+            AnyTyped::Two(typed) => visitor.visit(typed),
+            AnyTyped::Three(typed) => visitor.visit(typed),
+        }
+    }
+
+    /// This scenario typed at its dimension, as an enum (for code inside
+    /// the crate that returns dimension-specific values).
+    pub(crate) fn typed(&self) -> AnyTyped<'_> {
+        match &self.placement {
+            Placement::Planar(positions) => AnyTyped::Two(TypedScenario::new(
+                self,
+                positions,
+                crate::physics::planar::build,
+            )),
+            Placement::Spatial(positions) => AnyTyped::Three(TypedScenario::new(
+                self,
+                positions,
+                crate::physics::spatial::build,
+            )),
+        }
+    }
+
+    /// The same scenario with another default seed.
+    pub fn with_seed(mut self, seed: u64) -> Scenario {
+        self.seed = seed;
+        self
+    }
+
+    /// The same scenario with another `k` (a value must be finite and >= 1).
+    pub fn with_k(mut self, k: KChoice) -> Result<Scenario, ScenarioError> {
+        if let KChoice::Value(value) = k {
+            validate::check_k(&self.file, value)?;
+        }
+        self.controller.k = k;
+        Ok(self)
+    }
+
+    /// The same scenario with another threshold (its value must lie in
+    /// (0, 1)).
+    pub fn with_threshold(mut self, threshold: ThresholdSpec) -> Result<Scenario, ScenarioError> {
+        validate::check_threshold(&self.file, threshold)?;
+        self.controller.threshold = threshold;
+        Ok(self)
+    }
+
+    /// The same scenario under another file label (messages only).
+    pub fn with_file_label(mut self, file: impl Into<String>) -> Scenario {
+        self.file = file.into();
+        self
+    }
+
+    /// A canonical, version-stable text of the scenario's content (its
+    /// file label excluded): every value in a fixed key order, numbers as
+    /// exact IEEE-754 bit patterns. Shard fingerprints hash this text.
+    pub fn canonical_text(&self) -> String {
+        canonical::text(self)
+    }
+}
+
+/// Reads a scenario file, refusing anything larger than
+/// [`MAX_SCENARIO_BYTES`] (or not a regular file) before reading it.
+pub fn read_scenario_text(path: &Path) -> Result<String, ScenarioError> {
+    use std::io::Read as _;
+    let file = path.display().to_string();
+    let io = |error: std::io::Error| ScenarioError::Io {
+        file: file.clone(),
+        message: error.to_string(),
+    };
+    let handle = std::fs::File::open(path).map_err(io)?;
+    let metadata = handle.metadata().map_err(io)?;
+    if metadata.is_dir() {
+        return Err(ScenarioError::Io {
+            file,
+            message: "is a directory, not a scenario file".to_string(),
+        });
+    }
+    let mut text = String::new();
+    let read = handle
+        .take(MAX_SCENARIO_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(io)?;
+    if read as u64 > MAX_SCENARIO_BYTES {
+        return Err(ScenarioError::Io {
+            file,
+            message: format!(
+                "larger than the {} MiB a scenario file may have",
+                MAX_SCENARIO_BYTES / (1024 * 1024)
+            ),
+        });
+    }
+    Ok(text)
 }

@@ -3,7 +3,7 @@
 //!
 //! The true poses live in the private `World` (the physics adapter plus the
 //! true obstacle centres). The controller is called with the estimator's
-//! [`Belief`] only. An [`Observer`] sees a read-only [`Snapshot`] of every
+//! [`crate::Belief`] only. An [`Observer`] sees a read-only [`Snapshot`] of every
 //! stage after each step and cannot feed anything back.
 //!
 //! One step of length `dt`, from time `t` to `t + dt`:
@@ -18,157 +18,40 @@
 //! 5. termination is checked in the order left-the-world, reached, stalled,
 //!    timeout.
 
-use nalgebra::SVector;
-use pnf_core::convergence::{CheckOptions, Verdict, check_convergence};
-use pnf_core::field::FieldSample;
-use rand_distr::{Distribution, Normal};
+mod observer;
+mod setup;
 
-use crate::belief::{Belief, BodyBelief};
-use crate::controller::{
-    Command, CommandMode, Controller, ControllerConfig, FieldCache, to_vector,
-};
+use nalgebra::SVector;
+use pnf_core::field::FieldSample;
+
+use crate::belief::Belief;
+use crate::controller::{Command, CommandMode, Controller, ControllerConfig, FieldCache};
 use crate::error::SimError;
 use crate::estimator::Estimator;
-use crate::monitor::{ContactMonitor, ContactStats};
+use crate::monitor::ContactMonitor;
 use crate::outcome::{Outcome, STALL_WINDOW, Termination, TrajectoryDigest};
-use crate::physics::planar::Planar;
-use crate::physics::spatial::Spatial;
-use crate::physics::{Actuator, PhysicsAdapter, PhysicsSetup};
+use crate::physics::{Actuator, BoxedPhysics, PhysicsAdapter, PhysicsSetup};
 use crate::rng::{Stream, stream};
-use crate::scenario::{
-    AdmissibilityPolicy, ControllerKind, KChoice, Scenario, ScenarioError, TruthSpec,
-};
+use crate::scenario::{ControllerKind, Scenario, ScenarioVisitor, TypedScenario};
 use crate::sensor::{Body, Observation, Sensor};
 
-/// Receives a read-only snapshot after every step (e.g. a log recorder).
-pub trait Observer<const N: usize> {
-    /// Called after every step.
-    fn on_step(&mut self, snapshot: &Snapshot<'_, N>);
-    /// Called once when the run ends (default: nothing).
-    fn on_finish(&mut self, outcome: &Outcome) {
-        let _ = outcome;
-    }
-}
-
-/// An observer that ignores everything.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NoObserver;
-
-impl<const N: usize> Observer<N> for NoObserver {
-    fn on_step(&mut self, _snapshot: &Snapshot<'_, N>) {}
-}
-
-impl<const N: usize, F: FnMut(&Snapshot<'_, N>)> Observer<N> for F {
-    fn on_step(&mut self, snapshot: &Snapshot<'_, N>) {
-        self(snapshot)
-    }
-}
-
-/// The true state, as shown to observers.
-#[derive(Debug, Clone, Copy)]
-pub struct TruthView<'a, const N: usize> {
-    /// True robot centre.
-    pub robot_position: SVector<f64, N>,
-    /// True robot velocity.
-    pub robot_velocity: SVector<f64, N>,
-    /// True obstacle centres, scenario order.
-    pub obstacles: &'a [SVector<f64, N>],
-}
-
-/// Everything that happened in one step. `time` is the end of the step;
-/// `truth` and `belief` are at that time; `observations`, `command` and
-/// `field` are those of the step (the field sampled at the belief mean at
-/// its start).
-#[derive(Debug, Clone, Copy)]
-pub struct Snapshot<'a, const N: usize> {
-    /// Steps taken so far (1 after the first step).
-    pub step: u64,
-    /// Simulation time at the end of the step.
-    pub time: f64,
-    /// Truth (never given to the controller).
-    pub truth: TruthView<'a, N>,
-    /// The belief after the step.
-    pub belief: &'a Belief<N>,
-    /// Observations taken at the start of the step.
-    pub observations: &'a [Observation<N>],
-    /// The command applied during the step.
-    pub command: &'a Command<N>,
-    /// The field sample the command came from.
-    pub field: &'a FieldSample<N>,
-    /// True signed distance to each obstacle after the step.
-    pub distances: &'a [f64],
-    /// Contact records so far.
-    pub contacts: &'a [ContactStats],
-    /// Set on the last step.
-    pub termination: Option<Termination>,
-}
+pub use observer::{NoObserver, Observer, Snapshot, TruthView};
+pub use setup::{PriorScene, prior_scene, resolve_k, resolve_k_typed};
 
 /// The hidden truth: the physics world and the true obstacle centres.
 /// Private to this module; only observers see it, through [`TruthView`].
-struct World<const N: usize, P> {
-    physics: P,
+struct World<const N: usize> {
+    physics: BoxedPhysics<N>,
     actuator: Actuator<N>,
     obstacles: Vec<SVector<f64, N>>,
 }
 
-/// Rejects a scene whose prior belief violates the paper's admissibility
-/// conditions (`pnf_core::convergence::admissibility` on the PNF of the
-/// prior), with a message naming the fields and values involved.
-fn check_admissible<const N: usize>(
-    scenario: &Scenario,
-    config: &ControllerConfig<N>,
-    belief: &Belief<N>,
-) -> Result<(), SimError> {
-    use pnf_core::convergence::AdmissibilityIssue as Issue;
-    let field = pnf_core::field::PnfField::new(&config.scene(belief))?;
-    let report = pnf_core::convergence::admissibility(&field, &belief.robot.mean)?;
-    if report.issues.is_empty() {
-        return Ok(());
-    }
-    let mean = |i: usize| format!("{:?}", scenario.obstacles[i].mean);
-    let region = |i: usize| match report.region_radii.get(i).copied().flatten() {
-        Some(r) => format!("Δ-region radius {r:.3}"),
-        None => "no Δ-region".to_string(),
-    };
-    let free = report
-        .free_world_radius
-        .map_or("empty".to_string(), |r| format!("{r:.3}"));
-    let issues: Vec<String> = report
-        .issues
-        .iter()
-        .map(|issue| match *issue {
-            Issue::EmptyFreeWorld => format!("world_radius: the free world is empty at world_radius = {}", scenario.world_radius),
-            Issue::StartInRegion { obstacle } => format!(
-                "robot.mean: the start {:?} is inside obstacles[{obstacle}]'s Δ-region ({}, around mean {})",
-                scenario.robot.mean, region(obstacle), mean(obstacle)
-            ),
-            Issue::TargetInRegion { obstacle } => format!(
-                "target: {:?} is inside obstacles[{obstacle}]'s Δ-region ({}, around mean {})",
-                scenario.target, region(obstacle), mean(obstacle)
-            ),
-            Issue::StartOutsideWorld => format!("robot.mean: the start {:?} is outside the free world (radius {free})", scenario.robot.mean),
-            Issue::TargetOutsideWorld => format!("target: {:?} is outside the free world (radius {free})", scenario.target),
-            Issue::RegionsOverlap { first, second } => format!(
-                "obstacles[{first}] and obstacles[{second}]: their Δ-regions overlap ({} around {}, {} around {})",
-                region(first), mean(first), region(second), mean(second)
-            ),
-            Issue::RegionTouchesBoundary { obstacle } => format!(
-                "obstacles[{obstacle}]: its Δ-region ({}, around mean {}) reaches the workspace boundary (free world radius {free})",
-                region(obstacle), mean(obstacle)
-            ),
-        })
-        .collect();
-    Err(SimError::Inadmissible {
-        file: scenario.file.clone(),
-        issues: issues.join("; "),
-    })
-}
-
-/// A running trial of dimension `N` on physics adapter `P`.
-pub struct Simulation<const N: usize, P: PhysicsAdapter<N>> {
+/// A running trial of dimension `N` (rapier2d for N = 2, rapier3d for
+/// N = 3, chosen by the [`TypedScenario`] it is built from).
+pub struct Simulation<const N: usize> {
     scenario_file: String,
     seed: u64,
-    world: World<N, P>,
+    world: World<N>,
     robot_sensor: Sensor,
     obstacle_sensors: Vec<Sensor>,
     estimator: Estimator<N>,
@@ -195,12 +78,7 @@ pub struct Simulation<const N: usize, P: PhysicsAdapter<N>> {
     termination: Option<Termination>,
 }
 
-/// The 2-D simulation (rapier2d).
-pub type PlanarSimulation = Simulation<2, Planar>;
-/// The 3-D simulation (rapier3d).
-pub type SpatialSimulation = Simulation<3, Spatial>;
-
-impl<const N: usize, P: PhysicsAdapter<N>> std::fmt::Debug for Simulation<N, P> {
+impl<const N: usize> std::fmt::Debug for Simulation<N> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Simulation")
             .field("scenario", &self.scenario_file)
@@ -211,162 +89,62 @@ impl<const N: usize, P: PhysicsAdapter<N>> std::fmt::Debug for Simulation<N, P> 
     }
 }
 
-/// The prior belief of a scenario.
-fn prior<const N: usize>(scenario: &Scenario) -> Result<Belief<N>, SimError> {
-    let d = scenario.dimension;
-    Ok(Belief {
-        robot: BodyBelief::new(to_vector(&scenario.robot.mean, d)?, scenario.robot.std),
-        obstacles: scenario
-            .obstacles
-            .iter()
-            .map(|o| Ok(BodyBelief::new(to_vector(&o.mean, d)?, o.std)))
-            .collect::<Result<_, SimError>>()?,
-    })
-}
-
-/// The true start and obstacle centres for `seed`.
-fn draw_truth<const N: usize>(
-    scenario: &Scenario,
-    belief: &Belief<N>,
-    seed: u64,
-) -> Result<(SVector<f64, N>, Vec<SVector<f64, N>>), SimError> {
-    let d = scenario.dimension;
-    match &scenario.truth {
-        TruthSpec::Given { robot, obstacles } => Ok((
-            to_vector(robot, d)?,
-            obstacles
-                .iter()
-                .map(|o| to_vector(o, d))
-                .collect::<Result<_, _>>()?,
-        )),
-        TruthSpec::Sampled => {
-            let mut rng = stream(seed, Stream::Truth);
-            let mut draw = |b: &BodyBelief<N>| match Normal::new(0.0, b.std()) {
-                Ok(normal) => b.mean + SVector::<f64, N>::from_fn(|_, _| normal.sample(&mut rng)),
-                Err(_) => b.mean,
-            };
-            let robot = draw(&belief.robot);
-            let obstacles = belief.obstacles.iter().map(&mut draw).collect();
-            Ok((robot, obstacles))
-        }
-    }
-}
-
-/// The exponent for `scenario` (`k = "auto"` runs the convergence check on
-/// the prior PNF scene and takes the smallest certified integer `k`).
-pub fn resolve_k(scenario: &Scenario) -> Result<f64, SimError> {
-    match scenario.controller.k {
-        KChoice::Value(k) => Ok(k),
-        KChoice::Auto => match scenario.dimension {
-            2 => auto_k::<2>(scenario),
-            3 => auto_k::<3>(scenario),
-            other => Err(SimError::DimensionMismatch {
-                scenario: other,
-                simulation: 2,
-            }),
-        },
-    }
-}
-
-fn auto_k<const N: usize>(scenario: &Scenario) -> Result<f64, SimError> {
-    let belief = prior::<N>(scenario)?;
-    let config = ControllerConfig::<N>::from_scenario(scenario, ControllerKind::Pnf, 1.0)?;
-    let scene = config.scene(&belief);
-    let report = check_convergence(&scene, &belief.robot.mean, &CheckOptions::default())?;
-    match report.verdict {
-        Verdict::Guaranteed => Ok(scene.k),
-        Verdict::NotGuaranteed => report.smallest_certified_k.ok_or_else(|| {
-            SimError::NoCertifiedK(format!(
-                "no k up to {} removes the spurious minima",
-                CheckOptions::default().max_k
-            ))
-        }),
-        Verdict::Inadmissible => Err(SimError::NoCertifiedK(format!(
-            "the scene is not admissible: {:?}",
-            report.admissibility.issues
-        ))),
-    }
-}
-
-impl<const N: usize, P: PhysicsAdapter<N>> Simulation<N, P> {
+impl<const N: usize> Simulation<N> {
     /// Set up a run of `scenario` with `seed`; `controller_override`
-    /// replaces the scenario's controller kind. Fails if the scenario's
-    /// dimension is not `N`, `k = "auto"` finds no certified `k`, or the
-    /// field cannot be built.
+    /// replaces the scenario's controller kind. Fails if `k = "auto"`
+    /// finds no certified `k`, the prior scene is inadmissible (unless
+    /// the scenario allows it), or the field cannot be built.
     pub fn new(
-        scenario: &Scenario,
+        scenario: &TypedScenario<'_, N>,
         seed: u64,
         controller_override: Option<ControllerKind>,
     ) -> Result<Self, SimError> {
-        if scenario.dimension != N {
-            return Err(SimError::DimensionMismatch {
-                scenario: scenario.dimension,
-                simulation: N,
-            });
-        }
-        let k = resolve_k(scenario)?;
+        let k = resolve_k_typed(scenario)?;
         Self::with_k(scenario, seed, controller_override, k)
     }
 
     /// Like [`Simulation::new`] with an already resolved exponent `k` (so
     /// many seeds of an `auto` scenario run the convergence check once).
     pub fn with_k(
-        scenario: &Scenario,
+        scenario: &TypedScenario<'_, N>,
         seed: u64,
         controller_override: Option<ControllerKind>,
         k: f64,
     ) -> Result<Self, SimError> {
-        if scenario.dimension != N {
-            return Err(SimError::DimensionMismatch {
-                scenario: scenario.dimension,
-                simulation: N,
-            });
-        }
-        let kind = controller_override.unwrap_or(scenario.controller.kind);
-        let config = ControllerConfig::<N>::from_scenario(scenario, kind, k)?;
-        let belief = prior::<N>(scenario)?;
-        if scenario.controller.admissibility == AdmissibilityPolicy::Require {
-            check_admissible(scenario, &config, &belief)?;
-        }
-        // Build the field first: it validates every radius and deviation of
-        // a programmatically edited scenario before rapier sees them.
+        let kind = controller_override.unwrap_or(scenario.controller().kind);
+        let config = scenario.controller_config(kind, k);
+        let belief = scenario.prior_belief();
+        setup::check_admissible(scenario, &config, &belief)?;
         let mut controller = Controller::new(config);
         let (_, sample) = controller.command(&belief)?;
-        let (true_start, true_obstacles) = draw_truth(scenario, &belief, seed)?;
-        let dt = scenario.simulation.time_step;
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(SimError::Scenario(ScenarioError::NotPositive {
-                file: scenario.file.clone(),
-                path: "simulation.time_step".to_string(),
-                value: dt,
-            }));
-        }
+        let (true_start, true_obstacles) = setup::draw_truth(scenario, &belief, seed);
+        let dt = scenario.simulation().time_step;
         let setup = PhysicsSetup {
-            kind: scenario.simulation.physics,
+            kind: scenario.simulation().physics,
             time_step: dt,
-            robot_radius: scenario.robot.radius,
+            robot_radius: scenario.robot().radius,
             robot_start: true_start,
             obstacles: true_obstacles
                 .iter()
-                .zip(&scenario.obstacles)
+                .zip(scenario.obstacles())
                 .map(|(c, o)| (*c, o.radius))
                 .collect(),
         };
-        let physics = P::new(&setup);
+        let physics = scenario.build_physics(&setup);
         let position = physics.robot_position();
         let mut digest = TrajectoryDigest::new();
         digest.push(position.as_slice());
         // Bounded memory even for a programmatically tiny time step.
         let stall_window = ((STALL_WINDOW / dt).ceil() as u64).clamp(1, 10_000_000);
         let stall_ring = vec![position; stall_window as usize + 1];
-        let count = scenario.obstacles.len();
-        let sensors = scenario.sensors;
+        let count = scenario.obstacles().len();
+        let sensors = *scenario.sensors();
         Ok(Simulation {
-            scenario_file: scenario.file.clone(),
+            scenario_file: scenario.file().to_string(),
             seed,
             world: World {
                 physics,
-                actuator: Actuator::new(scenario.simulation.physics, dt),
+                actuator: Actuator::new(scenario.simulation().physics, dt),
                 obstacles: true_obstacles,
             },
             robot_sensor: Sensor::new(sensors.robot, stream(seed, Stream::RobotSensor)),
@@ -374,8 +152,8 @@ impl<const N: usize, P: PhysicsAdapter<N>> Simulation<N, P> {
                 .map(|i| Sensor::new(sensors.obstacles, stream(seed, Stream::ObstacleSensor(i))))
                 .collect(),
             estimator: Estimator::new(
-                scenario.simulation.estimator,
-                scenario.simulation.process_noise,
+                scenario.simulation().estimator,
+                scenario.simulation().process_noise,
                 belief,
             ),
             controller,
@@ -387,18 +165,18 @@ impl<const N: usize, P: PhysicsAdapter<N>> Simulation<N, P> {
             dt,
             steps: 0,
             max_steps: scenario.max_steps(),
-            world_radius: scenario.world_radius,
-            robot_radius: scenario.robot.radius,
-            target: to_vector(&scenario.target, scenario.dimension)?,
-            tolerance: scenario.target_tolerance,
+            world_radius: scenario.world_radius(),
+            robot_radius: scenario.robot().radius,
+            target: scenario.target(),
+            tolerance: scenario.target_tolerance(),
             path_length: 0.0,
             digest,
             max_collision_probability: 0.0,
             position,
             stall_ring,
             stall_window,
-            stall_distance: (0.02 * scenario.robot.speed_limit * STALL_WINDOW)
-                .min(0.25 * scenario.target_tolerance),
+            stall_distance: (0.02 * scenario.robot().speed_limit * STALL_WINDOW)
+                .min(0.25 * scenario.target_tolerance()),
             termination: None,
         })
     }
@@ -465,7 +243,7 @@ impl<const N: usize, P: PhysicsAdapter<N>> Simulation<N, P> {
         // 3. Act.
         self.world
             .actuator
-            .drive(&mut self.world.physics, &command.velocity);
+            .drive(self.world.physics.as_mut(), &command.velocity);
         self.world.physics.step();
         self.estimator.predict(&command.velocity, self.dt);
         self.steps += 1;
@@ -517,6 +295,7 @@ impl<const N: usize, P: PhysicsAdapter<N>> Simulation<N, P> {
                 field,
                 distances: &self.distances,
                 contacts: self.monitor.obstacles(),
+                contact_transitions: self.monitor.transitions(),
                 termination: self.termination,
             };
             observer.on_step(&snapshot);
@@ -567,7 +346,7 @@ impl<const N: usize, P: PhysicsAdapter<N>> Simulation<N, P> {
             max_collision_probability: self.max_collision_probability,
             final_position: self.position.as_slice().to_vec(),
             final_distance: (self.position - self.target).norm(),
-            digest: self.digest.value(),
+            digest: self.digest,
         })
     }
 
@@ -603,8 +382,8 @@ impl<const N: usize, P: PhysicsAdapter<N>> Simulation<N, P> {
 
     /// The physics world, i.e. the truth: for tests and recorders. The
     /// controller never sees it.
-    pub fn physics(&self) -> &P {
-        &self.world.physics
+    pub fn physics(&self) -> &dyn PhysicsAdapter<N> {
+        self.world.physics.as_ref()
     }
 
     /// The true obstacle centres (truth; for tests and recorders).
@@ -614,19 +393,18 @@ impl<const N: usize, P: PhysicsAdapter<N>> Simulation<N, P> {
 }
 
 /// Run `scenario` to the end with `seed`, optionally replacing its
-/// controller kind, and return the outcome. Dispatches on the scenario's
-/// dimension ([`PlanarSimulation`] or [`SpatialSimulation`]).
+/// controller kind, and return the outcome (at the scenario's dimension).
 pub fn run_scenario(
     scenario: &Scenario,
     seed: u64,
     controller_override: Option<ControllerKind>,
 ) -> Result<Outcome, SimError> {
-    match scenario.dimension {
-        2 => PlanarSimulation::new(scenario, seed, controller_override)?.run(&mut NoObserver),
-        3 => SpatialSimulation::new(scenario, seed, controller_override)?.run(&mut NoObserver),
-        other => Err(SimError::DimensionMismatch {
-            scenario: other,
-            simulation: 2,
-        }),
+    struct Run(u64, Option<ControllerKind>);
+    impl ScenarioVisitor for Run {
+        type Output = Result<Outcome, SimError>;
+        fn visit<const N: usize>(self, scenario: TypedScenario<'_, N>) -> Self::Output {
+            Simulation::new(&scenario, self.0, self.1)?.run(&mut NoObserver)
+        }
     }
+    scenario.visit(Run(seed, controller_override))
 }

@@ -1,0 +1,192 @@
+//! The validated sections of a scenario: plain values whose ranges stage two
+//! ([`super::validate`]) has checked. Positions are not here: they live,
+//! typed by dimension, in [`super::TypedScenario`].
+
+use serde::Serialize;
+
+/// `[robot]`: the robot ball and its start belief.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobotSpec {
+    /// Radius, > 0.
+    pub radius: f64,
+    /// Per-axis standard deviation of the start belief, >= 0.
+    pub std: f64,
+    /// Largest commanded speed, > 0.
+    pub speed_limit: f64,
+}
+
+/// One `[[obstacles]]` entry: a fixed ball and the belief about its centre.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObstacleSpec {
+    /// Radius, > 0.
+    pub radius: f64,
+    /// Per-axis standard deviation of that belief, >= 0.
+    pub std: f64,
+}
+
+/// Which navigation field the controller follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// The Probability Navigation Function on the belief.
+    Pnf,
+    /// The deterministic Koditschek–Rimon navigation function with obstacles
+    /// inflated by `z` standard deviations (the paper's baseline).
+    Nf,
+}
+
+impl ControllerKind {
+    /// The word used in scenario files (`pnf`, `nf`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ControllerKind::Pnf => "pnf",
+            ControllerKind::Nf => "nf",
+        }
+    }
+}
+
+/// The field's exponent `k`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KChoice {
+    /// A fixed value, >= 1.
+    Value(f64),
+    /// The smallest `k` for which the convergence check finds no spurious
+    /// minimum.
+    Auto,
+}
+
+/// The threshold that defines the free space of the field.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ThresholdSpec {
+    /// `max_collision_probability = Δ`: the free-space boundary is `p_i = Δ`.
+    MaxCollisionProbability(f64),
+    /// `confidence = c`: the paper's construction (`R_Δ` is the `c`-quantile).
+    Confidence(f64),
+}
+
+/// `[controller]`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ControllerSpec {
+    /// `kind`: `pnf` (default) or `nf`.
+    pub kind: ControllerKind,
+    /// `k`: a number >= 1 or `"auto"`.
+    pub k: KChoice,
+    /// Exactly one of `max_collision_probability` and `confidence`.
+    pub threshold: ThresholdSpec,
+    /// Within this distance of the target the commanded speed falls
+    /// linearly to zero (default 5 × `target_tolerance`).
+    pub slow_radius: f64,
+    /// `admissibility`: whether a scene that violates the paper's
+    /// admissibility conditions (Δ-regions disjoint from each other and from
+    /// the workspace boundary; start and target in the free set) is an
+    /// input error (`"require"`, the default) or runs anyway (`"ignore"`).
+    pub admissibility: AdmissibilityPolicy,
+}
+
+/// `controller.admissibility`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AdmissibilityPolicy {
+    /// Inadmissible scenes are rejected before the run (default).
+    Require,
+    /// They run; the convergence guarantee does not hold for them.
+    Ignore,
+}
+
+/// One sensor: Gaussian noise on the true position at a fixed rate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SensorSpec {
+    /// Per-axis noise standard deviation, >= 0.
+    pub std: f64,
+    /// Observations per second; 0 switches the sensor off.
+    pub rate: f64,
+}
+
+impl SensorSpec {
+    /// A sensor that never observes.
+    pub const OFF: SensorSpec = SensorSpec {
+        std: 0.0,
+        rate: 0.0,
+    };
+}
+
+/// `[sensors]`: one sensor for the robot, one model for every obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SensorsSpec {
+    /// Observes the robot's true position (default off).
+    pub robot: SensorSpec,
+    /// Observes each obstacle's true position (default off).
+    pub obstacles: SensorSpec,
+}
+
+/// How beliefs evolve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EstimatorKind {
+    /// The paper's fixed beliefs: covariances never change, the robot mean
+    /// follows the commanded motion, observations are ignored.
+    Static,
+    /// An isotropic Kalman filter per body that fuses the observations.
+    Kalman,
+}
+
+impl EstimatorKind {
+    /// The word used in scenario files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EstimatorKind::Static => "static",
+            EstimatorKind::Kalman => "kalman",
+        }
+    }
+}
+
+/// How the robot body moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PhysicsKind {
+    /// A kinematic velocity-based body that moves exactly as commanded
+    /// (it passes through obstacles; contacts are still counted).
+    Kinematic,
+    /// A dynamic body of unit mass pushed by a force that tracks the command
+    /// (obstacles push back).
+    Dynamic,
+}
+
+impl PhysicsKind {
+    /// The word used in scenario files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PhysicsKind::Kinematic => "kinematic",
+            PhysicsKind::Dynamic => "dynamic",
+        }
+    }
+}
+
+/// `[simulation]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SimulationSpec {
+    /// `estimator` (default `static`).
+    pub estimator: EstimatorKind,
+    /// Kalman process noise on the robot, standard deviation per √s (default 0).
+    pub process_noise: f64,
+    /// `physics` (default `kinematic`).
+    pub physics: PhysicsKind,
+    /// Physics and control step in seconds (default 0.01).
+    pub time_step: f64,
+    /// The run stops with `timeout` after this many seconds (default 60).
+    pub time_limit: f64,
+}
+
+/// `[truth] mode`: where the bodies really are. The given positions
+/// themselves live in the scenario's typed positions
+/// ([`super::TypedScenario::given_truth`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TruthMode {
+    /// Drawn from the beliefs with the run's seed (default).
+    Sampled,
+    /// Given per body in the file.
+    Given,
+}

@@ -1,0 +1,90 @@
+//! `[controller]`: kind, exponent, threshold, slow-down and admissibility.
+
+use super::super::error::ScenarioError;
+use super::super::raw::{RawController, RawK};
+use super::super::{AdmissibilityPolicy, ControllerKind, ControllerSpec, KChoice, ThresholdSpec};
+use super::check::Check;
+
+/// The `[controller]` table; `slow_radius` defaults to 5 × `target_tolerance`.
+pub(super) fn controller(
+    check: &Check<'_>,
+    raw: &RawController,
+    target_tolerance: f64,
+) -> Result<ControllerSpec, ScenarioError> {
+    let kind = match &raw.kind {
+        None => ControllerKind::Pnf,
+        Some(word) => check.choice(
+            "controller.kind",
+            word,
+            &[("pnf", ControllerKind::Pnf), ("nf", ControllerKind::Nf)],
+        )?,
+    };
+    let k = match &raw.k {
+        RawK::Number(value) => KChoice::Value(k_value(check, *value)?),
+        RawK::Word(word) if word == "auto" => KChoice::Auto,
+        RawK::Word(word) => {
+            return Err(check.invalid(
+                "controller.k",
+                format!("\"{word}\""),
+                "must be a number >= 1 or \"auto\"",
+            ));
+        }
+    };
+    let threshold = match (raw.max_collision_probability, raw.confidence) {
+        (Some(delta), None) => ThresholdSpec::MaxCollisionProbability(
+            check.open_unit("controller.max_collision_probability", delta)?,
+        ),
+        (None, Some(confidence)) => {
+            ThresholdSpec::Confidence(check.open_unit("controller.confidence", confidence)?)
+        }
+        (Some(delta), Some(confidence)) => {
+            return Err(check.invalid(
+                "controller",
+                format!("max_collision_probability = {delta} and confidence = {confidence}"),
+                "give exactly one of `max_collision_probability` and `confidence`",
+            ));
+        }
+        (None, None) => {
+            return Err(check.invalid(
+                "controller",
+                "neither",
+                "give exactly one of `max_collision_probability` and `confidence`",
+            ));
+        }
+    };
+    let slow_radius = match raw.slow_radius {
+        Some(value) => check.positive("controller.slow_radius", value)?,
+        None => 5.0 * target_tolerance,
+    };
+    let admissibility = match &raw.admissibility {
+        None => AdmissibilityPolicy::Require,
+        Some(word) => check.choice(
+            "controller.admissibility",
+            word,
+            &[
+                ("require", AdmissibilityPolicy::Require),
+                ("ignore", AdmissibilityPolicy::Ignore),
+            ],
+        )?,
+    };
+    Ok(ControllerSpec {
+        kind,
+        k,
+        threshold,
+        slow_radius,
+        admissibility,
+    })
+}
+
+/// `controller.k` as a number: finite and >= 1.
+pub(super) fn k_value(check: &Check<'_>, value: f64) -> Result<f64, ScenarioError> {
+    let value = check.finite("controller.k", value)?;
+    if value < 1.0 {
+        return Err(check.invalid(
+            "controller.k",
+            value,
+            "must be a number >= 1 or \"auto\"",
+        ));
+    }
+    Ok(value)
+}

@@ -1,0 +1,125 @@
+//! What a run is set up from: the exponent `k` (one search, shared by runs
+//! and `pnf check`), the admissibility gate, the prior scene and the
+//! hidden truth.
+
+use nalgebra::SVector;
+use pnf_core::convergence::{CheckOptions, Verdict, check_convergence};
+use pnf_core::field::Scene;
+use rand_distr::{Distribution, Normal};
+
+use crate::belief::{Belief, BodyBelief};
+use crate::controller::ControllerConfig;
+use crate::error::{NoCertifiedK, SimError};
+use crate::rng::{Stream, stream};
+use crate::scenario::{
+    AdmissibilityPolicy, AnyTyped, ControllerKind, KChoice, Scenario, ScenarioVisitor,
+    TypedScenario,
+};
+
+/// The exponent for `scenario`: its `k`, or for `k = "auto"` the smallest
+/// integer `k` the convergence check certifies on the prior PNF scene
+/// (the search of [`pnf_core::convergence`], starting at k = 1).
+pub fn resolve_k(scenario: &Scenario) -> Result<f64, SimError> {
+    struct Resolve;
+    impl ScenarioVisitor for Resolve {
+        type Output = Result<f64, SimError>;
+        fn visit<const N: usize>(self, scenario: TypedScenario<'_, N>) -> Self::Output {
+            resolve_k_typed(&scenario)
+        }
+    }
+    scenario.visit(Resolve)
+}
+
+/// [`resolve_k`] on a typed scenario.
+pub fn resolve_k_typed<const N: usize>(scenario: &TypedScenario<'_, N>) -> Result<f64, SimError> {
+    match scenario.controller().k {
+        KChoice::Value(k) => Ok(k),
+        KChoice::Auto => {
+            let scene = scenario.prior_scene(ControllerKind::Pnf, 1.0);
+            let options = CheckOptions::default();
+            let report = check_convergence(&scene, &scenario.robot_mean(), &options)?;
+            let file = scenario.file().to_string();
+            match report.verdict {
+                Verdict::Guaranteed => Ok(scene.k),
+                Verdict::NotGuaranteed => {
+                    report
+                        .smallest_certified_k
+                        .ok_or(SimError::NoCertifiedK {
+                            file,
+                            reason: NoCertifiedK::NoneUpTo {
+                                max_k: options.max_k,
+                            },
+                        })
+                }
+                Verdict::Inadmissible => Err(SimError::NoCertifiedK {
+                    file,
+                    reason: NoCertifiedK::Inadmissible(report.admissibility),
+                }),
+            }
+        }
+    }
+}
+
+/// The `pnf-core` scene a run's controller starts from, at the scenario's
+/// own dimension.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PriorScene {
+    /// A 2-D scene and the believed start.
+    Two(Scene<2>, SVector<f64, 2>),
+    /// A 3-D scene and the believed start.
+    Three(Scene<3>, SVector<f64, 3>),
+}
+
+/// The prior scene of `scenario` for field `kind` with exponent `k` (the
+/// belief of the file, the scenario's threshold): what `pnf check`, `pnf
+/// plot` and a run's first step see. No physics world is built.
+pub fn prior_scene(scenario: &Scenario, kind: ControllerKind, k: f64) -> PriorScene {
+    match scenario.typed() {
+        AnyTyped::Two(typed) => PriorScene::Two(typed.prior_scene(kind, k), typed.robot_mean()),
+        AnyTyped::Three(typed) => {
+            PriorScene::Three(typed.prior_scene(kind, k), typed.robot_mean())
+        }
+    }
+}
+
+/// Rejects a scene whose prior belief violates the paper's admissibility
+/// conditions (`pnf_core::convergence::admissibility` on the PNF of the
+/// prior) unless the scenario says `controller.admissibility = "ignore"`.
+pub(crate) fn check_admissible<const N: usize>(
+    scenario: &TypedScenario<'_, N>,
+    config: &ControllerConfig<N>,
+    belief: &Belief<N>,
+) -> Result<(), SimError> {
+    if scenario.controller().admissibility == AdmissibilityPolicy::Ignore {
+        return Ok(());
+    }
+    let field = pnf_core::field::PnfField::new(&config.scene(belief))?;
+    let report = pnf_core::convergence::admissibility(&field, &belief.robot.mean)?;
+    if report.issues.is_empty() {
+        return Ok(());
+    }
+    Err(SimError::Inadmissible {
+        file: scenario.file().to_string(),
+        admissibility: report,
+    })
+}
+
+/// The true start and obstacle centres for `seed`: the given ones, or one
+/// draw from the prior belief per body (stream [`Stream::Truth`]).
+pub(crate) fn draw_truth<const N: usize>(
+    scenario: &TypedScenario<'_, N>,
+    belief: &Belief<N>,
+    seed: u64,
+) -> (SVector<f64, N>, Vec<SVector<f64, N>>) {
+    if let Some(given) = scenario.given_truth() {
+        return (given.robot, given.obstacles.clone());
+    }
+    let mut rng = stream(seed, Stream::Truth);
+    let mut draw = |b: &BodyBelief<N>| match Normal::new(0.0, b.std()) {
+        Ok(normal) => b.mean + SVector::<f64, N>::from_fn(|_, _| normal.sample(&mut rng)),
+        Err(_) => b.mean,
+    };
+    let robot = draw(&belief.robot);
+    let obstacles = belief.obstacles.iter().map(&mut draw).collect();
+    (robot, obstacles)
+}

@@ -1,0 +1,63 @@
+//! Errors of studies and merges.
+
+use thiserror::Error;
+
+use crate::error::SimError;
+
+/// Why a study could not be set up or merged.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum TrialsError {
+    /// A `--shard` argument is not `I/COUNT` with `0 <= I < COUNT`.
+    #[error("shard: expected I/COUNT with 0 <= I < COUNT, got `{0}`")]
+    InvalidShard(String),
+    /// An option is out of range.
+    #[error("{name}: {message}")]
+    InvalidOption {
+        /// The option.
+        name: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// Two parts of a merge disagree on a study parameter.
+    #[error("merge: {field} differs: `{first}` in the first part, `{other}` in part {part}")]
+    Mismatch {
+        /// The parameter (`scenario`, `seed`, `trials`, `controllers`, …).
+        field: &'static str,
+        /// Its value in the first part.
+        first: String,
+        /// Its value in the disagreeing part.
+        other: String,
+        /// The position of the disagreeing part (0-based).
+        part: usize,
+    },
+    /// The same trial appears in two parts.
+    #[error("merge: trial {index} ({controller}) appears in more than one part")]
+    Duplicate {
+        /// Trial index.
+        index: u64,
+        /// Controller.
+        controller: String,
+    },
+    /// Nothing to merge.
+    #[error("merge: no parts given")]
+    Empty,
+    /// The trial worker pool could not be created.
+    #[error("thread pool: {0}")]
+    ThreadPool(String),
+    /// A trial failed to run.
+    #[error("trial {index} (seed {seed}, {controller}): {source}")]
+    Trial {
+        /// Trial index.
+        index: u64,
+        /// Its seed.
+        seed: u64,
+        /// Controller.
+        controller: String,
+        /// The simulation error.
+        source: Box<SimError>,
+    },
+    /// A summary statistic could not be computed.
+    #[error("summary: {0}")]
+    Summary(String),
+}
+

@@ -1,0 +1,115 @@
+//! A study's results: one row per run, the study's parameters, and the
+//! scenario fingerprint that shards of one study share.
+
+use serde::{Deserialize, Serialize};
+
+use super::Shard;
+use pnf_core::hashing::Fnv1a;
+use crate::outcome::{Outcome, Termination, TrajectoryDigest};
+use crate::scenario::{ControllerKind, Scenario, ThresholdSpec};
+
+/// One run of one trial: the outcome's scalar facts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialRow {
+    /// Trial index in `0..N`.
+    pub index: u64,
+    /// The run seed, [`trial_seed`]`(S, index)`.
+    pub seed: u64,
+    /// The controller.
+    pub controller: ControllerKind,
+    /// Whether the true robot reached the target.
+    pub reached: bool,
+    /// Why the run ended.
+    pub termination: Termination,
+    /// Simulated seconds.
+    pub time: f64,
+    /// Physics steps.
+    pub steps: u64,
+    /// True path length.
+    pub path_length: f64,
+    /// Smallest true clearance to any obstacle (`None` without obstacles).
+    pub min_clearance: Option<f64>,
+    /// Real contact episodes (all obstacles).
+    pub contacts: u64,
+    /// Seconds in contact.
+    pub contact_time: f64,
+    /// Largest penetration depth.
+    pub max_penetration: f64,
+    /// Largest believed per-instant collision probability.
+    pub max_collision_probability: f64,
+    /// Trajectory digest, `0x…`.
+    pub digest: TrajectoryDigest,
+}
+
+impl TrialRow {
+    /// The row of trial `index` with outcome `outcome`.
+    pub fn from_outcome(index: u64, outcome: &Outcome) -> Self {
+        TrialRow {
+            index,
+            seed: outcome.seed,
+            controller: outcome.controller,
+            reached: outcome.reached,
+            termination: outcome.termination,
+            time: outcome.time,
+            steps: outcome.steps,
+            path_length: outcome.path_length,
+            min_clearance: outcome.min_clearance,
+            contacts: outcome.contacts,
+            contact_time: outcome.contact_time,
+            max_penetration: outcome.max_penetration,
+            max_collision_probability: outcome.max_collision_probability,
+            digest: outcome.digest,
+        }
+    }
+
+    /// A failure: at least one real contact.
+    pub fn failed(&self) -> bool {
+        self.contacts > 0
+    }
+}
+
+/// A finished (or interrupted, or sharded) study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Study {
+    /// The scenario label (file name).
+    pub scenario: String,
+    /// FNV-1a fingerprint of the scenario's content (file label excluded),
+    /// `0x…`; shards of one study agree on it.
+    pub fingerprint: String,
+    /// The study seed `S`.
+    pub seed: u64,
+    /// Trials `N` of the whole study.
+    pub trials: u64,
+    /// Controllers, in output order.
+    pub controllers: Vec<ControllerKind>,
+    /// The part run (`None` for a whole study or a complete merge).
+    pub shard: Option<Shard>,
+    /// The resolved exponent `k`.
+    pub k: f64,
+    /// The free-space threshold, `c = 0.9` (confidence) or `Δ = 0.1`
+    /// (max collision probability): the first column of Table 1.
+    #[serde(default)]
+    pub threshold: String,
+    /// Whether every run of the shard (or study) finished.
+    pub complete: bool,
+    /// One row per run, by trial index then controller order.
+    pub rows: Vec<TrialRow>,
+}
+
+/// The content fingerprint of a scenario: FNV-1a of its
+/// [`Scenario::canonical_text`] (the file label excluded), `0x…`. Shards of
+/// one study agree on it; it does not depend on `Debug` formatting.
+pub fn scenario_fingerprint(scenario: &Scenario) -> String {
+    let mut hash = Fnv1a::new();
+    hash.write(scenario.canonical_text().as_bytes());
+    format!("0x{:016x}", hash.finish())
+}
+
+/// `c = …` or `Δ = …` for the scenario's threshold.
+pub fn threshold_label(scenario: &Scenario) -> String {
+    match scenario.controller().threshold {
+        ThresholdSpec::Confidence(c) => format!("c = {c}"),
+        ThresholdSpec::MaxCollisionProbability(delta) => format!("Δ = {delta}"),
+    }
+}
+
