@@ -19,8 +19,8 @@ use nalgebra::SVector;
 use pnf_sim::physics::{PhysicsAdapter, PhysicsSetup};
 use pnf_sim::scenario::PhysicsKind;
 use pnf_sim::{
-    Belief, BodyBelief, Controller, ControllerConfig, ControllerKind, Observer, Planar, Scenario,
-    Simulation, Snapshot, Spatial,
+    Belief, BodyBelief, Controller, ControllerConfig, ControllerKind, Observer, Scenario,
+    Simulation, Snapshot,
 };
 
 /// Three obstacles beside the straight path, or `count` on a jittered
@@ -107,14 +107,22 @@ fn scenario(dimension: usize, count: usize) -> Scenario {
     }
 }
 
+fn mean(scenario: &Scenario, index: usize) -> &[f64] {
+    match scenario.obstacle_mean_components(index) {
+        Some(mean) => mean,
+        None => panic!("obstacle {index}"),
+    }
+}
+
 fn belief<const N: usize>(scenario: &Scenario) -> Belief<N> {
     let v = |x: &[f64]| SVector::<f64, N>::from_column_slice(x);
     Belief {
-        robot: BodyBelief::new(v(&scenario.robot.mean), scenario.robot.std),
+        robot: BodyBelief::new(v(scenario.robot_mean_components()), scenario.robot().std),
         obstacles: scenario
-            .obstacles
+            .obstacles()
             .iter()
-            .map(|o| BodyBelief::new(v(&o.mean), o.std))
+            .enumerate()
+            .map(|(i, o)| BodyBelief::new(v(mean(scenario, i)), o.std))
             .collect(),
     }
 }
@@ -123,13 +131,14 @@ fn setup<const N: usize>(scenario: &Scenario) -> PhysicsSetup<N> {
     let v = |x: &[f64]| SVector::<f64, N>::from_column_slice(x);
     PhysicsSetup {
         kind: PhysicsKind::Kinematic,
-        time_step: scenario.simulation.time_step,
-        robot_radius: scenario.robot.radius,
-        robot_start: v(&scenario.robot.mean),
+        time_step: scenario.simulation().time_step,
+        robot_radius: scenario.robot().radius,
+        robot_start: v(scenario.robot_mean_components()),
         obstacles: scenario
-            .obstacles
+            .obstacles()
             .iter()
-            .map(|o| (v(&o.mean), o.radius))
+            .enumerate()
+            .map(|(i, o)| (v(mean(scenario, i)), o.radius))
             .collect(),
     }
 }
@@ -152,12 +161,12 @@ fn trace<const N: usize, P: PhysicsAdapter<N>>(scenario: &Scenario) -> Trace<N> 
         beliefs: vec![belief::<N>(scenario)],
         commands: Vec::new(),
     };
-    let mut simulation = build::<N, P>(scenario);
+    let mut simulation = build::<N>(scenario);
     match simulation.run(&mut trace) {
         Ok(outcome) => eprintln!(
             "bench scene {}-D, {} obstacles: {} after {} steps, path {:.1}, final distance {:.3}",
             N,
-            scenario.obstacles.len(),
+            scenario.obstacles().len(),
             outcome.termination,
             outcome.steps,
             outcome.path_length,
@@ -168,8 +177,8 @@ fn trace<const N: usize, P: PhysicsAdapter<N>>(scenario: &Scenario) -> Trace<N> 
     trace
 }
 
-fn build<const N: usize, P: PhysicsAdapter<N>>(scenario: &Scenario) -> Simulation<N, P> {
-    match Simulation::<N, P>::new(scenario, 0, None) {
+fn build<const N: usize>(scenario: &Scenario) -> Simulation<N> {
+    match Simulation::<N>::from_scenario(scenario, 0, None) {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     }
@@ -180,7 +189,7 @@ fn closed_loop<const N: usize, P: PhysicsAdapter<N>>(scenario: &Scenario, iters:
     let mut total = Duration::ZERO;
     let mut remaining = iters;
     while remaining > 0 {
-        let mut simulation = build::<N, P>(scenario);
+        let mut simulation = build::<N>(scenario);
         let start = Instant::now();
         while remaining > 0 {
             remaining -= 1;
@@ -205,7 +214,7 @@ fn physics<const N: usize, P: PhysicsAdapter<N>>(
 ) -> Duration {
     let mut total = Duration::ZERO;
     let mut remaining = iters;
-    let mut distances = vec![0.0; scenario.obstacles.len()];
+    let mut distances = vec![0.0; scenario.obstacles().len()];
     while remaining > 0 {
         let mut world = P::new(&setup::<N>(scenario));
         let start = Instant::now();
@@ -258,16 +267,19 @@ fn bench_dimension<const N: usize, P: PhysicsAdapter<N>>(c: &mut Criterion, labe
 }
 
 fn bench_planar(c: &mut Criterion) {
-    bench_dimension::<2, Planar>(c, "2d");
+    bench_dimension::<2, pnf_sim::physics::planar::Planar>(c, "2d");
 }
 
 fn bench_spatial(c: &mut Criterion) {
-    bench_dimension::<3, Spatial>(c, "3d");
+    bench_dimension::<3, pnf_sim::physics::spatial::Spatial>(c, "3d");
 }
 
 fn config<const N: usize>(scenario: &Scenario) -> ControllerConfig<N> {
-    match ControllerConfig::from_scenario(scenario, ControllerKind::Pnf, 8.0) {
-        Ok(c) => c,
+    match Simulation::<N>::from_scenario(scenario, 0, Some(ControllerKind::Pnf)) {
+        Ok(simulation) => ControllerConfig {
+            k: 8.0,
+            ..simulation.controller_config().clone()
+        },
         Err(e) => panic!("{e}"),
     }
 }

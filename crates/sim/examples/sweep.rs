@@ -21,8 +21,12 @@ fn main() {
         }
     };
     // Resolve `k = "auto"` once for all seeds.
-    match resolve_k(&scenario) {
-        Ok(k) => scenario.controller.k = pnf_sim::scenario::KChoice::Value(k),
+    match resolve_k(&scenario).and_then(|k| {
+        Ok(scenario
+            .clone()
+            .with_k(pnf_sim::scenario::KChoice::Value(k))?)
+    }) {
+        Ok(resolved) => scenario = resolved,
         Err(e) => {
             eprintln!("{e}");
             std::process::exit(1);
@@ -42,7 +46,7 @@ fn main() {
                         o.contacts,
                         o.min_clearance.map(|c| (c * 1000.0).round() / 1000.0),
                         o.max_collision_probability,
-                        pnf_sim::outcome::format_digest(o.digest)
+                        o.digest
                     );
                     reached += u32::from(o.reached);
                     touched += u32::from(o.contacts > 0);

@@ -7,8 +7,8 @@
 use std::io::Write;
 
 use pnf_sim::{
-    ControllerKind, Observer, Outcome, Scenario, Simulation, Snapshot, physics::planar::Planar,
-    physics::spatial::Spatial,
+    ControllerKind, Observer, Outcome, Scenario, ScenarioVisitor, SimError, Simulation, Snapshot,
+    TypedScenario,
 };
 
 struct Csv<W: Write>(W);
@@ -43,6 +43,17 @@ impl<const N: usize, W: Write> Observer<N> for Csv<W> {
     }
 }
 
+/// Runs the trace at the scenario's dimension.
+struct Trace(u64, Option<ControllerKind>);
+
+impl ScenarioVisitor for Trace {
+    type Output = Result<Outcome, SimError>;
+    fn visit<const N: usize>(self, scenario: TypedScenario<'_, N>) -> Self::Output {
+        let mut csv = Csv(std::io::BufWriter::new(std::io::stdout()));
+        Simulation::new(&scenario, self.0, self.1)?.run(&mut csv)
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let Some(path) = args.get(1) else {
@@ -59,17 +70,13 @@ fn main() {
     let seed = args
         .get(2)
         .and_then(|s| s.parse().ok())
-        .unwrap_or(scenario.seed);
+        .unwrap_or(scenario.seed());
     let kind = match args.get(3).map(String::as_str) {
         Some("nf") => Some(ControllerKind::Nf),
         Some("pnf") => Some(ControllerKind::Pnf),
         _ => None,
     };
-    let mut csv = Csv(std::io::BufWriter::new(std::io::stdout()));
-    let outcome: Result<Outcome, _> = match scenario.dimension {
-        2 => Simulation::<2, Planar>::new(&scenario, seed, kind).and_then(|mut s| s.run(&mut csv)),
-        _ => Simulation::<3, Spatial>::new(&scenario, seed, kind).and_then(|mut s| s.run(&mut csv)),
-    };
+    let outcome = scenario.visit(Trace(seed, kind));
     match outcome {
         Ok(outcome) => eprintln!(
             "{}",

@@ -39,6 +39,17 @@ pub enum SimError {
         /// Δ-region radii involved.
         admissibility: Admissibility,
     },
+    /// [`crate::Simulation::from_scenario`] was asked for a dimension the
+    /// scenario does not have.
+    #[error("{file}: dimension: the scenario is {scenario}-D, a {requested}-D simulation was requested")]
+    DimensionMismatch {
+        /// The scenario file.
+        file: String,
+        /// The scenario's dimension.
+        scenario: usize,
+        /// The requested `N`.
+        requested: usize,
+    },
     /// A Monte-Carlo study could not be set up.
     #[error("study: {0}")]
     Study(Box<TrialsError>),

@@ -4,10 +4,11 @@
 
 use nalgebra::SVector;
 use pnf_sim::physics::{EngineEvent, PhysicsAdapter};
+use pnf_sim::expect::LengthRange;
 use pnf_sim::scenario::EstimatorKind;
 use pnf_sim::{
-    ControllerKind, Observer, Outcome, PlanarSimulation, Scenario, SimError, Snapshot,
-    SpatialSimulation, Termination, run_scenario,
+    ControllerKind, Observer, Outcome, Scenario, SimError, Simulation, Snapshot,
+    Termination, TrajectoryDigest, run_scenario,
 };
 
 /// A 2-D scenario: three obstacles, optional extra tables appended.
@@ -158,11 +159,11 @@ fn commands_depend_on_belief_only() {
     let truth_b = "[truth]\nmode = \"given\"\nrobot = [-28.0, -1.0]\nobstacles = [[1.0, 8.0], [2.0, -15.0], [17.0, 12.0]]\n";
     let mut a = Recorder::<2>::default();
     let mut b = Recorder::<2>::default();
-    PlanarSimulation::new(&planar(truth_a), 1, None)
+    Simulation::<2>::from_scenario(&planar(truth_a), 1, None)
         .expect("builds")
         .run(&mut a)
         .expect("runs");
-    PlanarSimulation::new(&planar(truth_b), 2, None)
+    Simulation::<2>::from_scenario(&planar(truth_b), 2, None)
         .expect("builds")
         .run(&mut b)
         .expect("runs");
@@ -178,7 +179,7 @@ fn commands_depend_on_belief_only() {
 #[test]
 fn observer_sees_every_step() {
     let mut recorder = Recorder::<2>::default();
-    let mut simulation = PlanarSimulation::new(&planar(NOISY), 5, None).expect("builds");
+    let mut simulation = Simulation::<2>::from_scenario(&planar(NOISY), 5, None).expect("builds");
     let outcome = simulation.run(&mut recorder).expect("runs");
     assert_eq!(recorder.steps.len() as u64, outcome.steps);
     assert!(
@@ -210,9 +211,9 @@ fn static_belief_dead_reckons() {
     let scenario = planar(
         "[truth]\nmode = \"given\"\nrobot = [-29.0, -5.0]\nobstacles = [[0.0, 10.0], [4.0, -17.0], [15.0, 14.0]]\n",
     );
-    assert_eq!(scenario.simulation.estimator, EstimatorKind::Static);
+    assert_eq!(scenario.simulation().estimator, EstimatorKind::Static);
     let mut recorder = Recorder::<2>::default();
-    let outcome = PlanarSimulation::new(&scenario, 0, None)
+    let outcome = Simulation::<2>::from_scenario(&scenario, 0, None)
         .expect("builds")
         .run(&mut recorder)
         .expect("runs");
@@ -240,7 +241,7 @@ fn static_belief_dead_reckons() {
 #[test]
 fn kalman_beliefs_converge() {
     let mut recorder = Recorder::<2>::default();
-    let outcome = PlanarSimulation::new(&planar(NOISY), 11, None)
+    let outcome = Simulation::<2>::from_scenario(&planar(NOISY), 11, None)
         .expect("builds")
         .run(&mut recorder)
         .expect("runs");
@@ -292,12 +293,12 @@ obstacles = [[-10.0, 1.0], [10.0, -0.5]]
 "#;
     let scenario = Scenario::from_toml_str(text, "through.toml").expect("valid");
     let mut recorder = Recorder::<2>::default();
-    let mut simulation = PlanarSimulation::new(&scenario, 0, None).expect("builds");
+    let mut simulation = Simulation::<2>::from_scenario(&scenario, 0, None).expect("builds");
     let outcome = simulation.run(&mut recorder).expect("runs");
     assert_eq!(outcome.termination, Termination::Reached);
     assert_eq!(outcome.contacts, 2);
     let events: &[EngineEvent] = simulation.physics().engine_events();
-    let dt = scenario.simulation.time_step;
+    let dt = scenario.simulation().time_step;
     for (index, offset) in [(0usize, 1.0), (1, 0.5)] {
         let stats = outcome.obstacle_contacts[index];
         let started: Vec<_> = events
@@ -342,7 +343,7 @@ fn no_contact_no_rapier_events() {
     let scenario = planar(
         "[truth]\nmode = \"given\"\nrobot = [-30.0, -4.0]\nobstacles = [[0.0, 10.0], [4.0, -17.0], [15.0, 14.0]]\n",
     );
-    let mut simulation = PlanarSimulation::new(&scenario, 0, None).expect("builds");
+    let mut simulation = Simulation::<2>::from_scenario(&scenario, 0, None).expect("builds");
     let outcome = simulation.run(&mut pnf_sim::NoObserver).expect("runs");
     assert_eq!(outcome.termination, Termination::Reached);
     assert_eq!(outcome.contacts, 0);
@@ -412,7 +413,7 @@ fn dynamic_robot_tracks_command() {
         "[simulation]\nphysics = \"dynamic\"\n[truth]\nmode = \"given\"\nrobot = [-30.0, -4.0]\nobstacles = [[0.0, 10.0], [4.0, -17.0], [15.0, 14.0]]\n",
     );
     let mut recorder = Recorder::<2>::default();
-    let outcome = PlanarSimulation::new(&scenario, 0, None)
+    let outcome = Simulation::<2>::from_scenario(&scenario, 0, None)
         .expect("builds")
         .run(&mut recorder)
         .expect("runs");
@@ -447,19 +448,20 @@ fn controller_override() {
 // 3-D simulation and vice versa.
 #[test]
 fn dimension_mismatch_is_an_error() {
-    let error = SpatialSimulation::new(&planar(""), 0, None).expect_err("2-D scenario");
+    let error = Simulation::<3>::from_scenario(&planar(""), 0, None).expect_err("2-D scenario");
     assert_eq!(
         error,
         SimError::DimensionMismatch {
+            file: "planar.toml".to_string(),
             scenario: 2,
-            simulation: 3
+            requested: 3
         }
     );
     assert_eq!(
         error.to_string(),
-        "the scenario has dimension 2 but the simulation has dimension 3"
+        "planar.toml: dimension: the scenario is 2-D, a 3-D simulation was requested"
     );
-    assert!(PlanarSimulation::new(&spatial(), 0, None).is_err());
+    assert!(Simulation::<2>::from_scenario(&spatial(), 0, None).is_err());
 }
 
 // Guards the JSON form of an outcome: snake_case termination, hex digest.
@@ -470,7 +472,7 @@ fn outcome_serialises_to_json() {
     assert_eq!(json["termination"], outcome.termination.as_str());
     assert_eq!(json["controller"], "pnf");
     let digest = json["digest"].as_str().expect("string");
-    assert_eq!(digest, format!("0x{:016x}", outcome.digest));
+    assert_eq!(digest, outcome.digest.to_string());
     assert_eq!(json["obstacle_contacts"].as_array().map(Vec::len), Some(3));
 }
 
@@ -482,16 +484,19 @@ fn expectation_check() {
         "[truth]\nmode = \"given\"\nrobot = [-30.0, -4.0]\nobstacles = [[0.0, 10.0], [4.0, -17.0], [15.0, 14.0]]\n",
     );
     let outcome = run_scenario(&scenario, 0, None).expect("runs");
-    let mut expect = scenario.expect.clone();
+    let mut expect = scenario.expect().run.clone();
     expect.reached = Some(true);
     expect.termination = Some(Termination::Reached);
     expect.max_contacts = Some(0);
-    expect.path_length = Some((outcome.path_length - 1.0, outcome.path_length + 1.0));
+    expect.path_length = Some(LengthRange {
+        min: outcome.path_length - 1.0,
+        max: outcome.path_length + 1.0,
+    });
     expect.digest = Some(outcome.digest);
     assert!(expect.check(&outcome).is_empty());
     expect.termination = Some(Termination::Stalled);
-    expect.path_length = Some((0.0, 1.0));
-    expect.digest = Some(1);
+    expect.path_length = Some(LengthRange { min: 0.0, max: 1.0 });
+    expect.digest = Some(TrajectoryDigest::from_value(1));
     let failures = expect.check(&outcome);
     assert_eq!(failures.len(), 3);
     assert_eq!(
@@ -501,7 +506,7 @@ fn expectation_check() {
     assert_eq!(
         failures[2].to_string(),
         format!(
-            "expect.digest: expected 0x0000000000000001, got 0x{:016x}",
+            "expect.digest: expected 0x0000000000000001, got {}",
             outcome.digest
         )
     );
@@ -519,7 +524,7 @@ fn adapter_moves_kinematic_robot() {
         robot_start: SVector::<f64, 3>::new(0.0, 0.0, 0.0),
         obstacles: vec![(SVector::<f64, 3>::new(5.0, 0.0, 0.0), 1.0)],
     };
-    let mut physics = pnf_sim::Spatial::new(&setup);
+    let mut physics = pnf_sim::physics::spatial::Spatial::new(&setup);
     physics.set_velocity(&SVector::<f64, 3>::new(1.0, 0.0, 0.0));
     for _ in 0..10 {
         physics.step();
@@ -527,7 +532,7 @@ fn adapter_moves_kinematic_robot() {
     assert!((physics.robot_position() - SVector::<f64, 3>::new(1.0, 0.0, 0.0)).norm() < 1e-5);
     let mut distances = [0.0];
     physics.signed_distances(&mut distances);
-    assert!((distances[0] - 2.0).abs() < 1e-5);
+    assert!((distances[0] - 2.0_f64).abs() < 1e-5);
 }
 
 // Guards the closure form of the observer hook: a closure counts the steps.
@@ -535,7 +540,7 @@ fn adapter_moves_kinematic_robot() {
 fn closure_observer() {
     let mut count = 0u64;
     let mut max_speed = 0.0f64;
-    let outcome = PlanarSimulation::new(&planar(""), 0, None)
+    let outcome = Simulation::<2>::from_scenario(&planar(""), 0, None)
         .expect("builds")
         .run(&mut |s: &Snapshot<'_, 2>| {
             count += 1;

@@ -4,7 +4,7 @@
 use pnf_sim::Termination;
 use pnf_sim::scenario::{
     ControllerKind, EstimatorKind, KChoice, PhysicsKind, Scenario, ScenarioError, SensorSpec,
-    ThresholdSpec, TruthSpec,
+    ThresholdSpec, TruthMode,
 };
 
 const FILE: &str = "case.toml";
@@ -71,25 +71,25 @@ fn edit_third_obstacle(from: &str, to: &str) -> String {
 #[test]
 fn valid_scenario_and_defaults() {
     let scenario = parse(VALID).expect("valid");
-    assert_eq!(scenario.dimension, 2);
-    assert_eq!(scenario.obstacles.len(), 3);
-    assert_eq!(scenario.obstacles[2].std, 4.0);
-    assert_eq!(scenario.target_tolerance, 0.5);
-    assert_eq!(scenario.seed, 0);
-    assert_eq!(scenario.controller.kind, ControllerKind::Pnf);
-    assert_eq!(scenario.controller.k, KChoice::Value(5.0));
+    assert_eq!(scenario.dimension().get(), 2);
+    assert_eq!(scenario.obstacles().len(), 3);
+    assert_eq!(scenario.obstacles()[2].std, 4.0);
+    assert_eq!(scenario.target_tolerance(), 0.5);
+    assert_eq!(scenario.seed(), 0);
+    assert_eq!(scenario.controller().kind, ControllerKind::Pnf);
+    assert_eq!(scenario.controller().k, KChoice::Value(5.0));
     assert_eq!(
-        scenario.controller.threshold,
+        scenario.controller().threshold,
         ThresholdSpec::MaxCollisionProbability(0.1)
     );
-    assert_eq!(scenario.controller.slow_radius, 2.5);
-    assert_eq!(scenario.sensors.robot, SensorSpec::OFF);
-    assert_eq!(scenario.simulation.estimator, EstimatorKind::Static);
-    assert_eq!(scenario.simulation.physics, PhysicsKind::Kinematic);
-    assert_eq!(scenario.simulation.time_step, 0.01);
-    assert_eq!(scenario.simulation.time_limit, 60.0);
-    assert_eq!(scenario.truth, TruthSpec::Sampled);
-    assert_eq!(scenario.expect, Default::default());
+    assert_eq!(scenario.controller().slow_radius, 2.5);
+    assert_eq!(scenario.sensors().robot, SensorSpec::OFF);
+    assert_eq!(scenario.simulation().estimator, EstimatorKind::Static);
+    assert_eq!(scenario.simulation().physics, PhysicsKind::Kinematic);
+    assert_eq!(scenario.simulation().time_step, 0.01);
+    assert_eq!(scenario.simulation().time_limit, 60.0);
+    assert_eq!(scenario.truth(), TruthMode::Sampled);
+    assert_eq!(scenario.expect(), &pnf_sim::Expectation::default());
     assert_eq!(scenario.max_steps(), 6000);
 }
 
@@ -103,9 +103,9 @@ fn empty_obstacle_list_is_valid() {
         .to_string()
         + "[controller]\nk = 2\nconfidence = 0.9\n";
     let scenario = parse(&text).expect("valid without obstacles");
-    assert!(scenario.obstacles.is_empty());
+    assert!(scenario.obstacles().is_empty());
     assert_eq!(
-        scenario.controller.threshold,
+        scenario.controller().threshold,
         ThresholdSpec::Confidence(0.9)
     );
 }
@@ -144,30 +144,53 @@ digest = "0x00000000DEADBEEF"
     );
     let scenario = parse(&text).expect("valid");
     assert_eq!(
-        scenario.sensors.obstacles,
+        scenario.sensors().obstacles,
         SensorSpec {
             std: 1.0,
             rate: 2.0
         }
     );
-    assert_eq!(scenario.simulation.estimator, EstimatorKind::Kalman);
-    assert_eq!(scenario.simulation.physics, PhysicsKind::Dynamic);
-    assert_eq!(scenario.simulation.time_limit, 30.0);
-    assert_eq!(
-        scenario.truth,
-        TruthSpec::Given {
-            robot: vec![-29.0, 1.0],
-            obstacles: vec![vec![0.0, 11.0], vec![1.0, -12.0], vec![15.0, 21.0]],
+    assert_eq!(scenario.simulation().estimator, EstimatorKind::Kalman);
+    assert_eq!(scenario.simulation().physics, PhysicsKind::Dynamic);
+    assert_eq!(scenario.simulation().time_limit, 30.0);
+    assert_eq!(scenario.truth(), TruthMode::Given);
+    /// The given truth as plain vectors, read at the scenario's dimension.
+    struct GivenTruth;
+    impl pnf_sim::ScenarioVisitor for GivenTruth {
+        type Output = Option<(Vec<f64>, Vec<Vec<f64>>)>;
+        fn visit<const N: usize>(self, scenario: pnf_sim::TypedScenario<'_, N>) -> Self::Output {
+            scenario.given_truth().map(|truth| {
+                (
+                    truth.robot.as_slice().to_vec(),
+                    truth.obstacles.iter().map(|o| o.as_slice().to_vec()).collect(),
+                )
+            })
         }
+    }
+    assert_eq!(
+        scenario.visit(GivenTruth),
+        Some((
+            vec![-29.0, 1.0],
+            vec![vec![0.0, 11.0], vec![1.0, -12.0], vec![15.0, 21.0]]
+        ))
     );
-    let expect = &scenario.expect;
+    let expect = &scenario.expect().run;
     assert_eq!(expect.reached, Some(true));
     assert_eq!(expect.termination, Some(Termination::LeftWorld));
     assert_eq!(expect.max_contacts, Some(2));
-    assert_eq!(expect.path_length, Some((60.0, 70.5)));
+    assert_eq!(
+        expect.path_length,
+        Some(pnf_sim::expect::LengthRange {
+            min: 60.0,
+            max: 70.5
+        })
+    );
     assert_eq!(expect.min_clearance, Some(-0.5));
     assert_eq!(expect.max_collision_probability, Some(0.2));
-    assert_eq!(expect.digest, Some(0xdead_beef));
+    assert_eq!(
+        expect.digest,
+        Some(pnf_sim::TrajectoryDigest::from_value(0xdead_beef))
+    );
 }
 
 // Guards TOML syntax errors: file, line and column of the parser's report.
@@ -378,7 +401,7 @@ fn invalid_k() {
     assert_eq!(
         parse(&edit("k = 5", "k = \"auto\""))
             .expect("auto is valid")
-            .controller
+            .controller()
             .k,
         KChoice::Auto
     );

@@ -138,7 +138,7 @@ fn study_rows_match_single_runs() {
     let study = run_study(&scenario, &options, &Default::default()).expect("study");
     for row in &study.rows {
         let outcome = run_scenario(&scenario, row.seed, Some(row.controller)).expect("run");
-        assert_eq!(row.digest, pnf_sim::outcome::format_digest(outcome.digest));
+        assert_eq!(row.digest, outcome.digest);
         assert_eq!(row.path_length, outcome.path_length);
         assert_eq!(row.contacts, outcome.contacts);
     }
@@ -170,22 +170,24 @@ fn summary_counts() {
         assert!((measured - mean).abs() < 1e-9 * mean);
         assert_eq!(summary.terminations.values().sum::<u64>(), 12);
     }
-    // Exact interval for 0 of 12: [0, 1 − 0.025^(1/12)].
-    let zero = ControllerSummary::of(
-        ControllerKind::Pnf,
-        &study
-            .rows
-            .iter()
-            .filter(|r| r.contacts == 0)
-            .take(12)
-            .collect::<Vec<_>>(),
-    )
-    .expect("summary");
-    if zero.trials == 12 {
-        let upper = 1.0 - 0.025f64.powf(1.0 / 12.0);
-        assert!((zero.failure_ci_upper - upper).abs() < 1e-9);
-        assert_eq!(zero.failure_ci_lower, 0.0);
-    }
+    // Exact interval for 0 of 12: [0, 1 − 0.025^(1/12)]. Twelve rows
+    // without contact are made from the first row (the study itself need
+    // not have twelve), so this always asserts.
+    let clean: Vec<_> = (0..12)
+        .map(|index| {
+            let mut row = study.rows[0].clone();
+            row.index = index;
+            row.contacts = 0;
+            row
+        })
+        .collect();
+    let zero = ControllerSummary::of(ControllerKind::Pnf, &clean.iter().collect::<Vec<_>>())
+        .expect("summary");
+    assert_eq!(zero.trials, 12);
+    assert_eq!(zero.failures, 0);
+    let upper = 1.0 - 0.025f64.powf(1.0 / 12.0);
+    assert!((zero.failure_ci_upper - upper).abs() < 1e-9);
+    assert_eq!(zero.failure_ci_lower, 0.0);
 }
 
 // Guards option validation and shard parsing.
@@ -211,8 +213,10 @@ fn invalid_options_and_shards() {
 #[test]
 fn check_expectations_covers_runs_and_studies() {
     let base = scene();
-    let digest =
-        pnf_sim::outcome::format_digest(run_scenario(&base, base.seed, None).expect("run").digest);
+    let digest = run_scenario(&base, base.seed(), None)
+        .expect("run")
+        .digest
+        .to_string();
     let text = format!(
         r#"
         dimension = 2

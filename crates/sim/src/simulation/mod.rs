@@ -103,6 +103,41 @@ impl<const N: usize> Simulation<N> {
         Self::with_k(scenario, seed, controller_override, k)
     }
 
+    /// [`Simulation::new`] from an untyped scenario, for callers that know
+    /// the dimension they want (tests, examples); fails with
+    /// [`SimError::DimensionMismatch`] if the scenario has another one.
+    /// Code that works at any dimension uses [`Scenario::visit`] instead.
+    pub fn from_scenario(
+        scenario: &Scenario,
+        seed: u64,
+        controller_override: Option<ControllerKind>,
+    ) -> Result<Self, SimError> {
+        struct Build<const N: usize>(u64, Option<ControllerKind>);
+        impl<const N: usize> ScenarioVisitor for Build<N> {
+            type Output = Result<Simulation<N>, SimError>;
+            fn visit<const M: usize>(self, scenario: TypedScenario<'_, M>) -> Self::Output {
+                if M != N {
+                    return Err(SimError::DimensionMismatch {
+                        file: scenario.file().to_string(),
+                        scenario: M,
+                        requested: N,
+                    });
+                }
+                let simulation: Box<dyn std::any::Any> =
+                    Box::new(Simulation::<M>::new(&scenario, self.0, self.1)?);
+                simulation
+                    .downcast::<Simulation<N>>()
+                    .map(|simulation| *simulation)
+                    .map_err(|_| SimError::DimensionMismatch {
+                        file: scenario.file().to_string(),
+                        scenario: M,
+                        requested: N,
+                    })
+            }
+        }
+        scenario.visit(Build::<N>(seed, controller_override))
+    }
+
     /// Like [`Simulation::new`] with an already resolved exponent `k` (so
     /// many seeds of an `auto` scenario run the convergence check once).
     pub fn with_k(
