@@ -1,6 +1,9 @@
 //! `pnf`: the command-line front end of the Probability Navigation Function
 //! crates. `main` only maps the outcome of [`cli::run`] to an exit code:
-//! 0 success, 1 an expectation failed, 2 bad input or usage.
+//! 0 success, 1 an expectation failed (or `pnf check`: not guaranteed),
+//! 2 bad input or usage, 130 interrupted by Ctrl-C (after finishing logs
+//! and summaries). A closed standard output (`pnf probability | head -1`)
+//! ends the command quietly with 0, as ripgrep does.
 
 mod cli;
 
@@ -9,13 +12,32 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     match cli::run() {
         Ok(status) => status.exit_code(),
+        Err(error) if is_broken_pipe(&error) => ExitCode::SUCCESS,
         Err(error) => {
-            // Print the whole chain once: "error: <top>\n  caused by: <cause>…"
+            // Print the whole chain once: "error: <top>\n  caused by: <cause>…",
+            // skipping a cause whose text the previous line already shows.
             eprintln!("error: {error}");
+            let mut previous = error.to_string();
             for cause in error.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+                let text = cause.to_string();
+                if !previous.contains(&text) {
+                    eprintln!("  caused by: {text}");
+                }
+                previous = text;
             }
             ExitCode::from(2)
         }
     }
+}
+
+/// Whether `error` comes from writing to a closed pipe.
+fn is_broken_pipe(error: &anyhow::Error) -> bool {
+    let broken = Some(std::io::ErrorKind::BrokenPipe);
+    error.chain().any(|cause| {
+        cause.downcast_ref::<std::io::Error>().map(|io| io.kind()) == broken
+            || cause
+                .downcast_ref::<serde_json::Error>()
+                .and_then(|json| json.io_error_kind())
+                == broken
+    })
 }

@@ -55,8 +55,8 @@ use thiserror::Error;
 /// Why recording or reading failed. Every variant names the file.
 #[derive(Debug, Error)]
 pub enum LogError {
-    /// The log file exists and overwriting was not asked for.
-    #[error("{}: log file already exists (use --force to overwrite, or --log PATH)", path.display())]
+    /// The log file exists and [`RecorderOptions::overwrite`] is off.
+    #[error("{}: log file already exists and overwriting was not requested", path.display())]
     Exists {
         /// The file.
         path: PathBuf,

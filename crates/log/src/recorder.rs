@@ -287,10 +287,19 @@ impl Recorder {
         };
         self.sequence = self.sequence.wrapping_add(1);
         self.messages += 1;
-        let path = self.path.clone();
-        self.writer()?
-            .write_to_known_channel(&header, data)
-            .map_err(|source| LogError::Mcap { path, source })
+        // The path is cloned only on the error path, not per message.
+        let Some(writer) = self.writer.as_mut() else {
+            return Err(LogError::Finished {
+                path: self.path.clone(),
+            });
+        };
+        match writer.write_to_known_channel(&header, data) {
+            Ok(()) => Ok(()),
+            Err(source) => Err(LogError::Mcap {
+                path: self.path.clone(),
+                source,
+            }),
+        }
     }
 
     fn write_encoded<T: Encode>(
@@ -410,10 +419,15 @@ impl Recorder {
 
     /// Closes the current chunk and flushes it to the operating system.
     pub fn flush(&mut self) -> Result<(), LogError> {
-        let path = self.path.clone();
-        self.writer()?
-            .flush()
-            .map_err(|source| LogError::Mcap { path, source })
+        let Some(writer) = self.writer.as_mut() else {
+            return Err(LogError::Finished {
+                path: self.path.clone(),
+            });
+        };
+        writer.flush().map_err(|source| LogError::Mcap {
+            path: self.path.clone(),
+            source,
+        })
     }
 
     /// Writes the final scene, the outcome (as metadata record `outcome`:

@@ -1,0 +1,179 @@
+//! `pnf trials` arguments: clap's raw structure and the validated command.
+
+#![allow(unused_imports)]
+use super::super::Status;
+use super::super::observer::LogObserver;
+use super::super::run::scenario_stem;
+use anyhow::{Context, Result, bail};
+use pnf_log::{Recorder, RecorderOptions};
+use pnf_sim::trials::{
+use pnf_sim::{
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// `pnf trials merge`.
+#[derive(Debug, clap::Subcommand)]
+pub enum RawTrialsAction {
+    /// Join the `--json` outputs of `--shard` runs of one study (same
+    /// scenario, seed, trial count and controllers) and summarise them.
+    Merge {
+        /// The shard JSON files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Print the merged study (summary and per-trial rows) as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write one CSV row per trial to FILE.
+        #[arg(long, value_name = "FILE")]
+        csv: Option<PathBuf>,
+    },
+}
+
+/// The flags of `pnf trials SCENARIO`.
+#[derive(Debug, clap::Args)]
+pub struct RawTrialsArgs {
+    /// The scenario file (TOML).
+    #[arg(required = true)]
+    scenario: Option<PathBuf>,
+    /// Number of trials N.
+    #[arg(long, required = true)]
+    trials: Option<u64>,
+    /// Study seed S (default: the scenario's `seed`).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Controllers compared on every trial, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "pnf,nf", value_parser = ["pnf", "nf"])]
+    controllers: Vec<String>,
+    /// Worker threads (default: the available cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Print the full summary and per-trial rows as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write one CSV row per trial to FILE.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+    /// Which trials to record as MCAP logs.
+    #[arg(long, default_value = "none", value_parser = ["none", "failures", "all"])]
+    record: String,
+    /// Directory of the recorded logs.
+    #[arg(long, value_name = "DIR", default_value = "logs")]
+    record_dir: PathBuf,
+    /// Run only the trial indices ≡ I (mod COUNT).
+    #[arg(long, value_name = "I/COUNT")]
+    shard: Option<String>,
+    /// Draw failure rates and path lengths to FILE (.svg or .png).
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Build every field afresh (for benchmarking the field cache; the
+    /// results are identical).
+    #[arg(long, hide = true)]
+    no_field_cache: bool,
+}
+
+/// Which trials get an MCAP log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Record {
+    /// None.
+    None,
+    /// Trials with at least one real contact.
+    Failures,
+    /// Every run.
+    All,
+}
+
+/// Validated `pnf trials SCENARIO` arguments.
+#[derive(Debug, Clone)]
+pub struct TrialsArgs {
+    scenario: PathBuf,
+    trials: u64,
+    seed: Option<u64>,
+    controllers: Vec<ControllerKind>,
+    jobs: usize,
+    json: bool,
+    csv: Option<PathBuf>,
+    record: Record,
+    record_dir: PathBuf,
+    shard: Option<Shard>,
+    plot: Option<PathBuf>,
+    quiet: bool,
+    field_cache: bool,
+}
+
+/// A validated `pnf trials` command.
+#[derive(Debug, Clone)]
+pub enum TrialsCommand {
+    /// Run a study.
+    Run(TrialsArgs),
+    /// Merge shard outputs.
+    Merge {
+        /// Shard JSON files.
+        files: Vec<PathBuf>,
+        /// `--json`.
+        json: bool,
+        /// `--csv`.
+        csv: Option<PathBuf>,
+    },
+}
+
+impl TrialsCommand {
+    /// Validates the raw clap values.
+    pub fn from_raw(action: Option<RawTrialsAction>, raw: RawTrialsArgs) -> Result<Self> {
+        if let Some(RawTrialsAction::Merge { files, json, csv }) = action {
+            return Ok(TrialsCommand::Merge { files, json, csv });
+        }
+        let scenario = raw
+            .scenario
+            .context("trials: the SCENARIO argument is required")?;
+        let trials = raw.trials.context("trials: --trials N is required")?;
+        if trials == 0 {
+            bail!("--trials: must be at least 1, got 0");
+        }
+        let mut controllers = Vec::new();
+        for name in &raw.controllers {
+            let kind = match name.as_str() {
+                "pnf" => ControllerKind::Pnf,
+                "nf" => ControllerKind::Nf,
+                other => bail!("--controllers: expected pnf or nf, got `{other}`"),
+            };
+            if controllers.contains(&kind) {
+                bail!("--controllers: `{name}` is listed twice");
+            }
+            controllers.push(kind);
+        }
+        let jobs = match raw.jobs {
+            Some(0) => bail!("--jobs: must be at least 1, got 0"),
+            Some(j) => j,
+            None => 0,
+        };
+        let record = match raw.record.as_str() {
+            "none" => Record::None,
+            "failures" => Record::Failures,
+            "all" => Record::All,
+            other => bail!("--record: expected none, failures or all, got `{other}`"),
+        };
+        let shard = raw.shard.as_deref().map(Shard::parse).transpose()?;
+        Ok(TrialsCommand::Run(TrialsArgs {
+            scenario,
+            trials,
+            seed: raw.seed,
+            controllers,
+            jobs,
+            json: raw.json,
+            csv: raw.csv,
+            record,
+            record_dir: raw.record_dir,
+            shard,
+            plot: raw.plot,
+            quiet: raw.quiet,
+            field_cache: !raw.no_field_cache,
+        }))
+    }
+}
+
