@@ -15,6 +15,11 @@
 //! * [`trials_figure`] ([`TrialsFigure`]): per controller, the failure rate
 //!   with its Clopper–Pearson interval and a box plot of the path lengths.
 //! * [`field_contours`]: the contour lines of a field figure as data.
+//! * [`colour`]: the colours of every figure, among them the controller
+//!   colours for paths and trial categories ([`colour::PNF`],
+//!   [`colour::NF`], and [`colour::PNF_TRUE`], [`colour::NF_TRUE`] for
+//!   closed-loop true paths), so that a controller looks the same in the
+//!   field and the trials figure.
 //! * [`save`]: writes SVG text to `.svg`, or rasterises it to `.png`
 //!   (chosen by the extension; anything else is an error naming the path);
 //!   [`render_png`] returns the PNG bytes at any scale.
@@ -34,7 +39,7 @@
 //! use pnf_core::field::{NfField, ObstacleBelief, PnfField, Robot, Scene};
 //! use pnf_core::planner::{PlannerOptions, plan};
 //! use pnf_core::threshold::Threshold;
-//! use pnf_plot::{ContourOptions, FieldFigure, FieldKind, LabelledPath, PALETTE, save};
+//! use pnf_plot::{ContourOptions, FieldFigure, LabelledPath, colour, save};
 //!
 //! let scene = Scene {
 //!     world_radius: 20.0,
@@ -52,8 +57,8 @@
 //! let mut figure = FieldFigure::new(scene);
 //! figure.title = "PNF and NF paths".into();
 //! figure.start = Some([start.x, start.y]);
-//! figure.paths.push(LabelledPath::from_points("PNF", PALETTE[0], &pnf_path.points));
-//! figure.paths.push(LabelledPath::from_points("NF", PALETTE[1], &nf_path.points).dashed());
+//! figure.paths.push(LabelledPath::from_points("PNF", colour::PNF, &pnf_path.points));
+//! figure.paths.push(LabelledPath::from_points("NF", colour::NF, &nf_path.points).dashed());
 //! figure.contours = ContourOptions { resolution: 48, ..ContourOptions::default() };
 //! let svg = pnf_plot::field_figure(&figure)?;
 //! assert!(svg.contains("id=\"trajectory-1\""));
@@ -68,12 +73,14 @@
 //! ```
 
 mod axis;
+pub mod colour;
 pub mod contour;
 pub mod field;
 mod raster;
 mod svg;
 pub mod trials;
 
+pub use colour::{PALETTE, Rgb};
 pub use field::{
     ContourLine, ContourOptions, Disc, FieldFigure, FieldKind, LabelledPath, PlotScene,
     field_contours, field_figure,
@@ -86,30 +93,6 @@ pub use resvg;
 
 use std::path::PathBuf;
 use thiserror::Error;
-
-/// An sRGB colour.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct Rgb(pub u8, pub u8, pub u8);
-
-impl Rgb {
-    /// `#rrggbb`.
-    pub fn hex(&self) -> String {
-        format!("#{:02x}{:02x}{:02x}", self.0, self.1, self.2)
-    }
-}
-
-/// The Okabe–Ito colour-blind-safe palette (without its yellow, which is
-/// hard to see on white): blue, vermillion, bluish green, orange, reddish
-/// purple, sky blue, black.
-pub const PALETTE: [Rgb; 7] = [
-    Rgb(0x00, 0x72, 0xb2),
-    Rgb(0xd5, 0x5e, 0x00),
-    Rgb(0x00, 0x9e, 0x73),
-    Rgb(0xe6, 0x9f, 0x00),
-    Rgb(0xcc, 0x79, 0xa7),
-    Rgb(0x56, 0xb4, 0xe9),
-    Rgb(0x00, 0x00, 0x00),
-];
 
 /// Why a figure could not be made or saved.
 #[derive(Debug, Error)]

@@ -2,6 +2,7 @@
 //! the output is byte-for-byte deterministic), XML escaping, and the few
 //! elements the figures use.
 
+use crate::colour::PAPER;
 use std::fmt::Write as _;
 
 /// Accumulates SVG markup.
@@ -73,9 +74,10 @@ impl SvgWriter {
             "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
              <svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"{w}\" height=\"{h}\" \
              viewBox=\"0 0 {w} {h}\" font-family=\"DejaVu Sans, Arial, Helvetica, sans-serif\">\n\
-             <rect id=\"background\" x=\"0\" y=\"0\" width=\"{w}\" height=\"{h}\" fill=\"#ffffff\"/>\n",
+             <rect id=\"background\" x=\"0\" y=\"0\" width=\"{w}\" height=\"{h}\" fill=\"{bg}\"/>\n",
             w = num(width),
-            h = num(height)
+            h = num(height),
+            bg = PAPER
         );
         SvgWriter { out }
     }

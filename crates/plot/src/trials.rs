@@ -9,6 +9,7 @@
 //! within `1.5 IQR` of the box (Tukey), values beyond are drawn as open
 //! circles, and the diamond is the mean.
 
+use crate::colour::{GRID, INK, INK_NO_DATA, INK_SAMPLE_SIZE, INK_SECONDARY, PAPER};
 use crate::svg::{SvgWriter, num};
 use crate::{PlotError, Rgb, axis, invalid};
 use pnf_core::stats::{Summary, clopper_pearson};
@@ -18,7 +19,8 @@ use pnf_core::stats::{Summary, clopper_pearson};
 pub struct ControllerTrials {
     /// Category label, e.g. `PNF` or `NF`.
     pub label: String,
-    /// Colour of its marks.
+    /// Colour of its marks ([`colour::PNF`](crate::colour::PNF),
+    /// [`colour::NF`](crate::colour::NF) for the two controllers).
     pub color: Rgb,
     /// Number of trials, `≥ 1`.
     pub trials: u64,
@@ -170,7 +172,7 @@ pub fn trials_figure(spec: &TrialsFigure) -> Result<String, PlotError> {
             LEFT_PANEL,
             28.0,
             &spec.title,
-            "font-size=\"17\" font-weight=\"bold\" fill=\"#000000\"",
+            &format!("font-size=\"17\" font-weight=\"bold\" fill=\"{INK}\""),
         );
     }
     let percent = spec.confidence * 100.0;
@@ -196,7 +198,7 @@ pub fn trials_figure(spec: &TrialsFigure) -> Result<String, PlotError> {
         LEFT_PANEL + PANEL_WIDTH / 2.0,
         PANEL_TOP - 14.0,
         &capitalise(&spec.failure_label),
-        "font-size=\"13\" font-weight=\"bold\" text-anchor=\"middle\" fill=\"#000000\"",
+        &format!("font-size=\"13\" font-weight=\"bold\" text-anchor=\"middle\" fill=\"{INK}\""),
     );
     let count = spec.controllers.len();
     let slot = PANEL_WIDTH / count as f64;
@@ -233,7 +235,7 @@ pub fn trials_figure(spec: &TrialsFigure) -> Result<String, PlotError> {
             x + cap + 4.0,
             rate_y(*rate) + 4.0,
             &format!("{}/{}", c.failures, c.trials),
-            "font-size=\"11\" fill=\"#303030\"",
+            &format!("font-size=\"11\" fill=\"{INK_SECONDARY}\""),
         );
         category_label(&mut svg, x, &c.label, None);
     }
@@ -267,7 +269,7 @@ pub fn trials_figure(spec: &TrialsFigure) -> Result<String, PlotError> {
         RIGHT_PANEL + PANEL_WIDTH / 2.0,
         PANEL_TOP - 14.0,
         &capitalise(&spec.length_label),
-        "font-size=\"13\" font-weight=\"bold\" text-anchor=\"middle\" fill=\"#000000\"",
+        &format!("font-size=\"13\" font-weight=\"bold\" text-anchor=\"middle\" fill=\"{INK}\""),
     );
     for (i, (c, b)) in spec.controllers.iter().zip(&boxes).enumerate() {
         let x = RIGHT_PANEL + (i as f64 + 0.5) * slot;
@@ -277,7 +279,7 @@ pub fn trials_figure(spec: &TrialsFigure) -> Result<String, PlotError> {
                 x,
                 PANEL_BOTTOM - PANEL_HEIGHT / 2.0,
                 "no data",
-                "font-size=\"11\" text-anchor=\"middle\" fill=\"#606060\"",
+                &format!("font-size=\"11\" text-anchor=\"middle\" fill=\"{INK_NO_DATA}\""),
             );
             category_label(&mut svg, x, &c.label, Some(0));
             continue;
@@ -324,7 +326,7 @@ pub fn trials_figure(spec: &TrialsFigure) -> Result<String, PlotError> {
         let (my, d) = (length_y(b.mean), 4.5);
         svg.polygon(
             &[(x, my - d), (x + d, my), (x, my + d), (x - d, my)],
-            "class=\"length-mean\" fill=\"#ffffff\" stroke=\"#000000\" stroke-width=\"1\"",
+            &format!("class=\"length-mean\" fill=\"{PAPER}\" stroke=\"{INK}\" stroke-width=\"1\""),
         );
         category_label(&mut svg, x, &c.label, Some(b.count));
     }
@@ -332,7 +334,7 @@ pub fn trials_figure(spec: &TrialsFigure) -> Result<String, PlotError> {
         RIGHT_PANEL,
         HEIGHT - 12.0,
         "box: quartiles, line: median, whiskers: 1.5 IQR, ◇: mean, ○: outliers",
-        "font-size=\"10.5\" fill=\"#303030\"",
+        &format!("font-size=\"10.5\" fill=\"{INK_SECONDARY}\""),
     );
     Ok(svg.finish())
 }
@@ -372,14 +374,14 @@ fn panel_axes(
             y,
             left + PANEL_WIDTH,
             y,
-            "stroke=\"#e0e0e0\" stroke-width=\"1\"",
+            &format!("stroke=\"{GRID}\" stroke-width=\"1\""),
         );
-        svg.line(left - 5.0, y, left, y, "stroke=\"#000000\"");
+        svg.line(left - 5.0, y, left, y, &format!("stroke=\"{INK}\""));
         svg.text(
             left - 8.0,
             y + 4.0,
             &ticks.format(*t),
-            "font-size=\"11\" text-anchor=\"end\" fill=\"#000000\"",
+            &format!("font-size=\"11\" text-anchor=\"end\" fill=\"{INK}\""),
         );
     }
     svg.rect(
@@ -387,7 +389,7 @@ fn panel_axes(
         PANEL_TOP,
         PANEL_WIDTH,
         PANEL_HEIGHT,
-        "fill=\"none\" stroke=\"#000000\" stroke-width=\"1\"",
+        &format!("fill=\"none\" stroke=\"{INK}\" stroke-width=\"1\""),
     );
     let (x, y) = (left - 52.0, PANEL_TOP + PANEL_HEIGHT / 2.0);
     svg.text(
@@ -395,7 +397,7 @@ fn panel_axes(
         y,
         y_label,
         &format!(
-            "font-size=\"12\" text-anchor=\"middle\" fill=\"#000000\" transform=\"rotate(-90 {} {})\"",
+            "font-size=\"12\" text-anchor=\"middle\" fill=\"{INK}\" transform=\"rotate(-90 {} {})\"",
             num(x),
             num(y)
         ),
@@ -407,14 +409,14 @@ fn category_label(svg: &mut SvgWriter, x: f64, label: &str, count: Option<usize>
         x,
         PANEL_BOTTOM + 18.0,
         label,
-        "font-size=\"12\" text-anchor=\"middle\" fill=\"#000000\"",
+        &format!("font-size=\"12\" text-anchor=\"middle\" fill=\"{INK}\""),
     );
     if let Some(n) = count {
         svg.text(
             x,
             PANEL_BOTTOM + 33.0,
             &format!("n = {n}"),
-            "font-size=\"10.5\" text-anchor=\"middle\" fill=\"#505050\"",
+            &format!("font-size=\"10.5\" text-anchor=\"middle\" fill=\"{INK_SAMPLE_SIZE}\""),
         );
     }
 }
