@@ -10,7 +10,9 @@ use pnf_log::{LogError, Recorder};
 use pnf_sim::controller::DeltaRegions;
 use pnf_sim::sensor::Body;
 use pnf_sim::{
-    ContactPhase as SimPhase, ContactTransition, ControllerConfig, Observer, Outcome, Scenario, Simulation, Snapshot};
+    ContactPhase as SimPhase, ContactTransition, ControllerConfig, Observer, Outcome, Scenario,
+    Simulation, Snapshot,
+};
 use std::path::{Path, PathBuf};
 
 fn point<const N: usize>(v: &SVector<f64, N>) -> Point {

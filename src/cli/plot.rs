@@ -16,7 +16,7 @@
 use anyhow::{Context, Result, bail};
 use pnf_core::field::{NfField, PnfField, Scene};
 use pnf_core::planner::{Path as PlannedPath, PlannerOptions, StopReason, plan};
-use pnf_plot::{ContourOptions, Disc, FieldFigure, LabelledPath, PALETTE, PlotScene};
+use pnf_plot::{ContourOptions, Disc, FieldFigure, LabelledPath, PlotScene};
 use pnf_sim::{
     ControllerKind, Outcome, PriorScene, Scenario, ScenarioVisitor, Simulation, Snapshot,
     TypedScenario,
@@ -54,9 +54,7 @@ pub fn run(args: &PlotArgs, mut out: impl Write) -> Result<()> {
         .with_context(|| format!("{}: controller.k", args.scenario.display()))?;
     let (figure, lines) = match pnf_sim::prior_scene(&scenario, ControllerKind::Pnf, k) {
         PriorScene::Two(scene, start) => build(&scenario, scene, start, &args.scenario, k, args)?,
-        PriorScene::Three(scene, start) => {
-            build(&scenario, scene, start, &args.scenario, k, args)?
-        }
+        PriorScene::Three(scene, start) => build(&scenario, scene, start, &args.scenario, k, args)?,
     };
     let svg = pnf_plot::field_figure(&figure)
         .with_context(|| format!("{}: cannot draw the figure", args.scenario.display()))?;
@@ -120,13 +118,13 @@ where
     };
     figure.paths.push(LabelledPath::from_points(
         format!("PNF plan ({})", reason(pnf.stop)),
-        PALETTE[0],
+        pnf_plot::colour::PNF,
         &pnf.points,
     ));
     figure.paths.push(
         LabelledPath::from_points(
             format!("NF plan ({})", reason(nf.stop)),
-            PALETTE[1],
+            pnf_plot::colour::NF,
             &nf.points,
         )
         .dashed(),
@@ -176,7 +174,12 @@ struct TrueRuns {
 /// robot positions (x, y) and the outcome.
 struct TrueRunsResult {
     obstacles: Vec<Vec<f64>>,
-    paths: Vec<(ControllerKind, pnf_plot::Rgb, Vec<nalgebra::SVector<f64, 2>>, Outcome)>,
+    paths: Vec<(
+        ControllerKind,
+        pnf_plot::Rgb,
+        Vec<nalgebra::SVector<f64, 2>>,
+        Outcome,
+    )>,
 }
 
 impl ScenarioVisitor for TrueRuns {
@@ -188,8 +191,8 @@ impl ScenarioVisitor for TrueRuns {
             paths: Vec::new(),
         };
         for (kind, color) in [
-            (ControllerKind::Pnf, PALETTE[2]),
-            (ControllerKind::Nf, PALETTE[4]),
+            (ControllerKind::Pnf, pnf_plot::colour::PNF_TRUE),
+            (ControllerKind::Nf, pnf_plot::colour::NF_TRUE),
         ] {
             let mut simulation = Simulation::with_k(&scenario, seed, Some(kind), k)?;
             result.obstacles = simulation
@@ -200,7 +203,9 @@ impl ScenarioVisitor for TrueRuns {
             let xy = |p: &nalgebra::SVector<f64, N>| nalgebra::SVector::<f64, 2>::new(p[0], p[1]);
             let mut points = vec![xy(&simulation.physics().robot_position())];
             let outcome = simulation
-                .run(&mut |snapshot: &Snapshot<'_, N>| points.push(xy(&snapshot.truth.robot_position)))
+                .run(&mut |snapshot: &Snapshot<'_, N>| {
+                    points.push(xy(&snapshot.truth.robot_position))
+                })
                 .with_context(|| format!("running {} with seed {seed}", kind.as_str()))?;
             result.paths.push((kind, color, points, outcome));
         }

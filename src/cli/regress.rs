@@ -444,9 +444,15 @@ mod tests {
         );
         let spaced = set_digest("a = 1\n[ expect ]\nreached = true\n", digest).expect("valid TOML");
         assert_eq!(spaced.matches("expect").count(), 1, "{spaced}");
-        assert!(spaced.contains("digest = \"0x00000000000000ab\""), "{spaced}");
+        assert!(
+            spaced.contains("digest = \"0x00000000000000ab\""),
+            "{spaced}"
+        );
         let appended = set_digest("a = 1\n", digest).expect("valid TOML");
-        assert!(appended.contains("[expect]\ndigest = \"0x00000000000000ab\""), "{appended}");
+        assert!(
+            appended.contains("[expect]\ndigest = \"0x00000000000000ab\""),
+            "{appended}"
+        );
         for out in [spaced, appended] {
             let parsed: toml_edit::DocumentMut = out.parse().expect("result parses");
             assert_eq!(

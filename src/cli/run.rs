@@ -93,7 +93,11 @@ pub fn run(args: &RunArgs, interrupted: Arc<AtomicBool>) -> Result<Status> {
 /// an existing file without `--force`.
 fn check_log_path(path: &Path, scenario: &Path, force: bool) -> Result<()> {
     if path.is_dir() {
-        bail!("{}: --log: is a directory (give a file path such as {}/run.mcap)", path.display(), path.display());
+        bail!(
+            "{}: --log: is a directory (give a file path such as {}/run.mcap)",
+            path.display(),
+            path.display()
+        );
     }
     let same_file = match (std::fs::canonicalize(path), std::fs::canonicalize(scenario)) {
         (Ok(a), Ok(b)) => a == b,

@@ -943,12 +943,17 @@ impl std::fmt::Display for AdmissibilityIssue {
             AdmissibilityIssue::TargetInRegion { obstacle } => {
                 write!(f, "the target is inside obstacles[{obstacle}]'s Δ-region")
             }
-            AdmissibilityIssue::StartOutsideWorld => f.write_str("the start is outside the free world"),
+            AdmissibilityIssue::StartOutsideWorld => {
+                f.write_str("the start is outside the free world")
+            }
             AdmissibilityIssue::TargetOutsideWorld => {
                 f.write_str("the target is outside the free world")
             }
             AdmissibilityIssue::RegionsOverlap { first, second } => {
-                write!(f, "the Δ-regions of obstacles[{first}] and obstacles[{second}] overlap")
+                write!(
+                    f,
+                    "the Δ-regions of obstacles[{first}] and obstacles[{second}] overlap"
+                )
             }
             AdmissibilityIssue::RegionTouchesBoundary { obstacle } => write!(
                 f,

@@ -272,12 +272,6 @@ impl Recorder {
         self.messages
     }
 
-    fn writer(&mut self) -> Result<&mut mcap::Writer<BufWriter<File>>, LogError> {
-        self.writer.as_mut().ok_or_else(|| LogError::Finished {
-            path: self.path.clone(),
-        })
-    }
-
     fn write_raw(&mut self, channel: u16, time: f64, data: &[u8]) -> Result<(), LogError> {
         let header = MessageHeader {
             channel_id: channel,

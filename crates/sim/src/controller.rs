@@ -142,7 +142,9 @@ impl<const N: usize> ControllerConfig<N> {
             .threshold
             .obstacle_level(N as u32, radius, variance)
             .ok()?;
-        level_radius(N as u32, radius, variance, level).ok().flatten()
+        level_radius(N as u32, radius, variance, level)
+            .ok()
+            .flatten()
     }
 }
 

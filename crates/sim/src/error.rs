@@ -41,7 +41,9 @@ pub enum SimError {
     },
     /// [`crate::Simulation::from_scenario`] was asked for a dimension the
     /// scenario does not have.
-    #[error("{file}: dimension: the scenario is {scenario}-D, a {requested}-D simulation was requested")]
+    #[error(
+        "{file}: dimension: the scenario is {scenario}-D, a {requested}-D simulation was requested"
+    )]
     DimensionMismatch {
         /// The scenario file.
         file: String,

@@ -6,8 +6,8 @@
 //! rates above `1 / time_step` are effectively capped at the step rate. A
 //! rate of 0 switches the sensor off.
 
-use nalgebra::SVector;
 use crate::rng::StreamRng;
+use nalgebra::SVector;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 

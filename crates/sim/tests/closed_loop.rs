@@ -3,12 +3,12 @@
 //! collision events, dynamic physics, JSON output and expectations.
 
 use nalgebra::SVector;
-use pnf_sim::physics::{EngineEvent, PhysicsAdapter};
 use pnf_sim::expect::LengthRange;
+use pnf_sim::physics::{EngineEvent, PhysicsAdapter};
 use pnf_sim::scenario::EstimatorKind;
 use pnf_sim::{
-    ControllerKind, Observer, Outcome, Scenario, SimError, Simulation, Snapshot,
-    Termination, TrajectoryDigest, run_scenario,
+    ControllerKind, Observer, Outcome, Scenario, SimError, Simulation, Snapshot, Termination,
+    TrajectoryDigest, run_scenario,
 };
 
 /// A 2-D scenario: three obstacles, optional extra tables appended.

@@ -162,7 +162,11 @@ digest = "0x00000000DEADBEEF"
             scenario.given_truth().map(|truth| {
                 (
                     truth.robot.as_slice().to_vec(),
-                    truth.obstacles.iter().map(|o| o.as_slice().to_vec()).collect(),
+                    truth
+                        .obstacles
+                        .iter()
+                        .map(|o| o.as_slice().to_vec())
+                        .collect(),
                 )
             })
         }

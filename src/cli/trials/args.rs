@@ -1,18 +1,9 @@
 //! `pnf trials` arguments: clap's raw structure and the validated command.
 
-#![allow(unused_imports)]
-use super::super::Status;
-use super::super::observer::LogObserver;
-use super::super::run::scenario_stem;
 use anyhow::{Context, Result, bail};
-use pnf_log::{Recorder, RecorderOptions};
-use pnf_sim::trials::{
-use pnf_sim::{
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use pnf_sim::ControllerKind;
+use pnf_sim::trials::Shard;
+use std::path::PathBuf;
 
 /// `pnf trials merge`.
 #[derive(Debug, clap::Subcommand)]
@@ -91,19 +82,19 @@ pub enum Record {
 /// Validated `pnf trials SCENARIO` arguments.
 #[derive(Debug, Clone)]
 pub struct TrialsArgs {
-    scenario: PathBuf,
-    trials: u64,
-    seed: Option<u64>,
-    controllers: Vec<ControllerKind>,
-    jobs: usize,
-    json: bool,
-    csv: Option<PathBuf>,
-    record: Record,
-    record_dir: PathBuf,
-    shard: Option<Shard>,
-    plot: Option<PathBuf>,
-    quiet: bool,
-    field_cache: bool,
+    pub(super) scenario: PathBuf,
+    pub(super) trials: u64,
+    pub(super) seed: Option<u64>,
+    pub(super) controllers: Vec<ControllerKind>,
+    pub(super) jobs: usize,
+    pub(super) json: bool,
+    pub(super) csv: Option<PathBuf>,
+    pub(super) record: Record,
+    pub(super) record_dir: PathBuf,
+    pub(super) shard: Option<Shard>,
+    pub(super) plot: Option<PathBuf>,
+    pub(super) quiet: bool,
+    pub(super) field_cache: bool,
 }
 
 /// A validated `pnf trials` command.
@@ -176,4 +167,3 @@ impl TrialsCommand {
         }))
     }
 }
-

@@ -26,17 +26,14 @@ use record::{record_trial, trial_log_name};
 use report::{plot, report};
 
 use super::Status;
-use super::observer::LogObserver;
 use super::run::scenario_stem;
-use anyhow::{Context, Result, bail};
-use pnf_log::{Recorder, RecorderOptions};
-use pnf_sim::trials::{
-use pnf_sim::{
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use anyhow::{Context, Result};
+use pnf_sim::Scenario;
+use pnf_sim::trials::{Study, StudyHooks, StudyOptions, TrialRow, run_study};
+use std::io::IsTerminal;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
 
 /// Runs the command; see the module documentation.
 pub fn run(command: &TrialsCommand, interrupted: Arc<AtomicBool>) -> Result<Status> {
@@ -115,4 +112,3 @@ fn run_trials(args: &TrialsArgs, interrupted: Arc<AtomicBool>) -> Result<Status>
         Status::Interrupted
     })
 }
-

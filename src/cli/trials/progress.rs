@@ -1,21 +1,12 @@
 //! The progress bar on stderr (only on a terminal).
 
-#![allow(unused_imports)]
-use super::super::Status;
-use super::super::observer::LogObserver;
-use super::super::run::scenario_stem;
-use anyhow::{Context, Result, bail};
-use pnf_log::{Recorder, RecorderOptions};
-use pnf_sim::trials::{
-use pnf_sim::{
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use pnf_sim::trials::TrialRow;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// A one-line progress bar on stderr: done, rate, ETA, contacts so far.
-struct Progress {
+pub(super) struct Progress {
     total: u64,
     show: bool,
     done: AtomicU64,
@@ -25,7 +16,7 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(total: u64, show: bool) -> Self {
+    pub(super) fn new(total: u64, show: bool) -> Self {
         Progress {
             total,
             show,
@@ -36,7 +27,7 @@ impl Progress {
         }
     }
 
-    fn update(&self, row: &TrialRow) {
+    pub(super) fn update(&self, row: &TrialRow) {
         let done = self.done.fetch_add(1, Ordering::SeqCst) + 1;
         let contacts = self.contacts.fetch_add(row.contacts, Ordering::SeqCst) + row.contacts;
         if !self.show {
@@ -67,7 +58,7 @@ impl Progress {
         );
     }
 
-    fn finish(&self) {
+    pub(super) fn finish(&self) {
         if self.show {
             eprint!("\r{}\r", " ".repeat(90));
         }

@@ -1,18 +1,12 @@
 //! `--record`: re-running chosen trials with the recorder of `pnf run`.
 
-#![allow(unused_imports)]
-use super::super::Status;
 use super::super::observer::LogObserver;
 use super::super::run::scenario_stem;
 use anyhow::{Context, Result, bail};
 use pnf_log::{Recorder, RecorderOptions};
-use pnf_sim::trials::{
-use pnf_sim::{
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use pnf_sim::trials::TrialRow;
+use pnf_sim::{Scenario, ScenarioVisitor, Simulation, TrajectoryDigest, TypedScenario};
+use std::path::Path;
 
 /// `<scenario>-<controller>-trial<index>-seed<seed>.mcap`.
 pub fn trial_log_name(scenario: &Path, row: &TrialRow) -> String {
@@ -27,7 +21,7 @@ pub fn trial_log_name(scenario: &Path, row: &TrialRow) -> String {
 
 /// Re-runs one trial with the recorder of `pnf run` (overwriting `path`),
 /// with the study's resolved `k` (no second `k = "auto"` search).
-fn record_trial(
+pub(super) fn record_trial(
     scenario: &Scenario,
     scenario_path: &Path,
     text: &str,
@@ -80,7 +74,8 @@ impl ScenarioVisitor for RecordTrial<'_> {
             path,
         } = self;
         let mut simulation = Simulation::with_k(&typed, row.seed, Some(row.controller), k)?;
-        let info = super::observer::run_info(scenario, scenario_path, text, row.seed, &simulation);
+        let info =
+            super::super::observer::run_info(scenario, scenario_path, text, row.seed, &simulation);
         let options = RecorderOptions {
             overwrite: true,
             ..RecorderOptions::default()
@@ -101,4 +96,3 @@ impl ScenarioVisitor for RecordTrial<'_> {
         Ok(result?.digest)
     }
 }
-

@@ -1,21 +1,14 @@
 //! The study's report: the Table-1 layout, JSON, CSV and the figure.
 
-#![allow(unused_imports)]
-use super::super::Status;
-use super::super::observer::LogObserver;
-use super::super::run::scenario_stem;
-use anyhow::{Context, Result, bail};
-use pnf_log::{Recorder, RecorderOptions};
-use pnf_sim::trials::{
-use pnf_sim::{
-use std::io::{IsTerminal, Write};
+use anyhow::{Context, Result};
+use pnf_sim::ControllerKind;
+use pnf_sim::trials::{ControllerSummary, Stats, Study};
+use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Prints the summary (table or JSON) and writes the CSV.
-fn report(
+pub(super) fn report(
     study: &Study,
     json: bool,
     csv: Option<&Path>,
@@ -171,14 +164,14 @@ fn write_csv(study: &Study, path: &Path) -> Result<()> {
     std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
 }
 
-fn plot(study: &Study, title: &str, path: &Path) -> Result<()> {
+pub(super) fn plot(study: &Study, title: &str, path: &Path) -> Result<()> {
     let summaries = study.summaries()?;
     let mut figure = pnf_plot::TrialsFigure::new(format!("{title}: {} trials", study.trials));
     figure.failure_label = "failure rate (≥ 1 contact)".to_string();
     for s in &summaries {
         let color = match s.controller {
-            ControllerKind::Pnf => pnf_plot::Rgb(31, 119, 180),
-            ControllerKind::Nf => pnf_plot::Rgb(214, 39, 40),
+            ControllerKind::Pnf => pnf_plot::colour::PNF,
+            ControllerKind::Nf => pnf_plot::colour::NF,
         };
         let lengths = study
             .rows
@@ -198,4 +191,3 @@ fn plot(study: &Study, title: &str, path: &Path) -> Result<()> {
     pnf_plot::save(&svg, path)?;
     Ok(())
 }
-

@@ -12,8 +12,8 @@
 use std::fmt::Write as _;
 
 use super::{
-    ControllerSpec, KChoice, ObstacleSpec, Placement, RobotSpec, Scenario, SensorSpec,
-    SensorsSpec, SimulationSpec, ThresholdSpec, TruthMode,
+    ControllerSpec, KChoice, ObstacleSpec, Placement, RobotSpec, Scenario, SensorSpec, SensorsSpec,
+    SimulationSpec, ThresholdSpec, TruthMode,
 };
 use crate::expect::{Expectation, LengthRange, RunExpectation, TrialExpectation};
 
@@ -113,7 +113,8 @@ pub(super) fn text(scenario: &Scenario) -> String {
         robot: robot_sensor,
         obstacles: obstacle_sensor,
     } = sensors;
-    for (name, SensorSpec { std, rate }) in [("robot", robot_sensor), ("obstacles", obstacle_sensor)]
+    for (name, SensorSpec { std, rate }) in
+        [("robot", robot_sensor), ("obstacles", obstacle_sensor)]
     {
         out.number(&format!("sensors.{name}.std"), *std);
         out.number(&format!("sensors.{name}.rate"), *rate);
@@ -177,7 +178,10 @@ fn expectation(out: &mut Text, expect: &Expectation) {
     out.optional_word("expect.max_contacts", *max_contacts);
     out.range("expect.path_length", *path_length);
     out.optional_number("expect.min_clearance", *min_clearance);
-    out.optional_number("expect.max_collision_probability", *max_collision_probability);
+    out.optional_number(
+        "expect.max_collision_probability",
+        *max_collision_probability,
+    );
     out.optional_word("expect.digest", *digest);
     if let Some(TrialExpectation {
         trials,

@@ -53,8 +53,8 @@ pub use spec::{
     AdmissibilityPolicy, ControllerKind, ControllerSpec, EstimatorKind, KChoice, ObstacleSpec,
     PhysicsKind, RobotSpec, SensorSpec, SensorsSpec, SimulationSpec, ThresholdSpec, TruthMode,
 };
-pub use typed::{GivenTruth, ScenarioVisitor, TypedScenario};
 pub(crate) use typed::{AnyTyped, Placement, Positions};
+pub use typed::{GivenTruth, ScenarioVisitor, TypedScenario};
 
 use crate::expect::Expectation;
 

@@ -73,4 +73,3 @@ pub struct Snapshot<'a, const N: usize> {
     /// Set on the last step.
     pub termination: Option<Termination>,
 }
-

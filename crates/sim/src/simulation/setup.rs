@@ -42,14 +42,12 @@ pub fn resolve_k_typed<const N: usize>(scenario: &TypedScenario<'_, N>) -> Resul
             match report.verdict {
                 Verdict::Guaranteed => Ok(scene.k),
                 Verdict::NotGuaranteed => {
-                    report
-                        .smallest_certified_k
-                        .ok_or(SimError::NoCertifiedK {
-                            file,
-                            reason: NoCertifiedK::NoneUpTo {
-                                max_k: options.max_k,
-                            },
-                        })
+                    report.smallest_certified_k.ok_or(SimError::NoCertifiedK {
+                        file,
+                        reason: NoCertifiedK::NoneUpTo {
+                            max_k: options.max_k,
+                        },
+                    })
                 }
                 Verdict::Inadmissible => Err(SimError::NoCertifiedK {
                     file,
@@ -76,9 +74,7 @@ pub enum PriorScene {
 pub fn prior_scene(scenario: &Scenario, kind: ControllerKind, k: f64) -> PriorScene {
     match scenario.typed() {
         AnyTyped::Two(typed) => PriorScene::Two(typed.prior_scene(kind, k), typed.robot_mean()),
-        AnyTyped::Three(typed) => {
-            PriorScene::Three(typed.prior_scene(kind, k), typed.robot_mean())
-        }
+        AnyTyped::Three(typed) => PriorScene::Three(typed.prior_scene(kind, k), typed.robot_mean()),
     }
 }
 

@@ -60,4 +60,3 @@ pub enum TrialsError {
     #[error("summary: {0}")]
     Summary(String),
 }
-

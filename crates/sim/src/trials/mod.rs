@@ -245,23 +245,22 @@ impl ScenarioVisitor for RunItems<'_> {
                     controller: controller.as_str().to_string(),
                     source: Box::new(source),
                 };
-            let mut simulation =
-                Simulation::with_k(&scenario, seed, Some(controller), k).map_err(wrap)?;
-            if let Some((_, cache)) = caches
-                .iter()
-                .find(|(c, _)| *c == controller)
-                .filter(|_| options.field_cache)
-            {
-                simulation = simulation.with_field_cache(cache.clone());
-            }
-            let outcome = simulation.run(&mut crate::NoObserver).map_err(wrap)?;
-            let row = TrialRow::from_outcome(index, &outcome);
-            if let Some(progress) = hooks.progress {
-                progress(&row);
-            }
-            Ok(Some(row))
-        })
-        .collect()
-}
-
+                let mut simulation =
+                    Simulation::with_k(&scenario, seed, Some(controller), k).map_err(wrap)?;
+                if let Some((_, cache)) = caches
+                    .iter()
+                    .find(|(c, _)| *c == controller)
+                    .filter(|_| options.field_cache)
+                {
+                    simulation = simulation.with_field_cache(cache.clone());
+                }
+                let outcome = simulation.run(&mut crate::NoObserver).map_err(wrap)?;
+                let row = TrialRow::from_outcome(index, &outcome);
+                if let Some(progress) = hooks.progress {
+                    progress(&row);
+                }
+                Ok(Some(row))
+            })
+            .collect()
+    }
 }

@@ -4,9 +4,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::Shard;
-use pnf_core::hashing::Fnv1a;
 use crate::outcome::{Outcome, Termination, TrajectoryDigest};
 use crate::scenario::{ControllerKind, Scenario, ThresholdSpec};
+use pnf_core::hashing::Fnv1a;
 
 /// One run of one trial: the outcome's scalar facts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -112,4 +112,3 @@ pub fn threshold_label(scenario: &Scenario) -> String {
         ThresholdSpec::MaxCollisionProbability(delta) => format!("Δ = {delta}"),
     }
 }
-

@@ -168,4 +168,3 @@ pub(super) fn distance(a: &[f64], b: &[f64]) -> f64 {
         .sum::<f64>()
         .sqrt()
 }
-

@@ -80,11 +80,7 @@ pub(super) fn controller(
 pub(super) fn k_value(check: &Check<'_>, value: f64) -> Result<f64, ScenarioError> {
     let value = check.finite("controller.k", value)?;
     if value < 1.0 {
-        return Err(check.invalid(
-            "controller.k",
-            value,
-            "must be a number >= 1 or \"auto\"",
-        ));
+        return Err(check.invalid("controller.k", value, "must be a number >= 1 or \"auto\""));
     }
     Ok(value)
 }

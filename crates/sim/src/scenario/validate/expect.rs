@@ -1,8 +1,8 @@
 //! `[expect]` and `[expect.trials]`: the regression expectations.
 
+use super::super::ControllerKind;
 use super::super::error::ScenarioError;
 use super::super::raw::{RawExpect, RawExpectTrials};
-use super::super::ControllerKind;
 use super::check::{Check, format_vector};
 use crate::expect::{
     Expectation, LengthRange, MAX_EXPECTED_TRIALS, RunExpectation, TrialExpectation,

@@ -22,7 +22,6 @@ use super::raw::RawScenario;
 use super::{Placement, Positions, Scenario, ThresholdSpec, TruthMode};
 use check::Check;
 
-
 /// Stage one: TOML syntax, then serde into the raw structs.
 pub(crate) fn parse_raw(text: &str, file: &str) -> Result<RawScenario, ScenarioError> {
     let document = DeTable::parse(text).map_err(|error| {

@@ -61,4 +61,3 @@ pub(super) fn truth<const N: usize>(
     }
     Ok(Some(GivenTruth { robot, obstacles }))
 }
-
