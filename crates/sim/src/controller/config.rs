@@ -1,0 +1,144 @@
+//! What the controller knows besides the belief: [`ControllerConfig`]
+//! (geometry, target, threshold, exponent, speed limits; no truth) and the
+//! Δ-regions that its threshold puts around each obstacle.
+
+use nalgebra::SVector;
+use pnf_core::field::{ObstacleBelief, Robot, Scene};
+use pnf_core::threshold::{Threshold, level_radius};
+
+use crate::belief::Belief;
+use crate::scenario::{ControllerKind, ThresholdSpec, TypedScenario};
+
+/// Everything the controller needs besides the belief: geometry, target,
+/// threshold, exponent and speed limits. Contains no truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerConfig<const N: usize> {
+    /// PNF or NF.
+    pub kind: ControllerKind,
+    /// The resolved exponent `k >= 1`.
+    pub k: f64,
+    /// The free-space threshold.
+    pub threshold: Threshold,
+    /// World radius.
+    pub world_radius: f64,
+    /// Robot radius.
+    pub robot_radius: f64,
+    /// Obstacle radii, scenario order.
+    pub obstacle_radii: Vec<f64>,
+    /// The target.
+    pub target: SVector<f64, N>,
+    /// Largest speed.
+    pub speed_limit: f64,
+    /// Distance to the target below which the speed falls linearly.
+    pub slow_radius: f64,
+}
+
+impl<const N: usize> ControllerConfig<N> {
+    /// The belief-side settings of `scenario` with exponent `k` and field
+    /// `kind`.
+    pub fn from_scenario(scenario: &TypedScenario<'_, N>, kind: ControllerKind, k: f64) -> Self {
+        ControllerConfig {
+            kind,
+            k,
+            threshold: threshold_of(scenario.controller().threshold),
+            world_radius: scenario.world_radius(),
+            robot_radius: scenario.robot().radius,
+            obstacle_radii: scenario.obstacles().iter().map(|o| o.radius).collect(),
+            target: scenario.target(),
+            speed_limit: scenario.robot().speed_limit,
+            slow_radius: scenario.controller().slow_radius,
+        }
+    }
+
+    /// The `pnf-core` scene for `belief` (obstacle radii from the config).
+    pub fn scene(&self, belief: &Belief<N>) -> Scene<N> {
+        Scene {
+            world_radius: self.world_radius,
+            robot: Robot {
+                radius: self.robot_radius,
+                std: belief.robot.std(),
+            },
+            obstacles: belief
+                .obstacles
+                .iter()
+                .zip(&self.obstacle_radii)
+                .map(|(b, &radius)| ObstacleBelief {
+                    mean: b.mean,
+                    radius,
+                    std: b.std(),
+                })
+                .collect(),
+            target: self.target,
+            threshold: self.threshold,
+            k: self.k,
+        }
+    }
+}
+
+impl<const N: usize> ControllerConfig<N> {
+    /// The radius of obstacle `index`'s Δ-region for the combined offset
+    /// variance `variance` (robot + obstacle): the distance from the
+    /// obstacle's mean at which its collision probability reaches the
+    /// obstacle's own level. `None` if the obstacle never binds (or the
+    /// index or variance is invalid).
+    pub fn delta_region_radius(&self, index: usize, variance: f64) -> Option<f64> {
+        let radius = self.robot_radius + self.obstacle_radii.get(index)?;
+        let level = self
+            .threshold
+            .obstacle_level(N as u32, radius, variance)
+            .ok()?;
+        level_radius(N as u32, radius, variance, level)
+            .ok()
+            .flatten()
+    }
+}
+
+/// The Δ-region radii of a changing belief, recomputed only for obstacles
+/// whose combined variance changed (a root solve each).
+#[derive(Debug, Clone, Default)]
+pub struct DeltaRegions {
+    radii: Vec<Option<f64>>,
+    variances: Vec<f64>,
+}
+
+impl DeltaRegions {
+    /// No radii yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The radii for `belief` under `config` (scenario order).
+    pub fn update<const N: usize>(
+        &mut self,
+        config: &ControllerConfig<N>,
+        belief: &Belief<N>,
+    ) -> &[Option<f64>] {
+        let count = belief.obstacles.len();
+        if self.radii.len() != count {
+            self.radii = vec![None; count];
+            self.variances = vec![f64::NAN; count];
+        }
+        for (index, obstacle) in belief.obstacles.iter().enumerate() {
+            let variance = belief.robot.variance + obstacle.variance;
+            if variance.to_bits() != self.variances[index].to_bits() {
+                self.variances[index] = variance;
+                self.radii[index] = config.delta_region_radius(index, variance);
+            }
+        }
+        &self.radii
+    }
+
+    /// The radii last computed.
+    pub fn radii(&self) -> &[Option<f64>] {
+        &self.radii
+    }
+}
+
+/// The scenario's threshold as a `pnf-core` [`Threshold`].
+pub fn threshold_of(spec: ThresholdSpec) -> Threshold {
+    match spec {
+        ThresholdSpec::MaxCollisionProbability(delta) => Threshold::MaxCollisionProbability(delta),
+        ThresholdSpec::Confidence(c) => Threshold::Confidence(c),
+    }
+}
+
