@@ -16,6 +16,8 @@
 //!   numerical certificate (critical-point search) with a search for `k`;
 //! * [`stats`]: the exact Clopper–Pearson interval of a trial failure rate
 //!   (regularized incomplete beta and its quantiles) and sample summaries;
+//! * [`hashing`]: SplitMix64 and the FNV-1a streaming hasher, the fixed
+//!   mixing and digest functions of the workspace (seeds, fingerprints).
 //!
 //! ```
 //! use pnf_core::probability::collision_probability;
@@ -25,6 +27,7 @@
 
 pub mod convergence;
 pub mod field;
+pub mod hashing;
 pub mod planner;
 pub mod probability;
 mod roots;

@@ -4,11 +4,14 @@
 //! same scene; inadmissible scenes are reported with the failed
 //! condition; the paper-like scenes are Guaranteed at k = 5 in 2-D and
 //! 3-D with a complete (Morse-consistent) list of saddles; the paper bound
-//! is Eq. N epsilon; and the whole check is deterministic.
+//! is Eq. N epsilon; the whole check is deterministic; and `search_k` (the
+//! rule for `k = "auto"`) starts at k = 1, finds k = 9 on the Fig. 3f-auto
+//! scene, k = 1 where that passes, and no k when none can pass.
 
 use nalgebra::{SVector, Vector2, Vector3};
 use pnf_core::convergence::{
-    AdmissibilityIssue, CheckOptions, CriticalKind, Verdict, check_convergence, paper_bound,
+    AdmissibilityIssue, CheckOptions, CriticalKind, K_SEARCH_START, Verdict, check_convergence,
+    paper_bound, search_k,
 };
 use pnf_core::field::{ObstacleBelief, PnfField, Robot, Scene};
 use pnf_core::planner::{PlannerOptions, StopReason, plan};
@@ -288,4 +291,121 @@ fn the_check_is_deterministic() {
         .expect("one")
         .position;
     assert!((a - b).norm() < 1e-6);
+}
+
+/// The scene of `scenarios/paper-fig3f-auto.toml` as the simulator builds
+/// it from the prior beliefs: obstacles (radius 4, STD 5) at (0, ±10.5),
+/// robot radius 3 and STD 4, world 45, target (30, 0), confidence 0.6.
+fn fig3f_auto(k: f64) -> Scene<2> {
+    Scene {
+        world_radius: 45.0,
+        robot: Robot {
+            radius: 3.0,
+            std: 4.0,
+        },
+        obstacles: vec![
+            obstacle([0.0, 10.5], 4.0, 5.0),
+            obstacle([0.0, -10.5], 4.0, 5.0),
+        ],
+        target: Vector2::new(30.0, 0.0),
+        threshold: Threshold::Confidence(0.6),
+        k,
+    }
+}
+
+/// `search_k` on the Fig. 3f-auto scene with the default options (what
+/// `k = "auto"` runs) gives k = 9: k = 1, 2, 4, 8 fail with one spurious
+/// minimum each, 16 passes, and the bisection tries 12, 10 and 9 (all
+/// pass). The scene's own k does not matter; the report is exactly
+/// `check_convergence` at k = 9 (Guaranteed, no search), and
+/// `check_convergence` at k = 1 proposes the same k.
+#[test]
+fn search_k_finds_nine_on_the_fig3f_auto_scene() {
+    let start = Vector2::new(-30.0, 0.0);
+    let options = CheckOptions::default();
+    let search = search_k(&fig3f_auto(2.0), &start, &options).expect("valid scene");
+    assert_eq!(search.k, Some(9.0));
+    let tried: Vec<(f64, bool, usize)> = search
+        .trials
+        .iter()
+        .map(|t| (t.k, t.passes, t.spurious_minima))
+        .collect();
+    assert_eq!(
+        tried,
+        vec![
+            (1.0, false, 1),
+            (2.0, false, 1),
+            (4.0, false, 1),
+            (8.0, false, 1),
+            (16.0, true, 0),
+            (12.0, true, 0),
+            (10.0, true, 0),
+            (9.0, true, 0),
+        ]
+    );
+    assert_eq!(search.report.verdict, Verdict::Guaranteed);
+    let at_nine = check_convergence(&fig3f_auto(9.0), &start, &options).expect("valid scene");
+    assert_eq!(search.report, at_nine);
+    let at_one =
+        check_convergence(&fig3f_auto(K_SEARCH_START), &start, &options).expect("valid scene");
+    assert_eq!(at_one.verdict, Verdict::NotGuaranteed);
+    assert_eq!(at_one.smallest_certified_k, search.k);
+    assert_eq!(at_one.k_search[..], search.trials[1..]);
+    let other_k = search_k(&fig3f_auto(7.5), &start, &options).expect("valid scene");
+    assert_eq!(other_k, search);
+}
+
+/// A single obstacle beside the straight path (radius 3, STD 2 at (5, 20),
+/// Δ = 0.1) is certified at k = 1, the first trial: the target and one
+/// saddle (Morse sum 1 − 1 = 0), and the report is `check_convergence` at
+/// k = 1.
+#[test]
+fn search_k_certifies_k_one_when_it_passes() {
+    let scene = Scene {
+        obstacles: vec![obstacle([5.0, 20.0], 3.0, 2.0)],
+        threshold: Threshold::MaxCollisionProbability(0.1),
+        ..fig3f_auto(6.0)
+    };
+    let start = Vector2::new(-30.0, 0.0);
+    let search = search_k(&scene, &start, &options()).expect("valid scene");
+    assert_eq!(search.k, Some(1.0));
+    assert_eq!(search.trials.len(), 1);
+    assert!(search.trials[0].passes && search.trials[0].k == 1.0);
+    let c = search.report.certificate.as_ref().expect("admissible");
+    assert_eq!((c.morse_sum, c.expected_morse_sum), (0, 0));
+    assert_eq!(c.saddles().count(), 1);
+    let at_one = check_convergence(&scene.with_k(1.0), &start, &options()).expect("valid scene");
+    assert_eq!(search.report, at_one);
+}
+
+/// No k: an inadmissible scene (target inside a Δ-region) gives no trials
+/// and the Inadmissible report; a search capped below the needed k
+/// (`max_k = 4` on the close pair, which needs 6) gives the NotGuaranteed
+/// report at k = 1 with its trials 1, 2, 4.
+#[test]
+fn search_k_reports_when_no_k_is_certified() {
+    let start = Vector2::new(-25.0, 0.0);
+    let mut scene = close_pair(5.0);
+    scene.target = Vector2::new(0.0, 5.0);
+    let search = search_k(&scene, &start, &options()).expect("valid scene");
+    assert_eq!(search.k, None);
+    assert!(search.trials.is_empty());
+    assert_eq!(search.report.verdict, Verdict::Inadmissible);
+
+    let capped = CheckOptions {
+        max_k: 4.0,
+        ..options()
+    };
+    let search = search_k(&close_pair(2.0), &start, &capped).expect("valid scene");
+    assert_eq!(search.k, None);
+    assert_eq!(
+        search.trials.iter().map(|t| t.k).collect::<Vec<_>>(),
+        vec![1.0, 2.0, 4.0]
+    );
+    assert!(search.trials.iter().all(|t| !t.passes));
+    assert_eq!(search.report.verdict, Verdict::NotGuaranteed);
+    assert_eq!(
+        search.report,
+        check_convergence(&close_pair(1.0), &start, &capped).expect("valid scene")
+    );
 }

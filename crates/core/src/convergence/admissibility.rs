@@ -1,0 +1,134 @@
+//! Part 1 of the convergence check, **admissibility** (docs/math.md §6.1).
+//!
+//! The rule: obstacle `i`'s Δ-region is the ball `|q − q_i| ≤ r_i^Δ` where
+//! `p_i ≥ ℓ_i`, `r_i^Δ` the root of `F_n(r; R_i, s_i²) = ℓ_i`
+//! ([`level_radius`]; no region if `F_n(0) < ℓ_i`, the obstacle never
+//! binds). The free world is `|q| < ρ_f` with `Q_in(ρ_f) = Δ_0`
+//! ([`complement_level_radius`]; empty if `Q_in(0) > Δ_0`). A scene is
+//! admissible when the start and the target are inside `ρ_f` and outside
+//! every region, the regions are pairwise disjoint
+//! (`|q_i − q_j| > r_i^Δ + r_j^Δ`) and none reaches the boundary
+//! (`|q_i| + r_i^Δ < ρ_f`). In both threshold modes `p_i` decreases with
+//! the distance, so these balls are exactly the complement of the free set.
+//! Every violated condition is reported, not only the first.
+
+use super::radius_and_variance;
+use crate::field::{FieldError, NavigationField, PnfField};
+use crate::threshold::{complement_level_radius, level_radius};
+use nalgebra::SVector;
+
+/// One failed admissibility condition.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AdmissibilityIssue {
+    /// Even the world centre has `Q_in(0) > Δ_0`: the free set is empty.
+    EmptyFreeWorld,
+    /// The start is in obstacle `obstacle`'s Δ-region.
+    StartInRegion {
+        /// Obstacle index.
+        obstacle: usize,
+    },
+    /// The target is in obstacle `obstacle`'s Δ-region.
+    TargetInRegion {
+        /// Obstacle index.
+        obstacle: usize,
+    },
+    /// The start is not inside the free world `|q| < ρ_f`.
+    StartOutsideWorld,
+    /// The target is not inside the free world `|q| < ρ_f`.
+    TargetOutsideWorld,
+    /// Two Δ-regions intersect.
+    RegionsOverlap {
+        /// First obstacle index.
+        first: usize,
+        /// Second obstacle index.
+        second: usize,
+    },
+    /// A Δ-region reaches the workspace boundary `|q| = ρ_f`.
+    RegionTouchesBoundary {
+        /// Obstacle index.
+        obstacle: usize,
+    },
+}
+
+/// Admissibility of a scene (part 1 of the check, see [`admissibility`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Admissibility {
+    /// `r_i^Δ` per obstacle (`None`: the obstacle never binds).
+    pub region_radii: Vec<Option<f64>>,
+    /// `ρ_f` (`None`: empty free world).
+    pub free_world_radius: Option<f64>,
+    /// Every violated condition (empty when admissible).
+    pub issues: Vec<AdmissibilityIssue>,
+}
+
+impl Admissibility {
+    /// Whether no condition is violated.
+    pub fn is_admissible(&self) -> bool {
+        self.issues.is_empty()
+    }
+}
+
+/// Part 1 for a built field and a start point: the Δ-region radii, the
+/// free-world radius and every violated condition (the rule in the
+/// [module docs](crate::convergence)). Fails if `start` is not finite or a
+/// radius cannot be solved (not observed).
+pub fn admissibility<const N: usize>(
+    field: &PnfField<N>,
+    start: &SVector<f64, N>,
+) -> Result<Admissibility, FieldError> {
+    crate::field::check_query(start)?;
+    let scene = field.scene();
+    let dimension = N as u32;
+    let robot_variance = scene.robot.std * scene.robot.std;
+    let mut issues = Vec::new();
+    let free_world_radius = complement_level_radius(
+        dimension,
+        scene.world_radius - scene.robot.radius,
+        robot_variance,
+        field.workspace_level(),
+    )?;
+    let levels = field.obstacle_levels();
+    let mut region_radii = Vec::with_capacity(levels.len());
+    for (i, level) in levels.iter().enumerate() {
+        let (radius, variance) = radius_and_variance(scene, i);
+        region_radii.push(level_radius(dimension, radius, variance, *level)?);
+    }
+    match free_world_radius {
+        None => issues.push(AdmissibilityIssue::EmptyFreeWorld),
+        Some(rho) => {
+            if start.norm() >= rho {
+                issues.push(AdmissibilityIssue::StartOutsideWorld);
+            }
+            if scene.target.norm() >= rho {
+                issues.push(AdmissibilityIssue::TargetOutsideWorld);
+            }
+        }
+    }
+    for (i, radius) in region_radii.iter().enumerate() {
+        let Some(r) = radius else { continue };
+        let center = scene.obstacles[i].mean;
+        if (start - center).norm() <= *r {
+            issues.push(AdmissibilityIssue::StartInRegion { obstacle: i });
+        }
+        if (scene.target - center).norm() <= *r {
+            issues.push(AdmissibilityIssue::TargetInRegion { obstacle: i });
+        }
+        if free_world_radius.is_some_and(|rho| center.norm() + r >= rho) {
+            issues.push(AdmissibilityIssue::RegionTouchesBoundary { obstacle: i });
+        }
+        for (j, other) in region_radii.iter().enumerate().skip(i + 1) {
+            let Some(s) = other else { continue };
+            if (scene.obstacles[j].mean - center).norm() <= r + s {
+                issues.push(AdmissibilityIssue::RegionsOverlap {
+                    first: i,
+                    second: j,
+                });
+            }
+        }
+    }
+    Ok(Admissibility {
+        region_radii,
+        free_world_radius,
+        issues,
+    })
+}
