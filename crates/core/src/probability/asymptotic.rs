@@ -50,6 +50,7 @@
 //! `erfc(√z)` carry only their own rounding even when `z` is in the hundreds
 //! (a plain `z` would err by `z·eps` in the exponent).
 
+use super::MixtureSums;
 use super::special::{TailExponent, erfcx};
 
 /// Smallest `ξ = ab` for which the expansion is used.
@@ -110,7 +111,7 @@ static INV_K_MINUS_HALF: [f64; MAX_TERMS] = {
     table
 };
 
-/// `(F, 1 − F, G)` with `∂F/∂d = −(d/s²) G`, or `None` where the expansion
+/// `F`, `1 − F` and `G` (`∂F/∂d = −(d/s²) G`), or `None` where the expansion
 /// is not used (see the module doc). Inputs: dimension `n ≥ 1`, distance
 /// `d > 0`, radius `R > 0`, variance `s² > 0`, with `a = d/s`, `b = R/s`
 /// precomputed by the caller.
@@ -122,7 +123,7 @@ pub(super) fn large_xi_expansion(
     variance: f64,
     a: f64,
     b: f64,
-) -> Option<(f64, f64, f64)> {
+) -> Option<MixtureSums> {
     let xi = a * b;
     if xi < MIN_XI {
         return None;
@@ -170,7 +171,11 @@ pub(super) fn large_xi_expansion(
     let threshold = TOLERANCE * SQRT_TAU * scaled_erfc / b;
     let z_phi = SQRT_PI * w * scaled_erfc; // z φ̂₀
     let ratios = HankelRatios::new(dimension);
-    let (tail, tail_abs, hankel) = if sigma <= MAX_SIGMA {
+    let HankelSums {
+        tail,
+        tail_abs,
+        hankel,
+    } = if sigma <= MAX_SIGMA {
         forward_sum(&ratios, z, z_phi, inv_xi, inv_rho, threshold)?
     } else {
         backward_sum(&ratios, z, inv_xi, inv_rho, threshold)?
@@ -181,14 +186,34 @@ pub(super) fn large_xi_expansion(
     let bessel_sum = exp_neg_z * rho_pow_h * hankel * INV_SQRT_TAU * (sqrt_xi * inv_xi);
     if radius >= distance {
         let complement = psi0 + tail;
-        Some((1.0 - complement, complement, bessel_sum))
+        Some(MixtureSums {
+            probability: 1.0 - complement,
+            complement,
+            bessel_sum,
+        })
     } else {
         let probability = psi0 - tail;
         if !(probability > 0.0 && tail_abs <= MAX_CANCELLATION * probability) {
             return None;
         }
-        Some((probability, 1.0 - probability, bessel_sum))
+        Some(MixtureSums {
+            probability,
+            complement: 1.0 - probability,
+            bessel_sum,
+        })
     }
+}
+
+/// The three sums of the expansion's terms: `Σ_k c_k φ̂_k`, `Σ_k |c_k φ̂_k|`
+/// (with `c_k = A_k − B_k/ρ`) and the Hankel sum `Σ_k B_k` (`B_0 = 1`).
+#[derive(Debug, Clone, Copy)]
+struct HankelSums {
+    /// `Σ_{k≥1} c_k φ̂_k`.
+    tail: f64,
+    /// `Σ_{k≥1} |c_k φ̂_k|`, the cancellation measure of `tail`.
+    tail_abs: f64,
+    /// `Σ_{k≥0} B_k`.
+    hankel: f64,
 }
 
 /// The Hankel step ratios `[α_k/α_{k−1}, β_k/β_{k−1}]`, tabulated for small
@@ -227,7 +252,7 @@ impl HankelRatios {
     }
 }
 
-/// `(Σ_k c_k φ̂_k, Σ_k |c_k φ̂_k|, Σ_k B_k)` with `c_k = A_k − B_k/ρ`, the
+/// The [`HankelSums`] with the
 /// `φ̂_k` by the upward recurrence from `z φ̂₀` (for `σ ≤ MAX_SIGMA`, where
 /// it loses at most a factor `(σ/2)^k` on terms already `ξ^{−k}` smaller).
 /// `None` if the Hankel terms grow before the sums converge.
@@ -239,7 +264,7 @@ fn forward_sum(
     inv_xi: f64,
     inv_rho: f64,
     threshold: f64,
-) -> Option<(f64, f64, f64)> {
+) -> Option<HankelSums> {
     match ratios.table {
         // Iterating the table rows avoids a bounds check and a branch per term.
         Some(table) => forward_sum_over(
@@ -276,7 +301,7 @@ fn forward_sum_over(
     inv_xi: f64,
     inv_rho: f64,
     threshold: f64,
-) -> Option<(f64, f64, f64)> {
+) -> Option<HankelSums> {
     let (mut a_term, mut b_term) = (1.0, 1.0);
     let (mut tail, mut tail_abs, mut hankel) = (0.0, 0.0, 1.0);
     let mut last_b = f64::INFINITY;
@@ -291,7 +316,11 @@ fn forward_sum_over(
         hankel += b_term;
         let b_size = b_term.abs();
         if term.abs() <= threshold && b_size <= HANKEL_TOLERANCE {
-            return Some((tail, tail_abs, hankel));
+            return Some(HankelSums {
+                tail,
+                tail_abs,
+                hankel,
+            });
         }
         // An asymptotic series: once its terms grow, no more precision is had.
         if b_size > last_b {
@@ -320,7 +349,7 @@ fn backward_sum(
     inv_xi: f64,
     inv_rho: f64,
     threshold: f64,
-) -> Option<(f64, f64, f64)> {
+) -> Option<HankelSums> {
     let mut coefficients = [0.0; MAX_TERMS];
     let (mut a_term, mut b_term) = (1.0, 1.0);
     let mut hankel = 1.0;
@@ -376,7 +405,11 @@ fn backward_sum(
         tail_abs += term.abs();
         phi = (1.0 - (k as f64 - 0.5) * phi) * inv_z; // φ̂_{k−1}
     }
-    Some((tail, tail_abs, hankel))
+    Some(HankelSums {
+        tail,
+        tail_abs,
+        hankel,
+    })
 }
 
 /// `ρ^{k/2}` from `ρ` and `√ρ` by multiplications (`k ≥ 0`).

@@ -12,7 +12,7 @@
 //! `2e-14·(1 + (a + b)·|a − b|)` relative — a hundredth of the tests'
 //! accuracy tolerance `8·eps·cond`, and well above rounding.
 
-use super::{asymptotic, neumann, series, small_peak, sphere};
+use super::{MixtureSums, asymptotic, neumann, series, small_peak, sphere};
 use rand::{RngExt, SeedableRng, rngs::StdRng};
 
 /// Relative difference, zero when both are zero.
@@ -25,26 +25,25 @@ fn tolerance(a: f64, b: f64) -> f64 {
     2e-14 * (1.0 + (a + b) * (a - b).abs())
 }
 
-/// The general series' `(F, 1 − F, G)` at `a = d/s`, `b = R/s` (s = 1).
-fn general(dimension: u32, a: f64, b: f64) -> (f64, f64, f64) {
+/// The general series' `F`, `1 − F` and `G` at `a = d/s`, `b = R/s` (s = 1).
+fn general(dimension: u32, a: f64, b: f64) -> MixtureSums {
     let (mu, y) = (0.5 * a * a, 0.5 * b * b);
     let j0 = series::peak_index(dimension, mu, y) as f64;
-    let sums = series::peak_mixture(dimension, mu, y, j0).expect("converges");
-    (sums.probability, sums.complement, sums.bessel_sum)
+    series::peak_mixture(dimension, mu, y, j0).expect("converges")
 }
 
 /// Asserts the smaller of F, 1 − F (the side computed directly) and G agree.
-fn assert_agrees(label: &str, dimension: u32, a: f64, b: f64, got: (f64, f64, f64)) {
+fn assert_agrees(label: &str, dimension: u32, a: f64, b: f64, got: MixtureSums) {
     let want = general(dimension, a, b);
     let tol = tolerance(a, b);
-    let (got_small, want_small) = if want.0 <= want.1 {
-        (got.0, want.0)
+    let (got_small, want_small) = if want.probability <= want.complement {
+        (got.probability, want.probability)
     } else {
-        (got.1, want.1)
+        (got.complement, want.complement)
     };
     let errors = [
         relative_difference(got_small, want_small),
-        relative_difference(got.2, want.2),
+        relative_difference(got.bessel_sum, want.bessel_sum),
     ];
     assert!(
         errors[0] <= tol && errors[1] <= tol,
@@ -103,13 +102,7 @@ fn small_peak_series_agrees_with_the_general_series() {
         }
         let sums = small_peak::small_peak_mixture(dimension, mu, y, j0).expect("converges");
         checked += 1;
-        assert_agrees(
-            "small peak",
-            dimension,
-            a,
-            b,
-            (sums.probability, sums.complement, sums.bessel_sum),
-        );
+        assert_agrees("small peak", dimension, a, b, sums);
     }
     assert!(checked >= 2000, "only {checked} points checked");
 }
@@ -128,15 +121,14 @@ fn sphere_closed_form_agrees_with_the_general_series() {
         if (a - b).abs() > 37.0 {
             continue;
         }
-        if let Some((probability, complement, derivative_a)) = sphere::sphere_closed_form(a, b) {
+        if let Some(unit) = sphere::sphere_closed_form(a, b) {
             accepted += 1;
-            assert_agrees(
-                "sphere",
-                3,
-                a,
-                b,
-                (probability, complement, -derivative_a / a),
-            );
+            let sums = MixtureSums {
+                probability: unit.probability,
+                complement: unit.complement,
+                bessel_sum: -unit.derivative / a,
+            };
+            assert_agrees("sphere", 3, a, b, sums);
         }
     }
     assert!(accepted * 3 >= total, "only {accepted} of {total} accepted");

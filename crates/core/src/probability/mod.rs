@@ -181,29 +181,21 @@ pub fn collision_probability(
         ));
     }
     if dimension == 3 {
-        if let Some((probability, complement, derivative_a)) =
-            sphere::sphere_closed_form(scaled_distance, scaled_radius)
-        {
+        if let Some(unit) = sphere::sphere_closed_form(scaled_distance, scaled_radius) {
             return Ok(CollisionProbability {
-                probability,
-                complement,
-                derivative: derivative_a / std_dev,
+                derivative: unit.derivative / std_dev,
+                ..unit
             });
         }
     }
     if dimension == 2 {
-        if let Some((probability, complement, bessel_sum)) =
+        if let Some(sums) =
             neumann::neumann_series(distance, radius, variance, scaled_distance, scaled_radius)
         {
-            return Ok(from_bessel_sum(
-                probability,
-                complement,
-                distance / variance,
-                bessel_sum,
-            ));
+            return Ok(sums.into_result(distance / variance));
         }
     }
-    if let Some((probability, complement, bessel_sum)) = asymptotic::large_xi_expansion(
+    if let Some(sums) = asymptotic::large_xi_expansion(
         dimension,
         distance,
         radius,
@@ -211,12 +203,7 @@ pub fn collision_probability(
         scaled_distance,
         scaled_radius,
     ) {
-        return Ok(from_bessel_sum(
-            probability,
-            complement,
-            distance / variance,
-            bessel_sum,
-        ));
+        return Ok(sums.into_result(distance / variance));
     }
     // μ = d²/(2s²), y = R²/(2s²); from the scaled a, b only where d² or R²
     // would overflow (the unscaled form rounds once less).
@@ -243,27 +230,37 @@ pub fn collision_probability(
             scaled_distance,
             scaled_radius,
         })?;
-    Ok(from_bessel_sum(
-        sums.probability.clamp(0.0, 1.0),
-        sums.complement.clamp(0.0, 1.0),
-        distance / variance,
-        sums.bessel_sum,
-    ))
+    Ok(MixtureSums {
+        probability: sums.probability.clamp(0.0, 1.0),
+        complement: sums.complement.clamp(0.0, 1.0),
+        bessel_sum: sums.bessel_sum,
+    }
+    .into_result(distance / variance))
 }
 
-/// The result from `F`, `1 − F` and the Bessel sum `G = Σ p_j t_j`, with
-/// `∂F/∂d = −(d/s²) G` (`+ 0.0` turns the −0 of an underflowed product into +0).
-#[inline]
-fn from_bessel_sum(
-    probability: f64,
-    complement: f64,
-    distance_over_variance: f64,
-    bessel_sum: f64,
-) -> CollisionProbability {
-    CollisionProbability {
-        probability,
-        complement,
-        derivative: -distance_over_variance * bessel_sum + 0.0,
+/// `F`, `1 − F` and the Bessel sum `G = Σ_j p_j t_j` of the Poisson mixture
+/// (`p_j`, `t_j` as in `series`), as every method except the `n = 3`
+/// closed form returns them; `∂F/∂d = −(d/s²) G`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct MixtureSums {
+    /// `F = P(|X| ≤ R)`.
+    pub probability: f64,
+    /// `1 − F`, computed directly when it is the smaller side.
+    pub complement: f64,
+    /// `G = Σ p_j t_j`, with `∂F/∂d = −(d/s²) G`.
+    pub bessel_sum: f64,
+}
+
+impl MixtureSums {
+    /// The result, given `d/s²`: `∂F/∂d = −(d/s²) G` (`+ 0.0` turns the −0
+    /// of an underflowed product into +0).
+    #[inline]
+    fn into_result(self, distance_over_variance: f64) -> CollisionProbability {
+        CollisionProbability {
+            probability: self.probability,
+            complement: self.complement,
+            derivative: -distance_over_variance * self.bessel_sum + 0.0,
+        }
     }
 }
 

@@ -24,6 +24,7 @@
 //! which this series cannot give without cancellation; the caller then sums
 //! the Poisson mixture.
 
+use super::MixtureSums;
 use super::special::TailExponent;
 
 /// Smallest `ξ = ab` handled (below it the Poisson series needs only a few
@@ -46,7 +47,7 @@ const START_INDEX: [usize; 64] = [
     62, 62, 63, 63, 64, 64, 65, 65, 66, 66, 67, 67, 68, 68, 69, 69,
 ];
 
-/// `(F, 1 − F, G)` for `n = 2` with `∂F/∂d = −(d/s²) G`, or `None` outside
+/// `F`, `1 − F` and `G` for `n = 2` (`∂F/∂d = −(d/s²) G`), or `None` outside
 /// the domain in the module doc. `a = d/s`, `b = R/s` from the caller.
 #[inline]
 pub(super) fn neumann_series(
@@ -55,7 +56,7 @@ pub(super) fn neumann_series(
     variance: f64,
     a: f64,
     b: f64,
-) -> Option<(f64, f64, f64)> {
+) -> Option<MixtureSums> {
     let xi = a * b;
     let outside = b > a && b * b < a * a + 2.0;
     let bulk_or_tail = xi < BULK_MAX_XI || (b - a) * (b - a) > 4.0 * xi; // σ > 2
@@ -89,9 +90,17 @@ pub(super) fn neumann_series(
     let bessel_sum = exp_neg_z * (b / a) * r_above * inv_norm;
     if b > a {
         let complement = exp_neg_z * (r + ratio * horner) * inv_norm;
-        Some((1.0 - complement, complement, bessel_sum))
+        Some(MixtureSums {
+            probability: 1.0 - complement,
+            complement,
+            bessel_sum,
+        })
     } else {
         let probability = exp_neg_z * ratio * horner * inv_norm;
-        Some((probability, 1.0 - probability, bessel_sum))
+        Some(MixtureSums {
+            probability,
+            complement: 1.0 - probability,
+            bessel_sum,
+        })
     }
 }

@@ -37,6 +37,7 @@
 //! The two sweeps are interleaved in one loop so that their dependency
 //! chains overlap in the processor.
 
+use super::MixtureSums;
 use super::special::{log_poisson_like, lower_gamma_series};
 
 /// Relative size of a neglected tail at which a series stops.
@@ -98,17 +99,6 @@ impl UpwardFactors {
             )
         }
     }
-}
-
-/// The three results of one evaluation.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct MixtureSums {
-    /// `F = P(|X| ≤ R)`.
-    pub probability: f64,
-    /// `1 − F`, computed directly when it is the smaller side.
-    pub complement: f64,
-    /// `G = Σ p_j t_j`, with `∂F/∂d = −(d/s²) G`.
-    pub bessel_sum: f64,
 }
 
 /// Running sum of a log-concave series with its geometric-tail stop test.

@@ -25,7 +25,8 @@
 //! `r` the last ratio; a sweep stops once that is below `TOLERANCE` of the
 //! total for each sum it carries.
 
-use super::series::{MixtureSums, UpwardFactors, log_poisson_pair, rescale, scaled_upper_gamma};
+use super::MixtureSums;
+use super::series::{UpwardFactors, log_poisson_pair, rescale, scaled_upper_gamma};
 
 /// Relative size of the last term at which an upward sum stops (its rest is
 /// then at most that term): 1e-16, a thousandth of the accuracy goal.

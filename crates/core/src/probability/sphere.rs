@@ -25,6 +25,7 @@
 //! above are what makes it safe, and the reference-table tests check the
 //! result on every row.
 
+use super::CollisionProbability;
 use super::special::erfcx;
 
 /// Largest cancellation factor `κ` accepted in the direct formula for `F`.
@@ -70,9 +71,11 @@ fn derivative_bracket(xi: f64, expm1_neg_two_xi: f64) -> f64 {
     }
 }
 
-/// `(F, 1 − F, ∂F/∂a)` for `n = 3`, or `None` outside the safe domain.
+/// `F`, `1 − F` and `∂F/∂a` for `n = 3` at `a = d/s`, `b = R/s`, or `None`
+/// outside the safe domain. The result is in units of `s` (as if `s = 1`):
+/// its `derivative` is `∂F/∂a`, and `∂F/∂d = (∂F/∂a)/s`.
 #[inline]
-pub fn sphere_closed_form(a: f64, b: f64) -> Option<(f64, f64, f64)> {
+pub fn sphere_closed_form(a: f64, b: f64) -> Option<CollisionProbability> {
     let separation = a - b;
     if !(a >= MIN_SCALED_DISTANCE && separation.abs() <= MAX_SEPARATION) {
         return None;
@@ -101,5 +104,9 @@ pub fn sphere_closed_form(a: f64, b: f64) -> Option<(f64, f64, f64)> {
         (probability, 1.0 - probability)
     };
     let derivative_a = -density * inv_a * inv_a * derivative_bracket(xi, expm1_neg);
-    Some((probability, complement, derivative_a))
+    Some(CollisionProbability {
+        probability,
+        complement,
+        derivative: derivative_a,
+    })
 }
