@@ -31,9 +31,13 @@
 //! ```
 //!
 //! with `δ(z) = ln Γ(z + 1) − (z + ½) ln z + z − ½ ln 2π` (the error of
-//! Stirling's formula; its series for `z ≥ 15`, [`ln_gamma`] below) and the
-//! deviance `D(x, m) = x ln(x/m) + m − x` (computed without cancellation),
-//! so that `n` of millions does not cost the digits that the naive
+//! Stirling's formula: exact at half-integers up to 30, its series for
+//! `z ≥ 15`, Lanczos' `ln Γ` below) and the deviance
+//! `D(x, m) = x ln(x/m) + m − x` (computed without cancellation) — the same
+//! [`stirling_error`](crate::probability::special::stirling_error) and
+//! [`deviance_with_difference`](crate::probability::special::deviance_with_difference)
+//! that the collision probability uses — so that `n` of millions does not
+//! cost the digits that the naive
 //! `ln Γ(a + b) − ln Γ(a) − ln Γ(b) + a ln x + b ln(1 − x)` loses.
 //!
 //! **Quantiles** ([`beta_quantile`], [`beta_quantile_upper`]): a bracketed
@@ -51,6 +55,10 @@
 //! confidence enters through `α = 1 − c`, so `c` within `1e-10` of 1 keeps
 //! only about six digits of `α`.
 
+use crate::probability::special::{
+    HALF_LN_TAU, STIRLING_SERIES_FROM, deviance_with_difference, lanczos_ln_gamma, stirling_error,
+    stirling_series,
+};
 use thiserror::Error;
 
 /// A closed interval `[lower, upper]` of probabilities.
@@ -242,7 +250,7 @@ pub fn ln_gamma(x: f64) -> f64 {
         let sine = sin_pi(x).abs();
         return (std::f64::consts::PI / sine).ln() - ln_gamma(1.0 - x);
     }
-    if x >= STIRLING_FROM {
+    if x >= STIRLING_SERIES_FROM {
         return (x - 0.5) * x.ln() - x + HALF_LN_TAU + stirling_series(x);
     }
     lanczos_ln_gamma(x)
@@ -323,56 +331,6 @@ pub fn maximum(values: &[f64]) -> Option<f64> {
 // ---------------------------------------------------------------------------
 // Internals.
 
-/// `½ ln 2π`.
-const HALF_LN_TAU: f64 = 0.918_938_533_204_672_8;
-/// Where [`ln_gamma`] and [`stirling_error`] switch to Stirling's series.
-const STIRLING_FROM: f64 = 15.0;
-
-/// Lanczos approximation, `g = 7`, for `x ≥ 0.5`.
-#[allow(clippy::excessive_precision)] // published coefficients, kept as printed
-fn lanczos_ln_gamma(x: f64) -> f64 {
-    const G: f64 = 7.0;
-    const COEFFICIENTS: [f64; 9] = [
-        0.999_999_999_999_809_93,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_13,
-        -176.615_029_162_140_59,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_571_6e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    let z = x - 1.0;
-    let mut sum = COEFFICIENTS[0];
-    for (i, c) in COEFFICIENTS.iter().enumerate().skip(1) {
-        sum += c / (z + i as f64);
-    }
-    let t = z + G + 0.5;
-    HALF_LN_TAU + (z + 0.5) * t.ln() - t + sum.ln()
-}
-
-/// `1/(12x) − 1/(360x³) + 1/(1260x⁵) − 1/(1680x⁷) + 1/(1188x⁹)`; the first
-/// omitted term is below `3e-16` for `x ≥ 15`.
-fn stirling_series(x: f64) -> f64 {
-    const S0: f64 = 1.0 / 12.0;
-    const S1: f64 = 1.0 / 360.0;
-    const S2: f64 = 1.0 / 1260.0;
-    const S3: f64 = 1.0 / 1680.0;
-    const S4: f64 = 1.0 / 1188.0;
-    let xx = x * x;
-    (S0 - (S1 - (S2 - (S3 - S4 / xx) / xx) / xx) / xx) / x
-}
-
-/// `δ(x) = ln Γ(x + 1) − (x + ½) ln x + x − ½ ln 2π` for `x > 0`.
-fn stirling_error(x: f64) -> f64 {
-    if x >= STIRLING_FROM {
-        stirling_series(x)
-    } else {
-        lanczos_ln_gamma(x + 1.0) - (x + 0.5) * x.ln() + x - HALF_LN_TAU
-    }
-}
-
 /// `sin(πx)` with the argument reduced to `[−½, ½]` first.
 fn sin_pi(x: f64) -> f64 {
     let nearest = x.round();
@@ -447,38 +405,9 @@ fn beta_prefactor(a: f64, b: f64, x: f64, y: f64, diff_a: f64) -> f64 {
     let exponent = stirling_error(n)
         - stirling_error(a)
         - stirling_error(b)
-        - deviance(a, n * x, diff_a)
-        - deviance(b, n * y, -diff_a);
+        - deviance_with_difference(a, n * x, diff_a)
+        - deviance_with_difference(b, n * y, -diff_a);
     (a * b / (std::f64::consts::TAU * n)).sqrt() * exponent.exp() / a
-}
-
-/// Loader's deviance `D(x, m) = x ln(x/m) + m − x ≥ 0` for `x, m > 0`,
-/// with the difference `diff = x − m` given (not recomputed), accurate in
-/// relative terms also when `x ≈ m`.
-fn deviance(x: f64, m: f64, diff: f64) -> f64 {
-    let sum_xm = x + m;
-    if diff.abs() < 0.1 * sum_xm {
-        // D = (x − m) v + 2x Σ_{j≥1} v^{2j+1}/(2j+1),  v = (x − m)/(x + m).
-        let v = diff / sum_xm;
-        let v2 = v * v;
-        let mut sum = diff * v;
-        let mut power = 2.0 * x * v;
-        let mut j = 1.0;
-        // |v| < 0.1: each term is 100 times smaller; 20 terms are plenty.
-        for _ in 0..40 {
-            power *= v2;
-            let next = sum + power / (2.0 * j + 1.0);
-            if next == sum {
-                break;
-            }
-            sum = next;
-            j += 1.0;
-        }
-        sum
-    } else {
-        // x/m is outside [0.8, 1.25]: the logarithm does not cancel.
-        x * (x / m).ln() - diff
-    }
 }
 
 /// The continued fraction of `I_x(a, b)` relative to [`beta_prefactor`]
@@ -570,6 +499,8 @@ fn solve_increasing(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const STIRLING_FROM: f64 = STIRLING_SERIES_FROM;
 
     #[test]
     fn stirling_error_is_continuous_at_the_switch() {

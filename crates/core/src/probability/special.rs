@@ -1,10 +1,14 @@
 //! Building blocks for the collision probability, all accurate to a few ulps
 //! in *relative* terms over their whole range (this is what lets the series in
-//! the Poisson-mixture series reach full precision in the far tails).
+//! the Poisson-mixture series reach full precision in the far tails). The
+//! Stirling error and the deviance are also the ones [`crate::stats`] uses
+//! (Loader's form of the incomplete-beta prefactor and `ln Γ`).
 //!
-//! * [`stirling_error`]: `ln Γ(x+1) − (x+½) ln x + x − ln √(2π)` for
-//!   half-integer `x` (tabulated up to 30, Stirling series beyond).
-//! * [`deviance`]: `x ln(x/m) + m − x` without cancellation (Loader's `bd0`).
+//! * [`stirling_error`]: `ln Γ(x+1) − (x+½) ln x + x − ln √(2π)` for `x > 0`
+//!   (tabulated at half-integers up to 30, [`stirling_series`] from
+//!   [`STIRLING_SERIES_FROM`], [`lanczos_ln_gamma`] below).
+//! * [`deviance`], [`deviance_with_difference`]: `x ln(x/m) + m − x` without
+//!   cancellation (Loader's `bd0`).
 //! * [`log_poisson_like`]: `ln(e^{-m} m^x / Γ(x+1))` in Loader's saddle-point
 //!   form, for real `x ≥ 0` (the Poisson pmf when `x` is an integer).
 //! * [`lower_gamma_series`], [`upper_gamma_fraction`]: the incomplete gamma
@@ -78,14 +82,23 @@ const STIRLING_ERROR_HALVES: [f64; 61] = [
     0.002777674929752693603595, // 30.0
 ];
 
+/// `½ ln 2π`.
+pub const HALF_LN_TAU: f64 = 0.918_938_533_204_672_8;
+
+/// Where [`stirling_error`] (away from its table) and `stats::ln_gamma`
+/// switch from [`lanczos_ln_gamma`] to [`stirling_series`].
+pub const STIRLING_SERIES_FROM: f64 = 15.0;
+
 /// The error of Stirling's approximation,
-/// `ln Γ(x+1) − (x + ½) ln x + x − ½ ln(2π)`, for `x > 0`.
+/// `δ(x) = ln Γ(x+1) − (x + ½) ln x + x − ½ ln(2π)`, for `x > 0`.
 ///
-/// Exact to rounding for `x` a multiple of ½ up to 30 (table); for larger `x`
-/// the Stirling series truncated after the `x⁻⁹` term, whose error there is
-/// below `1e-19` absolute. Other `x ≤ 30` are not needed by this crate and
-/// fall back to the series, which is accurate to `1e-13` absolute for `x ≥ 7`
-/// and rough below (documented limitation; callers pass half-integers).
+/// * `x` a multiple of ½ up to 30: the table, exact to rounding (what the
+///   collision probability passes: `j` and `n/2 + j`);
+/// * other `x ≥` [`STIRLING_SERIES_FROM`]` = 15`: [`stirling_series`], whose
+///   first omitted term is below `3e-16` there (`1e-19` beyond 30);
+/// * other `x < 15`: from [`lanczos_ln_gamma`]`(x + 1)`, accurate to about
+///   `1e-15` absolute (for `x` near 0 the subtraction of `(x + ½) ln x`
+///   keeps that absolute accuracy).
 pub fn stirling_error(x: f64) -> f64 {
     if x <= 30.0 {
         let twice = x + x;
@@ -93,6 +106,17 @@ pub fn stirling_error(x: f64) -> f64 {
             return STIRLING_ERROR_HALVES[twice as usize];
         }
     }
+    if x >= STIRLING_SERIES_FROM {
+        stirling_series(x)
+    } else {
+        lanczos_ln_gamma(x + 1.0) - (x + 0.5) * x.ln() + x - HALF_LN_TAU
+    }
+}
+
+/// Stirling's series for [`stirling_error`],
+/// `1/(12x) − 1/(360x³) + 1/(1260x⁵) − 1/(1680x⁷) + 1/(1188x⁹)`; the first
+/// omitted term, `691/(360360 x¹¹)`, is below `3e-16` for `x ≥ 15`.
+pub fn stirling_series(x: f64) -> f64 {
     const S0: f64 = 1.0 / 12.0;
     const S1: f64 = 1.0 / 360.0;
     const S2: f64 = 1.0 / 1260.0;
@@ -102,30 +126,68 @@ pub fn stirling_error(x: f64) -> f64 {
     (S0 - (S1 - (S2 - (S3 - S4 / xx) / xx) / xx) / xx) / x
 }
 
+/// `ln Γ(x)` for `x ≥ 0.5` by Lanczos' approximation (`g = 7`, nine
+/// coefficients), accurate to about `1e-15` absolute.
+#[allow(clippy::excessive_precision)] // published coefficients, kept as printed
+pub fn lanczos_ln_gamma(x: f64) -> f64 {
+    const G: f64 = 7.0;
+    const COEFFICIENTS: [f64; 9] = [
+        0.999_999_999_999_809_93,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_13,
+        -176.615_029_162_140_59,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_571_6e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    let z = x - 1.0;
+    let mut sum = COEFFICIENTS[0];
+    for (i, c) in COEFFICIENTS.iter().enumerate().skip(1) {
+        sum += c / (z + i as f64);
+    }
+    let t = z + G + 0.5;
+    HALF_LN_TAU + (z + 0.5) * t.ln() - t + sum.ln()
+}
+
 /// Loader's deviance term `x ln(x/m) + m − x ≥ 0` for `x ≥ 0`, `m > 0`,
 /// accurate in relative terms also when `x ≈ m` (where the naive formula
-/// cancels completely).
+/// cancels completely): [`deviance_with_difference`] with `x − m` formed
+/// here (`m` itself at `x = 0`).
 pub fn deviance(x: f64, m: f64) -> f64 {
     if x == 0.0 {
         return m;
     }
-    let diff = x - m;
-    if diff.abs() < 0.1 * (x + m) {
-        // x ln(x/m) + m - x = (x-m) v + 2x Σ_{j≥1} v^{2j+1}/(2j+1), v = (x-m)/(x+m)
-        let v = diff / (x + m);
+    deviance_with_difference(x, m, x - m)
+}
+
+/// The deviance `D(x, m) = x ln(x/m) + m − x` for `x, m > 0` given
+/// `diff = x − m` by the caller (who may know it more accurately than the
+/// rounded `x − m`). Where `|x − m| < 0.1 (x + m)` the series
+/// `D = (x − m) v + 2x Σ_{j≥1} v^{2j+1}/(2j+1)`, `v = (x − m)/(x + m)`, all
+/// of whose terms have one sign (no cancellation; it stops when a term no
+/// longer changes the sum, after at most 40 terms, far more than the ~10
+/// that `|v| < 0.1` needs); elsewhere `x/m ∉ [0.8, 1.25]` and the direct
+/// formula does not cancel.
+pub fn deviance_with_difference(x: f64, m: f64, diff: f64) -> f64 {
+    let sum_xm = x + m;
+    if diff.abs() < 0.1 * sum_xm {
+        let v = diff / sum_xm;
         let mut sum = diff * v;
         let mut power = 2.0 * x * v;
         let v2 = v * v;
         let mut j = 1.0;
-        loop {
+        for _ in 0..40 {
             power *= v2;
             let next = sum + power / (2.0 * j + 1.0);
             if next == sum {
-                return next;
+                break;
             }
             sum = next;
             j += 1.0;
         }
+        return sum;
     }
     x * (x / m).ln() + m - x
 }
