@@ -5,8 +5,11 @@
 //!   non-increasing in the distance `d`;
 //! * the PNF field on random 2-D scenes: `0 ≤ φ < 1` wherever the point is
 //!   free, `φ = 1` outside, and a small step along `−∇φ` (the sample's
-//!   descent direction) lowers φ, compared through `L = ln(β/γ^k)` (φ
-//!   decreases in L, and φ itself rounds to 1 in big worlds, so L must rise).
+//!   descent direction) stays free and lowers φ, compared through
+//!   `L = ln(β/γ^k)` (φ decreases in L, and φ itself rounds to 1 in big
+//!   worlds, so L must rise). Every case asserts: the field of every drawn
+//!   scene builds, and the descent step is checked from every free point
+//!   other than the target.
 //!
 //! Case counts are modest (64 per property) to keep `cargo test` fast.
 
@@ -90,11 +93,11 @@ proptest! {
             threshold: Threshold::MaxCollisionProbability(delta),
             k,
         };
-        let Ok(field) = PnfField::new(&scene) else {
-            // An inadmissible random scene (e.g. the target not free) is
-            // outside this property.
-            return Ok(());
-        };
+        // Every scene drawn here is valid (radii and STDs in range, Δ in
+        // (0, 1), k ≥ 1), so the field always builds; whether the target
+        // or the query point is free is not checked by `PnfField::new`
+        // and is handled below.
+        let field = PnfField::new(&scene).expect("a valid scene builds");
         let q = Vector2::new(query_angle.cos(), query_angle.sin()) * (query_distance * world);
         let sample = field.sample(&q).expect("valid inputs evaluate");
         prop_assert!((0.0..=1.0).contains(&sample.value), "φ = {}", sample.value);
@@ -109,16 +112,17 @@ proptest! {
         if (q - target).norm() < 1e-6 || direction.norm() == 0.0 {
             return Ok(());
         }
-        // Step small against the scale on which L changes.
+        // Step small against the scale on which L changes: L moves by about
+        // 1e-4, so a free point stays free (reaching the boundary would take
+        // L to −∞) and the first-order rise of L dominates.
         let step = 1e-4 / sample.log_ratio_gradient.norm().max(1.0);
         let next = field.sample(&(q + direction * step)).expect("valid inputs evaluate");
-        if next.free {
-            prop_assert!(
-                next.log_ratio >= sample.log_ratio,
-                "L fell from {} to {} along the descent direction", sample.log_ratio, next.log_ratio
-            );
-            prop_assert!(next.value <= sample.value, "φ rose from {} to {}", sample.value, next.value);
-        }
+        prop_assert!(next.free, "a descent step of {:e} left the free set", step);
+        prop_assert!(
+            next.log_ratio >= sample.log_ratio,
+            "L fell from {} to {} along the descent direction", sample.log_ratio, next.log_ratio
+        );
+        prop_assert!(next.value <= sample.value, "φ rose from {} to {}", sample.value, next.value);
     }
 }
 
