@@ -1,6 +1,7 @@
-//! Gradient-flow path planning on a [`NavigationField`] (DESIGN.md §1–2:
-//! "following ∇φ produces a path that decreases the probability for
-//! collision and converges to the target").
+//! Gradient-flow path planning on a [`NavigationField`] (docs/math.md §4,
+//! "Following the field"; the paper's summary: "following its gradient
+//! produces a path that decreases the probability for collision with the
+//! obstacles and converges to the target point").
 //!
 //! The path is the arc-length discretisation of the normalised flow
 //! `q̇ = −∇φ/|∇φ|`:

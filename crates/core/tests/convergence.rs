@@ -1,4 +1,4 @@
-//! Guards the convergence check (DESIGN.md §2 "Convergence check"): the
+//! Guards the convergence check (docs/math.md §6): the
 //! paper's Fig. 3f situation (two close obstacles, k = 2, a spurious
 //! minimum) is NotGuaranteed and the k found by the search certifies the
 //! same scene; inadmissible scenes are reported with the failed

@@ -1,4 +1,4 @@
-//! Guards the PNF and NF fields (DESIGN.md §2 "The PNF"): scene validation
+//! Guards the PNF and NF fields (docs/math.md §4 and §5): scene validation
 //! messages, φ(q_d) = 0, 0 ≤ φ < 1 in the free set and φ → 1 at its
 //! boundary, and the analytic ∇φ against central finite differences of an
 //! independent evaluation, in 2-D and 3-D, including the world of radius

@@ -1,18 +1,18 @@
 //! Guards the accuracy of `collision_probability` against independent
 //! references:
 //!
-//! * the 50-digit mpmath table `tests/data/collision_probability_reference.csv`,
-//!   copied unchanged from `shared/reference/` (its README: Poisson-mixture
-//!   series at 80 digits with a rigorous tail bound, cross-checked by
-//!   tanh-sinh quadrature to 1e-38 and, for n = 1 and 3, erfc closed forms);
+//! * the 50-digit mpmath table `tests/data/collision_probability_reference.csv`
+//!   (provenance in `tests/data/README.md`: Poisson-mixture series at 80
+//!   digits with a rigorous tail bound, cross-checked by tanh-sinh
+//!   quadrature to 1e-38 and, for n = 1 and 3, erfc closed forms);
 //! * `tests/data/method_reference.csv`, 2400 points where this crate's
 //!   methods meet (the large-ab expansion's bulk, its boundaries ab = 18 and
 //!   σ = 2, a ≈ b up to ab = 2·10⁴, its tails ρ < 0.2 or > 5, and the
 //!   small-ab series), made by `tests/data/method_reference.py`: the same
 //!   series summed from j = 0 in mpmath at 420 digits (agreeing with the
-//!   shared table to 5e-50 where both have values).
+//!   50-digit table to 5e-50 where both have values).
 //!
-//! Tolerance, per the table's README: relative error ≤ max(1e-13, 8·eps·cond),
+//! Tolerance, per `tests/data/README.md`: relative error ≤ max(1e-13, 8·eps·cond),
 //! eps = 2⁻⁵², with `cond_F` for F and dF/dg and `cond_1mF` for 1 − F. A
 //! perfect double implementation already errs by ~eps·cond from rounding its
 //! inputs, so nothing tighter is attainable and nothing looser is accepted.

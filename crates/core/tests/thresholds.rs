@@ -1,4 +1,4 @@
-//! Guards the threshold module (DESIGN.md §2 "Thresholds"): the safety
+//! Guards the threshold module (docs/math.md §3): the safety
 //! radius `R_Δ` of the confidence mode (its defining equation, an
 //! independent closed form, Monte Carlo), the Δ-region radii, the `Δ_0`
 //! and NF-inflation choices, the inverse normal CDF, and that bad inputs

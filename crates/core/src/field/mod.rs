@@ -3,8 +3,8 @@
 //! ([`NavigationField`]) so controllers and the planner can use either.
 //!
 //! Both are `φ = γ / (γ^k + β)^{1/k} = (1 + β/γ^k)^{−1/k}` with
-//! `γ = |q − q_d|²` and `β = Π_{i=0..N} β_i` (paper Eq. NF, DESIGN.md §2
-//! "The PNF"); they differ only in the `β_i`. With world radii of tens of
+//! `γ = |q − q_d|²` and `β = Π_{i=0..N} β_i` (paper Eq. NF, docs/math.md
+//! §4); they differ only in the `β_i`. With world radii of tens of
 //! units `β/γ^k` is far below `1e-16`, so `φ` rounds to 1 and the naive
 //! gradient is pure round-off. Everything is therefore evaluated through
 //!

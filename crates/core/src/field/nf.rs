@@ -1,5 +1,5 @@
 //! The deterministic Koditschek–Rimon navigation function used as the
-//! baseline (paper Eq. NF with geometric `β_i`, DESIGN.md §2): obstacles and
+//! baseline (paper Eq. NF with geometric `β_i`, docs/math.md §5): obstacles and
 //! world are inflated by `z` standard deviations,
 //!
 //! ```text
@@ -12,7 +12,8 @@
 //! (`1 − Δ` in max-collision-probability mode, so `Δ = 0.1` inflates by
 //! 1.645 STD). **STD choice:** `s_i = sqrt(σ_r² + σ_i²)`, the STD of the
 //! robot–obstacle offset, i.e. the same combined spread the PNF's `p_i`
-//! uses (DESIGN.md §2 "the offset is Gaussian with variance s_i²"); the
+//! uses (docs/math.md §1: "the offset is Gaussian with per-axis variance
+//! s_i²"); the
 //! world is inflated by the robot's own `σ_r`, the spread of `|q|`. The
 //! paper also first convolves the geometries ("prior to constructing the NF,
 //! we performed a convolution of the robot's geometry with the geometry of

@@ -1,5 +1,5 @@
-//! The Probability Navigation Function (paper Eq. NF and Eq. beta 1,
-//! DESIGN.md §2 "The PNF").
+//! The Probability Navigation Function (paper Eq. NF and Eq. beta 1;
+//! docs/math.md §4, with the thresholds of §3).
 //!
 //! Per obstacle `i ≥ 1`: `β_i(q) = ℓ_i − p_i(q)`, `p_i = F_n(|q − q_i|; R_i, s_i²)`,
 //! `R_i = r_r + r_i`, `s_i² = σ_r² + σ_i²`, the level `ℓ_i` from the

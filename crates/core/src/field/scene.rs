@@ -5,7 +5,7 @@
 //! robot (radius `r_r`, isotropic position STD `σ_r`; its mean is the query
 //! point `q`), obstacle beliefs (mean `q_i`, radius `r_i`, STD `σ_i`), the
 //! target `q_d`, the [`Threshold`] and the PNF exponent `k`
-//! (DESIGN.md §2 notation). [`Scene::validate`] rejects every bad number
+//! (the notation of docs/math.md §1). [`Scene::validate`] rejects every bad number
 //! with an error naming the field and the value, e.g.
 //! `obstacles[2].std must be >= 0, got -1`.
 

@@ -7,7 +7,7 @@
 //! neighbour to near rounding.
 //!
 //! Tolerance: both sides are accurate to a few `eps·cond` (cond the
-//! reference README's condition number, at most about `(a + b)·|a − b| + 1`
+//! reference table's condition number (`tests/data/README.md`), at most about `(a + b)·|a − b| + 1`
 //! for these points), so they must agree to
 //! `2e-14·(1 + (a + b)·|a − b|)` relative — a hundredth of the tests'
 //! accuracy tolerance `8·eps·cond`, and well above rounding.

@@ -8,8 +8,8 @@
 //!
 //! [`collision_probability`] returns, from one evaluation, `F`, its
 //! complement `1 − F` computed *directly* (never as `1 − F` where `F ≈ 1`)
-//! and the exact derivative `∂F/∂d = −(d/s²) Σ_j p_j t_j` (DESIGN.md §2: the
-//! paper's Eq. grad_p_tot is not this derivative). Accuracy: relative error
+//! and the exact derivative `∂F/∂d = −(d/s²) Σ_j p_j t_j` (docs/math.md
+//! §2.3; the paper's Eq. grad_p_tot is not this derivative, §7.1). Accuracy: relative error
 //! within `max(1e-13, 8·eps·cond)` of the 50-digit reference table and of a
 //! 420-digit table where the methods below meet, tails included (see
 //! `tests/reference_table.rs`).

@@ -20,8 +20,8 @@
 //!
 //! Where `F` is small and the subtraction would cancel, or the exponent
 //! nears the subnormal range, it returns `None` and the caller sums the
-//! series. The reference README warns that the closed form "loses all
-//! accuracy in parts of the everyday range" when used unguarded; the guards
+//! series. Used unguarded, the closed form loses all accuracy in parts of
+//! the everyday range (`tests/data/README.md`); the guards
 //! above are what makes it safe, and the reference-table tests check the
 //! result on every row.
 

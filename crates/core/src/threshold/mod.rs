@@ -1,4 +1,4 @@
-//! Thresholds: where the free set of the PNF ends (DESIGN.md §2 "Thresholds").
+//! Thresholds: where the free set of the PNF ends (docs/math.md §3).
 //!
 //! For obstacle `i` (combined radius `R_i = r_r + r_i`, combined per-axis
 //! variance `s_i² = σ_r² + σ_i²`) the PNF uses `β_i(q) = ℓ_i − p_i(q)` with
@@ -65,7 +65,7 @@ pub use normal::inverse_normal_cdf;
 use crate::probability::{ProbabilityError, collision_probability};
 use thiserror::Error;
 
-/// How the free-set boundary is placed (DESIGN.md §2 "Thresholds").
+/// How the free-set boundary is placed (docs/math.md §3.1 and §3.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Threshold {
     /// `Δ ∈ (0, 1)`: the free set is where every collision probability is

@@ -1,6 +1,7 @@
 """Check values for collision_probability where its methods meet.
 
-Writes `method_reference.csv` (same columns as the shared reference table):
+Writes `method_reference.csv` (same columns as the 50-digit reference table
+`collision_probability_reference.csv`):
 F, dF/dg and 1 - F for X ~ N(g, s2 I_n), |X| <= R, at points sampled to cover
 the domains of the large-ab expansion (bulk, its boundaries ab = 18 and
 sigma = 2, a ~ b, ab up to 2e4), its tails (rho = b/a < 0.2 or > 5) and the
@@ -14,7 +15,7 @@ where it is 1e-300), until past the Poisson mode the weight is below 1e-360
 of the total. Condition numbers cond = (|g dF/dg| + |R dF/dR|)/F (and /(1-F))
 use dF/dR from a difference quotient at step 1e-60 relative. Inputs g, R, s2
 are the exact doubles written in the file. Spot check: on 150 random rows of
-the shared 50-digit table (inputs read as doubles) this agrees to 5e-50.
+the 50-digit reference table (inputs read as doubles) this agrees to 5e-50.
 
 Usage: python3 method_reference.py > method_reference.csv  (needs mpmath;
 about 15 minutes on one core). Deterministic: fixed seeds per sample.
