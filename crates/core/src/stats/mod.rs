@@ -34,10 +34,9 @@
 //! Stirling's formula: exact at half-integers up to 30, its series for
 //! `z ≥ 15`, Lanczos' `ln Γ` below) and the deviance
 //! `D(x, m) = x ln(x/m) + m − x` (computed without cancellation) — the same
-//! [`stirling_error`](crate::probability::special::stirling_error) and
-//! [`deviance_with_difference`](crate::probability::special::deviance_with_difference)
-//! that the collision probability uses — so that `n` of millions does not
-//! cost the digits that the naive
+//! [`stirling_error`] and [`deviance_with_difference`] (from
+//! `probability::special`) that the collision probability uses — so that
+//! `n` of millions does not cost the digits that the naive
 //! `ln Γ(a + b) − ln Γ(a) − ln Γ(b) + a ln x + b ln(1 − x)` loses.
 //!
 //! **Quantiles** ([`beta_quantile`], [`beta_quantile_upper`]): a bracketed
