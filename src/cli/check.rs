@@ -11,7 +11,7 @@ use pnf_core::convergence::{
     CheckOptions, ConvergenceReport, CriticalKind, Verdict, check_convergence,
 };
 use pnf_sim::scenario::KChoice;
-use pnf_sim::{ControllerKind, Scenario, ScenarioVisitor, SimError, TypedScenario};
+use pnf_sim::{ControllerKind, Scenario, ScenarioVisitor, TypedScenario};
 use serde_json::json;
 use std::io::Write;
 use std::path::Path;
@@ -46,25 +46,32 @@ struct Check;
 impl ScenarioVisitor for Check {
     type Output = Result<Report>;
     fn visit<const N: usize>(self, scenario: TypedScenario<'_, N>) -> Result<Report> {
-        // `k = "auto"`: the k a run would use (the same search), then the
-        // report at that k. A search that certifies nothing reports at
-        // k = 1, where it started.
-        let (k, auto) = match scenario.controller().k {
-            KChoice::Value(k) => (k, false),
-            KChoice::Auto => match pnf_sim::simulation::resolve_k_typed(&scenario) {
-                Ok(k) => (k, true),
-                Err(SimError::NoCertifiedK { .. }) => (1.0, true),
-                Err(other) => return Err(other.into()),
-            },
-        };
-        report(&scenario, k, auto)
+        let start = scenario.robot_mean();
+        match scenario.controller().k {
+            KChoice::Value(k) => {
+                let scene = scenario.prior_scene(ControllerKind::Pnf, k);
+                let report = check_convergence(&scene, &start, &CheckOptions::default())?;
+                describe(&scenario, k, None, &report)
+            }
+            // `k = "auto"`: the search a run uses; the report at the k it
+            // certified (at k = 1, where it starts, when none is certified).
+            KChoice::Auto => {
+                let search = pnf_sim::simulation::search_k_typed(&scenario)?;
+                let k = search.k.unwrap_or(pnf_core::convergence::K_SEARCH_START);
+                let tried: Vec<f64> = search.trials.iter().map(|t| t.k).collect();
+                describe(&scenario, k, Some(&tried), &search.report)
+            }
+        }
     }
 }
 
-fn report<const N: usize>(scenario: &TypedScenario<'_, N>, k: f64, auto: bool) -> Result<Report> {
-    let scene = scenario.prior_scene(ControllerKind::Pnf, k);
-    let start = scenario.robot_mean();
-    let report: ConvergenceReport<N> = check_convergence(&scene, &start, &CheckOptions::default())?;
+/// The report's text and JSON; `auto` holds the k values the search tried.
+fn describe<const N: usize>(
+    scenario: &TypedScenario<'_, N>,
+    k: f64,
+    auto: Option<&[f64]>,
+    report: &ConvergenceReport<N>,
+) -> Result<Report> {
     let verdict = report.verdict;
     let mut lines = Vec::new();
     let verdict_text = match verdict {
@@ -75,8 +82,16 @@ fn report<const N: usize>(scenario: &TypedScenario<'_, N>, k: f64, auto: bool) -
     lines.push(format!(
         "{}: convergence at k = {k}{}: {verdict_text}",
         scenario.file(),
-        if auto { " (k = \"auto\")" } else { "" }
+        if auto.is_some() {
+            " (k = \"auto\")"
+        } else {
+            ""
+        }
     ));
+    if let Some(tried) = auto {
+        let list: Vec<String> = tried.iter().map(|k| k.to_string()).collect();
+        lines.push(format!("  k search tried: {}", list.join(", ")));
+    }
     let admissibility = &report.admissibility;
     for (index, radius) in admissibility.region_radii.iter().enumerate() {
         lines.push(match radius {
@@ -128,7 +143,8 @@ fn report<const N: usize>(scenario: &TypedScenario<'_, N>, k: f64, auto: bool) -
     let value = json!({
         "scenario": scenario.file(),
         "k": k,
-        "k_auto": auto,
+        "k_auto": auto.is_some(),
+        "k_tried": auto,
         "verdict": verdict_text.to_lowercase().replace(' ', "_"),
         "region_radii": admissibility.region_radii,
         "free_world_radius": admissibility.free_world_radius,

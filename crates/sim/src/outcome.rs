@@ -64,7 +64,7 @@ impl TrajectoryDigest {
         let mut hash = Fnv1a::from_state(self.0);
         for &x in position {
             let rounded = (x * 1e9).round() as i64;
-            hash.write(&rounded.to_le_bytes());
+            hash.write_i64(rounded);
         }
         self.0 = hash.finish();
     }
@@ -178,7 +178,7 @@ mod tests {
         let mut one = TrajectoryDigest::new();
         one.push(&[1e-9]);
         let mut reference = Fnv1a::new();
-        reference.write(&1i64.to_le_bytes());
+        reference.write_i64(1);
         assert_eq!(one.value(), reference.finish());
 
         let mut a = TrajectoryDigest::new();

@@ -7,7 +7,6 @@ use pnf_core::field::{FieldSample, NavigationField, NfField, PnfField};
 use super::ControllerConfig;
 use crate::belief::Belief;
 use crate::error::SimError;
-use crate::scenario::ControllerKind;
 
 /// Either field behind one type (static dispatch).
 #[derive(Debug, Clone)]
@@ -159,4 +158,3 @@ pub(super) fn cache_key<const N: usize>(belief: &Belief<N>) -> Vec<u64> {
     }
     key
 }
-

@@ -141,4 +141,3 @@ pub fn threshold_of(spec: ThresholdSpec) -> Threshold {
         ThresholdSpec::Confidence(c) => Threshold::Confidence(c),
     }
 }
-

@@ -31,14 +31,11 @@ use cache::{Field, FieldKey, cache_key};
 pub use config::{ControllerConfig, DeltaRegions, threshold_of};
 
 use nalgebra::SVector;
-use pnf_core::field::{
-    FieldSample, NavigationField, NfField, ObstacleBelief, PnfField, Robot, Scene,
-};
-use pnf_core::threshold::{Threshold, level_radius};
+use pnf_core::field::{FieldSample, NfField, PnfField};
 
 use crate::belief::Belief;
 use crate::error::SimError;
-use crate::scenario::{ControllerKind, ThresholdSpec, TypedScenario};
+use crate::scenario::ControllerKind;
 
 /// A velocity command for the robot.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -197,6 +194,7 @@ fn recovery<const N: usize>(belief: &Belief<N>, sample: &FieldSample<N>, speed: 
 mod tests {
     use super::*;
     use crate::belief::BodyBelief;
+    use pnf_core::threshold::Threshold;
 
     fn config(kind: ControllerKind) -> ControllerConfig<2> {
         ControllerConfig {

@@ -36,7 +36,7 @@ use crate::scenario::{ControllerKind, Scenario, ScenarioVisitor, TypedScenario};
 use crate::sensor::{Body, Observation, Sensor};
 
 pub use observer::{NoObserver, Observer, Snapshot, TruthView};
-pub use setup::{PriorScene, prior_scene, resolve_k, resolve_k_typed};
+pub use setup::{PriorScene, prior_scene, resolve_k, resolve_k_typed, search_k_typed};
 
 /// The hidden truth: the physics world and the true obstacle centres.
 /// Private to this module; only observers see it, through [`TruthView`].

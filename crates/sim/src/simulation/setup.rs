@@ -3,7 +3,7 @@
 //! hidden truth.
 
 use nalgebra::SVector;
-use pnf_core::convergence::{CheckOptions, Verdict, check_convergence};
+use pnf_core::convergence::{CheckOptions, K_SEARCH_START, KSearch, Verdict, search_k};
 use pnf_core::field::Scene;
 use rand_distr::{Distribution, Normal};
 
@@ -35,27 +35,39 @@ pub fn resolve_k_typed<const N: usize>(scenario: &TypedScenario<'_, N>) -> Resul
     match scenario.controller().k {
         KChoice::Value(k) => Ok(k),
         KChoice::Auto => {
-            let scene = scenario.prior_scene(ControllerKind::Pnf, 1.0);
-            let options = CheckOptions::default();
-            let report = check_convergence(&scene, &scenario.robot_mean(), &options)?;
+            let search = search_k_typed(scenario)?;
             let file = scenario.file().to_string();
-            match report.verdict {
-                Verdict::Guaranteed => Ok(scene.k),
-                Verdict::NotGuaranteed => {
-                    report.smallest_certified_k.ok_or(SimError::NoCertifiedK {
+            match search.k {
+                Some(k) => Ok(k),
+                None if search.report.verdict == Verdict::Inadmissible => {
+                    Err(SimError::NoCertifiedK {
                         file,
-                        reason: NoCertifiedK::NoneUpTo {
-                            max_k: options.max_k,
-                        },
+                        reason: NoCertifiedK::Inadmissible(search.report.admissibility),
                     })
                 }
-                Verdict::Inadmissible => Err(SimError::NoCertifiedK {
+                None => Err(SimError::NoCertifiedK {
                     file,
-                    reason: NoCertifiedK::Inadmissible(report.admissibility),
+                    reason: NoCertifiedK::NoneUpTo {
+                        max_k: CheckOptions::default().max_k,
+                    },
                 }),
             }
         }
     }
+}
+
+/// The k search behind `k = "auto"` ([`pnf_core::convergence::search_k`]
+/// with the default options) on the prior PNF scene, whatever the file's
+/// `k`: what `pnf check` reports for an `auto` scenario.
+pub fn search_k_typed<const N: usize>(
+    scenario: &TypedScenario<'_, N>,
+) -> Result<KSearch<N>, SimError> {
+    let scene = scenario.prior_scene(ControllerKind::Pnf, K_SEARCH_START);
+    Ok(search_k(
+        &scene,
+        &scenario.robot_mean(),
+        &CheckOptions::default(),
+    )?)
 }
 
 /// The `pnf-core` scene a run's controller starts from, at the scenario's

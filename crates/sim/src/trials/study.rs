@@ -101,7 +101,7 @@ pub struct Study {
 /// one study agree on it; it does not depend on `Debug` formatting.
 pub fn scenario_fingerprint(scenario: &Scenario) -> String {
     let mut hash = Fnv1a::new();
-    hash.write(scenario.canonical_text().as_bytes());
+    hash.write_str(&scenario.canonical_text());
     format!("0x{:016x}", hash.finish())
 }
 

@@ -1,4 +1,4 @@
-//! Thresholds: where the free set of the PNF ends (DESIGN.md §2 "Thresholds").
+//! Thresholds: where the free set of the PNF ends (docs/math.md §3).
 //!
 //! For obstacle `i` (combined radius `R_i = r_r + r_i`, combined per-axis
 //! variance `s_i² = σ_r² + σ_i²`) the PNF uses `β_i(q) = ℓ_i − p_i(q)` with
@@ -56,10 +56,16 @@
 //! `F_n(r; R, s²) ≥ ℓ`), used by the convergence check; in confidence mode it
 //! returns `R_Δ` itself.
 
-use crate::probability::{CollisionProbability, ProbabilityError, collision_probability};
+mod confidence;
+mod normal;
+
+pub use confidence::{Confidence, confidence_at_radius, safety_radius};
+pub use normal::inverse_normal_cdf;
+
+use crate::probability::{ProbabilityError, collision_probability};
 use thiserror::Error;
 
-/// How the free-set boundary is placed (DESIGN.md §2 "Thresholds").
+/// How the free-set boundary is placed (docs/math.md §3.1 and §3.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Threshold {
     /// `Δ ∈ (0, 1)`: the free set is where every collision probability is
@@ -213,141 +219,6 @@ fn check_shape(dimension: u32, radius: f64, variance: f64) -> Result<(), Thresho
     Ok(())
 }
 
-/// `C(ρ) = P(|U + G| ≤ ρ)` and its complement, `U` uniform in the `n`-ball
-/// of radius `radius`, `G ~ N(0, variance·I_n)`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Confidence {
-    /// `P(|U + G| ≤ ρ)`.
-    pub probability: f64,
-    /// `P(|U + G| > ρ)`, integrated directly from the complements.
-    pub complement: f64,
-}
-
-/// `C(ρ) = E_U[F_n(|U|; ρ, s²)]` (and `1 − C` computed directly) by
-/// adaptive Gauss–Legendre quadrature over `r = |U|` with density
-/// `n r^{n−1}/R^n` on `[0, R]`: 20-point panels, initially
-/// `clamp(⌈2R/s⌉, 1, 256)` of them, bisected until two levels agree to an
-/// absolute 1e-14 (both integrals lie in `[0, 1]`).
-///
-/// `variance = 0` gives the closed form `min(1, (ρ/R)^n)`. Fails on invalid
-/// arguments (`ρ` must be finite and `>= 0`) or if the quadrature does not
-/// converge within 40 bisection levels (not observed).
-pub fn confidence_at_radius(
-    dimension: u32,
-    radius: f64,
-    variance: f64,
-    safety_radius: f64,
-) -> Result<Confidence, ThresholdError> {
-    check_shape(dimension, radius, variance)?;
-    if !(safety_radius.is_finite() && safety_radius >= 0.0) {
-        return Err(ThresholdError::InvalidArgument {
-            name: "safety_radius",
-            requirement: "finite and >= 0",
-            value: safety_radius,
-        });
-    }
-    let n = dimension as f64;
-    if variance == 0.0 {
-        let probability = (safety_radius / radius).powf(n).min(1.0);
-        let complement = if safety_radius >= radius {
-            0.0
-        } else {
-            -(n * (safety_radius / radius).ln()).exp_m1()
-        };
-        return Ok(Confidence {
-            probability,
-            complement,
-        });
-    }
-    let scale = n / radius.powf(n);
-    let weight = |r: f64| {
-        if dimension == 1 {
-            scale
-        } else {
-            scale * r.powi(dimension as i32 - 1)
-        }
-    };
-    let panels = (2.0 * radius / variance.sqrt()).ceil().clamp(1.0, 256.0) as usize;
-    let width = radius / panels as f64;
-    let mut probability = 0.0;
-    let mut complement = 0.0;
-    for panel in 0..panels {
-        let a = panel as f64 * width;
-        let b = if panel + 1 == panels {
-            radius
-        } else {
-            a + width
-        };
-        let mut integrand = |r: f64| -> Result<[f64; 2], ProbabilityError> {
-            let value: CollisionProbability =
-                collision_probability(dimension, r, safety_radius, variance)?;
-            let w = weight(r);
-            Ok([w * value.probability, w * value.complement])
-        };
-        let [p, q] = adaptive_gauss_legendre(&mut integrand, a, b, 1e-14 / panels as f64)?;
-        probability += p;
-        complement += q;
-    }
-    Ok(Confidence {
-        probability: probability.clamp(0.0, 1.0),
-        complement: complement.clamp(0.0, 1.0),
-    })
-}
-
-/// `R_Δ`, the `confidence`-quantile of `|U + G|` (module documentation):
-/// the root of `C(R_Δ) = c` found by Brent's method on a bracket
-/// `[0, R + s(√n + 8)·2^j]` (expanded by doubling), to a relative 4·eps in
-/// `R_Δ`. With `variance = 0`, `R_Δ = R c^{1/n}`.
-///
-/// Fails if an argument is invalid (`confidence` must be in `(0, 1)`) or if
-/// no bracket is found after 60 doublings or the quadrature fails (neither
-/// observed for valid inputs).
-pub fn safety_radius(
-    dimension: u32,
-    radius: f64,
-    variance: f64,
-    confidence: f64,
-) -> Result<f64, ThresholdError> {
-    check_shape(dimension, radius, variance)?;
-    if !(confidence.is_finite() && confidence > 0.0 && confidence < 1.0) {
-        return Err(ThresholdError::InvalidArgument {
-            name: "confidence",
-            requirement: "in (0, 1)",
-            value: confidence,
-        });
-    }
-    let n = dimension as f64;
-    if variance == 0.0 {
-        return Ok(radius * confidence.powf(1.0 / n));
-    }
-    // g(ρ) is increasing in ρ; for c > 1/2 use the complement form
-    // (1 − c) − (1 − C(ρ)) to keep relative accuracy near c = 1.
-    let upper = confidence > 0.5;
-    let target_complement = 1.0 - confidence;
-    let g = |rho: f64| -> Result<f64, ThresholdError> {
-        let value = confidence_at_radius(dimension, radius, variance, rho)?;
-        Ok(if upper {
-            target_complement - value.complement
-        } else {
-            value.probability - confidence
-        })
-    };
-    let lo = 0.0;
-    let g_lo = g(lo)?;
-    let mut hi = radius + variance.sqrt() * (n.sqrt() + 8.0);
-    let mut g_hi = g(hi)?;
-    let mut doublings = 0;
-    while g_hi < 0.0 {
-        doublings += 1;
-        if doublings > 60 {
-            return Err(ThresholdError::NoConvergence("safety-radius bracket"));
-        }
-        hi *= 2.0;
-        g_hi = g(hi)?;
-    }
-    brent(g, lo, hi, g_lo, g_hi)
-}
-
 /// Radius of the level set `F_n(r; R, s²) = level` (the Δ-region of an
 /// obstacle: `p ≥ level` exactly inside it, since `F_n` decreases in `r`).
 ///
@@ -460,161 +331,4 @@ pub(crate) fn brent<E: From<ThresholdError>>(
         })
         .into()
     })
-}
-
-/// 20-point Gauss–Legendre nodes and weights on `[-1, 1]` (positive half;
-/// the rule is symmetric), computed once by Newton's method on `P_20`.
-fn gauss_legendre_20() -> &'static [(f64, f64); 10] {
-    static NODES: std::sync::OnceLock<[(f64, f64); 10]> = std::sync::OnceLock::new();
-    NODES.get_or_init(|| {
-        const M: usize = 20;
-        let mut out = [(0.0, 0.0); 10];
-        for (i, slot) in out.iter_mut().enumerate() {
-            let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (M as f64 + 0.5)).cos();
-            let mut derivative = 1.0;
-            for _ in 0..100 {
-                // Legendre recurrence: P_{j+1} = ((2j+1) x P_j − j P_{j−1}) / (j+1).
-                let (mut p0, mut p1) = (1.0, x);
-                for j in 1..M {
-                    let jf = j as f64;
-                    let p2 = ((2.0 * jf + 1.0) * x * p1 - jf * p0) / (jf + 1.0);
-                    p0 = p1;
-                    p1 = p2;
-                }
-                derivative = M as f64 * (x * p1 - p0) / (x * x - 1.0);
-                let step = p1 / derivative;
-                x -= step;
-                if step.abs() < 1e-17 {
-                    break;
-                }
-            }
-            *slot = (x, 2.0 / ((1.0 - x * x) * derivative * derivative));
-        }
-        out
-    })
-}
-
-/// One 20-point Gauss–Legendre estimate of a pair of integrals on `[a, b]`.
-fn gauss_legendre_pair<E>(
-    f: &mut impl FnMut(f64) -> Result<[f64; 2], E>,
-    a: f64,
-    b: f64,
-) -> Result<[f64; 2], E> {
-    let half = 0.5 * (b - a);
-    let mid = 0.5 * (a + b);
-    let mut sum = [0.0, 0.0];
-    for &(x, w) in gauss_legendre_20() {
-        let left = f(mid - half * x)?;
-        let right = f(mid + half * x)?;
-        sum[0] += w * (left[0] + right[0]);
-        sum[1] += w * (left[1] + right[1]);
-    }
-    Ok([half * sum[0], half * sum[1]])
-}
-
-/// Adaptive bisection with 20-point Gauss–Legendre panels until a panel's
-/// estimate and the sum of its two halves agree within `tol` (split between
-/// halves), for both integrals of the pair. At most 40 levels deep.
-fn adaptive_gauss_legendre(
-    f: &mut impl FnMut(f64) -> Result<[f64; 2], ProbabilityError>,
-    a: f64,
-    b: f64,
-    tol: f64,
-) -> Result<[f64; 2], ThresholdError> {
-    let whole = gauss_legendre_pair(f, a, b)?;
-    refine(f, a, b, whole, tol, 0)
-}
-
-fn refine(
-    f: &mut impl FnMut(f64) -> Result<[f64; 2], ProbabilityError>,
-    a: f64,
-    b: f64,
-    whole: [f64; 2],
-    tol: f64,
-    depth: u32,
-) -> Result<[f64; 2], ThresholdError> {
-    let mid = 0.5 * (a + b);
-    let left = gauss_legendre_pair(f, a, mid)?;
-    let right = gauss_legendre_pair(f, mid, b)?;
-    let sum = [left[0] + right[0], left[1] + right[1]];
-    // Never ask for more than rounding allows.
-    let floor = |s: f64| 8.0 * f64::EPSILON * s.abs();
-    let err = (sum[0] - whole[0]).abs().max((sum[1] - whole[1]).abs());
-    if err <= tol.max(floor(sum[0]).max(floor(sum[1]))) {
-        return Ok(sum);
-    }
-    if depth >= 40 {
-        return Err(ThresholdError::NoConvergence("confidence quadrature"));
-    }
-    let l = refine(f, a, mid, left, 0.5 * tol, depth + 1)?;
-    let r = refine(f, mid, b, right, 0.5 * tol, depth + 1)?;
-    Ok([l[0] + r[0], l[1] + r[1]])
-}
-
-/// The inverse standard normal CDF `Φ^{−1}(p)` for `p ∈ (0, 1)`; `None`
-/// otherwise (including NaN).
-///
-/// Acklam's rational approximation (relative error 1.15e-9) followed by one
-/// Halley step on `Φ(x) − p` with `Φ` from `libm::erfc`; the step is cubic,
-/// so the result is accurate to a few units of rounding (tested against
-/// reference quantiles to 4e-16 relative). For `p > 1/2` it returns
-/// `−Φ^{−1}(1 − p)` (`1 − p` is exact there), so both tails are refined on
-/// the small side.
-pub fn inverse_normal_cdf(p: f64) -> Option<f64> {
-    if !(p > 0.0 && p < 1.0) {
-        return None;
-    }
-    if p > 0.5 {
-        return lower_inverse_normal(1.0 - p).map(|x| -x);
-    }
-    lower_inverse_normal(p)
-}
-
-/// `Φ^{−1}(p)` for `p ∈ (0, 1/2]`.
-fn lower_inverse_normal(p: f64) -> Option<f64> {
-    const A: [f64; 6] = [
-        -3.969683028665376e+01,
-        2.209460984245205e+02,
-        -2.759285104469687e+02,
-        1.38357751867269e+02,
-        -3.066479806614716e+01,
-        2.506628277459239e+00,
-    ];
-    const B: [f64; 5] = [
-        -5.447609879822406e+01,
-        1.615858368580409e+02,
-        -1.556989798598866e+02,
-        6.680131188771972e+01,
-        -1.328068155288572e+01,
-    ];
-    const C: [f64; 6] = [
-        -7.784894002430293e-03,
-        -3.223964580411365e-01,
-        -2.400758277161838e+00,
-        -2.549732539343734e+00,
-        4.374664141464968e+00,
-        2.938163982698783e+00,
-    ];
-    const D: [f64; 4] = [
-        7.784695709041462e-03,
-        3.224671290700398e-01,
-        2.445134137142996e+00,
-        3.754408661907416e+00,
-    ];
-    const P_LOW: f64 = 0.02425;
-    let x = if p < P_LOW {
-        let q = (-2.0 * p.ln()).sqrt();
-        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
-            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
-    } else {
-        let q = p - 0.5;
-        let r = q * q;
-        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
-            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
-    };
-    // One Halley step: e = Φ(x) − p, u = e / φ(x).
-    let e = 0.5 * libm::erfc(-x * std::f64::consts::FRAC_1_SQRT_2) - p;
-    let u = e * (2.0 * std::f64::consts::PI).sqrt() * (0.5 * x * x).exp();
-    let refined = x - u / (1.0 + 0.5 * x * u);
-    refined.is_finite().then_some(refined)
 }
