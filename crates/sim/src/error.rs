@@ -52,6 +52,28 @@ pub enum SimError {
         /// The requested `N`.
         requested: usize,
     },
+    /// The plan behind a risk prediction could not be made.
+    #[error("planning for the risk prediction: {0}")]
+    Plan(#[from] pnf_core::planner::PlanError),
+    /// The path-risk quadrature failed.
+    #[error("path risk: {0}")]
+    Risk(#[from] pnf_core::risk::RiskError),
+    /// `controller.path_risk = ε`: no per-instant level meets the budget.
+    #[error(
+        "{file}: controller.path_risk = {budget}: no level Δ in [1e-6, 0.5] gives the {} a plan that reaches the target within the budget (smallest predicted risk of a reaching plan: {})",
+        controller.as_str(),
+        smallest_risk.map_or("none reached".to_string(), |r| format!("{r:.4}"))
+    )]
+    NoLevelMeetsBudget {
+        /// The scenario file.
+        file: String,
+        /// The field.
+        controller: crate::scenario::ControllerKind,
+        /// The budget ε.
+        budget: f64,
+        /// The smallest predicted risk of a plan that reached the target.
+        smallest_risk: Option<f64>,
+    },
     /// A Monte-Carlo study could not be set up.
     #[error("study: {0}")]
     Study(Box<TrialsError>),

@@ -80,6 +80,7 @@ pub mod expect;
 pub mod monitor;
 pub mod outcome;
 pub mod physics;
+pub mod risk;
 mod rng;
 pub mod scenario;
 pub mod sensor;

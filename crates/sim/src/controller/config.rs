@@ -135,9 +135,17 @@ impl DeltaRegions {
 }
 
 /// The scenario's threshold as a `pnf-core` [`Threshold`].
+///
+/// A path-risk budget ε has no per-instant level of its own until
+/// [`crate::risk::budget`] finds one; here it stands for
+/// `MaxCollisionProbability(ε)`, the label the search starts from. Runs
+/// and predictions replace it with the level found
+/// ([`crate::scenario::TypedScenario::resolve_threshold`]).
 pub fn threshold_of(spec: ThresholdSpec) -> Threshold {
     match spec {
-        ThresholdSpec::MaxCollisionProbability(delta) => Threshold::MaxCollisionProbability(delta),
+        ThresholdSpec::MaxCollisionProbability(delta) | ThresholdSpec::PathRisk(delta) => {
+            Threshold::MaxCollisionProbability(delta)
+        }
         ThresholdSpec::Confidence(c) => Threshold::Confidence(c),
     }
 }

@@ -106,6 +106,7 @@ pub(super) fn text(scenario: &Scenario) -> String {
             out.number("controller.max_collision_probability", *d)
         }
         ThresholdSpec::Confidence(c) => out.number("controller.confidence", *c),
+        ThresholdSpec::PathRisk(e) => out.number("controller.path_risk", *e),
     }
     out.number("controller.slow_radius", *slow_radius);
     out.word("controller.admissibility", format!("{admissibility:?}"));

@@ -52,6 +52,7 @@ pub(crate) struct RawController {
     pub k: RawK,
     pub max_collision_probability: Option<f64>,
     pub confidence: Option<f64>,
+    pub path_risk: Option<f64>,
     pub slow_radius: Option<f64>,
     pub admissibility: Option<String>,
 }

@@ -64,6 +64,31 @@ pub enum ThresholdSpec {
     MaxCollisionProbability(f64),
     /// `confidence = c`: the paper's construction (`R_Δ` is the `c`-quantile).
     Confidence(f64),
+    /// `path_risk = ε`: a budget on the predicted *path-level* collision
+    /// probability; the per-instant level Δ is chosen before the run so
+    /// that the plan's predicted risk is at most ε
+    /// ([`crate::risk::budget`]).
+    PathRisk(f64),
+}
+
+impl ThresholdSpec {
+    /// The number the file gives (Δ, c or ε).
+    pub fn value(self) -> f64 {
+        match self {
+            ThresholdSpec::MaxCollisionProbability(v)
+            | ThresholdSpec::Confidence(v)
+            | ThresholdSpec::PathRisk(v) => v,
+        }
+    }
+
+    /// The key the file uses.
+    pub fn key(self) -> &'static str {
+        match self {
+            ThresholdSpec::MaxCollisionProbability(_) => "max_collision_probability",
+            ThresholdSpec::Confidence(_) => "confidence",
+            ThresholdSpec::PathRisk(_) => "path_risk",
+        }
+    }
 }
 
 /// `[controller]`.

@@ -144,6 +144,23 @@ impl<'a, const N: usize> TypedScenario<'a, N> {
         self.controller_config(kind, k).scene(&self.prior_belief())
     }
 
+    /// The per-instant threshold a run of `kind` with exponent `k` uses:
+    /// the file's Δ or c, or for `path_risk = ε` the level found by
+    /// [`crate::risk::budget::level_for_budget`] (a search of plans and
+    /// tube measures; do it once per study, not per trial).
+    pub fn resolve_threshold(
+        &self,
+        kind: ControllerKind,
+        k: f64,
+    ) -> Result<pnf_core::threshold::Threshold, crate::error::SimError> {
+        match self.scenario.controller().threshold {
+            super::ThresholdSpec::PathRisk(budget) => {
+                Ok(crate::risk::budget::level_for_budget(self, kind, k, budget)?.threshold)
+            }
+            other => Ok(crate::controller::threshold_of(other)),
+        }
+    }
+
     /// Builds the physics world for `setup` (rapier2d for N = 2, rapier3d
     /// for N = 3).
     pub(crate) fn build_physics(&self, setup: &PhysicsSetup<N>) -> BoxedPhysics<N> {

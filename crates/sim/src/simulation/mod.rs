@@ -147,9 +147,31 @@ impl<const N: usize> Simulation<N> {
         k: f64,
     ) -> Result<Self, SimError> {
         let kind = controller_override.unwrap_or(scenario.controller().kind);
-        let config = scenario.controller_config(kind, k);
+        let threshold = scenario.resolve_threshold(kind, k)?;
+        Self::with_threshold(scenario, seed, kind, k, threshold)
+    }
+
+    /// Like [`Simulation::with_k`] with an already resolved per-instant
+    /// threshold (a `path_risk` budget's level is searched once per study).
+    pub fn with_threshold(
+        scenario: &TypedScenario<'_, N>,
+        seed: u64,
+        kind: ControllerKind,
+        k: f64,
+        threshold: pnf_core::threshold::Threshold,
+    ) -> Result<Self, SimError> {
+        let mut config = scenario.controller_config(kind, k);
+        config.threshold = threshold;
         let belief = scenario.prior_belief();
-        setup::check_admissible(scenario, &config, &belief)?;
+        // A path-risk budget plans on the localised belief; admissibility is
+        // judged on the same belief (crate::risk::planning).
+        let gate = match scenario.controller().threshold {
+            crate::scenario::ThresholdSpec::PathRisk(_) => {
+                crate::risk::planning::planning_belief(scenario)
+            }
+            _ => belief.clone(),
+        };
+        setup::check_admissible(scenario, &config, &gate)?;
         let mut controller = Controller::new(config);
         let (_, sample) = controller.command(&belief)?;
         let (true_start, true_obstacles) = setup::draw_truth(scenario, &belief, seed);

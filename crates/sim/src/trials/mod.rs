@@ -68,7 +68,7 @@ use crate::simulation::{Simulation, resolve_k};
 
 pub use error::TrialsError;
 pub use shard::Shard;
-pub use study::{Study, TrialRow, scenario_fingerprint, threshold_label};
+pub use study::{ControllerLevel, Study, TrialRow, scenario_fingerprint, threshold_label};
 pub use summary::{ControllerSummary, Stats};
 
 /// The 64-bit golden-ratio increment used to spread trial indices.
@@ -182,7 +182,7 @@ pub fn run_study(
         .filter(|i| options.shard.is_none_or(|s| s.contains(*i)))
         .flat_map(|i| options.controllers.iter().map(move |c| (i, *c)))
         .collect();
-    let results = pool.install(|| {
+    let (results, levels) = pool.install(|| {
         scenario.visit(RunItems {
             options,
             k,
@@ -200,6 +200,7 @@ pub fn run_study(
         shard: options.shard,
         k,
         threshold: threshold_label(scenario),
+        levels,
         complete,
         rows: results.into_iter().flatten().collect(),
     })
@@ -215,7 +216,7 @@ struct RunItems<'a> {
 }
 
 impl ScenarioVisitor for RunItems<'_> {
-    type Output = Result<Vec<Option<TrialRow>>, TrialsError>;
+    type Output = Result<(Vec<Option<TrialRow>>, Vec<ControllerLevel>), TrialsError>;
 
     fn visit<const N: usize>(self, scenario: TypedScenario<'_, N>) -> Self::Output {
         let RunItems {
@@ -229,7 +230,22 @@ impl ScenarioVisitor for RunItems<'_> {
             .iter()
             .map(|c| (*c, FieldCache::new()))
             .collect();
-        items
+        // Each controller's per-instant level (a path-risk budget is searched
+        // here, once) and the predicted path risk at that level.
+        let mut levels = Vec::with_capacity(options.controllers.len());
+        for &controller in &options.controllers {
+            let threshold = scenario.resolve_threshold(controller, k).map_err(|source| {
+                TrialsError::Trial {
+                    index: 0,
+                    seed: options.seed,
+                    controller: controller.as_str().to_string(),
+                    source: Box::new(source),
+                }
+            })?;
+            let prediction = crate::risk::predict(&scenario, controller, k, threshold).ok();
+            levels.push(ControllerLevel::new(controller, threshold, prediction.as_ref()));
+        }
+        let rows = items
             .par_iter()
             .map(|&(index, controller)| {
                 if hooks
@@ -245,8 +261,16 @@ impl ScenarioVisitor for RunItems<'_> {
                     controller: controller.as_str().to_string(),
                     source: Box::new(source),
                 };
+                let threshold = levels
+                    .iter()
+                    .find(|level| level.controller == controller)
+                    .map(ControllerLevel::threshold)
+                    .unwrap_or_else(|| {
+                        crate::controller::threshold_of(scenario.controller().threshold)
+                    });
                 let mut simulation =
-                    Simulation::with_k(&scenario, seed, Some(controller), k).map_err(wrap)?;
+                    Simulation::with_threshold(&scenario, seed, controller, k, threshold)
+                        .map_err(wrap)?;
                 if let Some((_, cache)) = caches
                     .iter()
                     .find(|(c, _)| *c == controller)
@@ -261,6 +285,7 @@ impl ScenarioVisitor for RunItems<'_> {
                 }
                 Ok(Some(row))
             })
-            .collect()
+            .collect::<Result<Vec<_>, TrialsError>>()?;
+        Ok((rows, levels))
     }
 }

@@ -7,6 +7,7 @@ use super::Shard;
 use crate::outcome::{Outcome, Termination, TrajectoryDigest};
 use crate::scenario::{ControllerKind, Scenario, ThresholdSpec};
 use pnf_core::hashing::Fnv1a;
+use pnf_core::threshold::Threshold;
 
 /// One run of one trial: the outcome's scalar facts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -90,10 +91,62 @@ pub struct Study {
     /// (max collision probability): the first column of Table 1.
     #[serde(default)]
     pub threshold: String,
+    /// Per controller: the per-instant level it ran with and the predicted
+    /// path risk of its plan ([`crate::risk`]).
+    #[serde(default)]
+    pub levels: Vec<ControllerLevel>,
     /// Whether every run of the shard (or study) finished.
     pub complete: bool,
     /// One row per run, by trial index then controller order.
     pub rows: Vec<TrialRow>,
+}
+
+/// One controller's per-instant level in a study and the prediction made
+/// at it before the trials ran.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControllerLevel {
+    /// The controller.
+    pub controller: ControllerKind,
+    /// `max_collision_probability` or `confidence`.
+    pub threshold_mode: String,
+    /// Δ or c.
+    pub threshold_value: f64,
+    /// Predicted path risk `1 − Π(1 − P_i)` (`None` if the plan could not
+    /// be made).
+    pub predicted_path_risk: Option<f64>,
+    /// Predicted probability that the true start already overlaps an
+    /// obstacle.
+    pub predicted_start_overlap: Option<f64>,
+}
+
+impl ControllerLevel {
+    /// The level of `controller` at `threshold`, with `prediction`.
+    pub fn new(
+        controller: ControllerKind,
+        threshold: Threshold,
+        prediction: Option<&crate::risk::RiskPrediction>,
+    ) -> Self {
+        let threshold_mode = match threshold {
+            Threshold::MaxCollisionProbability(_) => "max_collision_probability",
+            Threshold::Confidence(_) => "confidence",
+        };
+        ControllerLevel {
+            controller,
+            threshold_mode: threshold_mode.to_string(),
+            threshold_value: threshold.value(),
+            predicted_path_risk: prediction.map(|p| p.path_risk),
+            predicted_start_overlap: prediction.map(|p| p.start_overlap),
+        }
+    }
+
+    /// The level as a `pnf-core` threshold.
+    pub fn threshold(&self) -> Threshold {
+        if self.threshold_mode == "confidence" {
+            Threshold::Confidence(self.threshold_value)
+        } else {
+            Threshold::MaxCollisionProbability(self.threshold_value)
+        }
+    }
 }
 
 /// The content fingerprint of a scenario: FNV-1a of its
@@ -110,5 +163,6 @@ pub fn threshold_label(scenario: &Scenario) -> String {
     match scenario.controller().threshold {
         ThresholdSpec::Confidence(c) => format!("c = {c}"),
         ThresholdSpec::MaxCollisionProbability(delta) => format!("Δ = {delta}"),
+        ThresholdSpec::PathRisk(epsilon) => format!("path risk ε = {epsilon}"),
     }
 }

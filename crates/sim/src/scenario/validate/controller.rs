@@ -30,26 +30,37 @@ pub(super) fn controller(
             ));
         }
     };
-    let threshold = match (raw.max_collision_probability, raw.confidence) {
-        (Some(delta), None) => ThresholdSpec::MaxCollisionProbability(
-            check.open_unit("controller.max_collision_probability", delta)?,
+    let given: Vec<(&str, f64)> = [
+        ("max_collision_probability", raw.max_collision_probability),
+        ("confidence", raw.confidence),
+        ("path_risk", raw.path_risk),
+    ]
+    .into_iter()
+    .filter_map(|(key, value)| value.map(|v| (key, v)))
+    .collect();
+    let one_of = "give exactly one of `max_collision_probability`, `confidence` and `path_risk`";
+    let threshold = match given.as_slice() {
+        [("max_collision_probability", delta)] => ThresholdSpec::MaxCollisionProbability(
+            check.open_unit("controller.max_collision_probability", *delta)?,
         ),
-        (None, Some(confidence)) => {
-            ThresholdSpec::Confidence(check.open_unit("controller.confidence", confidence)?)
+        [("confidence", c)] => {
+            ThresholdSpec::Confidence(check.open_unit("controller.confidence", *c)?)
         }
-        (Some(delta), Some(confidence)) => {
-            return Err(check.invalid(
-                "controller",
-                format!("max_collision_probability = {delta} and confidence = {confidence}"),
-                "give exactly one of `max_collision_probability` and `confidence`",
-            ));
+        [(_, epsilon)] => {
+            let epsilon = check.open_unit("controller.path_risk", *epsilon)?;
+            if k == KChoice::Auto {
+                return Err(check.invalid(
+                    "controller.k",
+                    "\"auto\"",
+                    "cannot be combined with path_risk (the level search needs a fixed k; run `pnf check` to find one)",
+                ));
+            }
+            ThresholdSpec::PathRisk(epsilon)
         }
-        (None, None) => {
-            return Err(check.invalid(
-                "controller",
-                "neither",
-                "give exactly one of `max_collision_probability` and `confidence`",
-            ));
+        [] => return Err(check.invalid("controller", "neither", one_of)),
+        several => {
+            let listed: Vec<String> = several.iter().map(|(key, v)| format!("{key} = {v}")).collect();
+            return Err(check.invalid("controller", listed.join(" and "), one_of));
         }
     };
     let slow_radius = match raw.slow_radius {

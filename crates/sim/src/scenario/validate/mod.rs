@@ -171,6 +171,9 @@ pub(crate) fn check_threshold(file: &str, threshold: ThresholdSpec) -> Result<()
         ThresholdSpec::Confidence(c) => {
             check.open_unit("controller.confidence", c)?;
         }
+        ThresholdSpec::PathRisk(epsilon) => {
+            check.open_unit("controller.path_risk", epsilon)?;
+        }
     }
     Ok(())
 }

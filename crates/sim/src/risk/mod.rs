@@ -1,0 +1,166 @@
+//! Path-level risk: what a trial's failure rate measures, predicted before
+//! the run (docs/risk.md, docs/math.md §8).
+//!
+//! A trial fails when the true robot ball ever overlaps a true obstacle
+//! ball. For a static obstacle whose true centre `c_i ~ N(μ_i, σ_i² I)` is
+//! drawn once, the per-instant events along one path are perfectly
+//! correlated: the path's risk from obstacle `i` is the Gaussian measure of
+//! the swept tube `T_i = path ⊕ ball(R_i)`, `R_i = r_r + r_i`, under
+//! `N(μ_i, (σ_i² + σ_e²) I)` with `σ_e` the robot's common offset from its
+//! believed path ([`pnf_core::risk`]). [`predict`]:
+//!
+//! 1. plans with the core planner on the belief the controller will act on
+//!    ([`planning`]: prior obstacles, the robot's mid-run estimator
+//!    variance), at the run's own threshold, `k` and field kind;
+//! 2. measures each obstacle's tube with `σ_e² =` that robot variance;
+//! 3. reports the joint risk `1 − Π(1 − P_i)` (obstacles independent), the
+//!    union bound, the probability that the true start already overlaps an
+//!    obstacle (prior robot and obstacle variances), and the largest
+//!    per-instant believed probability along the plan beside the nominal
+//!    threshold.
+//!
+//! [`budget`] inverts it: the per-instant level whose plan meets a
+//! path-risk budget ε (`[controller] path_risk = ε`).
+
+pub mod budget;
+pub mod planning;
+
+use nalgebra::SVector;
+use pnf_core::field::{NfField, PnfField, Scene};
+use pnf_core::planner::{Path, PlannerOptions, StopReason, plan};
+use pnf_core::risk::{RiskObstacle, path_risk, start_overlap_probability};
+use pnf_core::threshold::Threshold;
+use serde::Serialize;
+
+use crate::error::SimError;
+use crate::scenario::{ControllerKind, TypedScenario};
+
+/// A path-risk prediction for one controller.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RiskPrediction {
+    /// The field that steers.
+    pub controller: ControllerKind,
+    /// The exponent.
+    pub k: f64,
+    /// The per-instant threshold the controller uses (for a path-risk
+    /// budget: the level found).
+    #[serde(skip)]
+    pub threshold: Threshold,
+    /// Its mode, `max_collision_probability` or `confidence`.
+    pub threshold_mode: &'static str,
+    /// Its value (Δ or c); for the NF, `Δ` sets the inflation
+    /// `z = Φ⁻¹(1 − Δ/2)` and `c` sets `z = Φ⁻¹((1 + c)/2)`.
+    pub threshold_value: f64,
+    /// The robot STD the plan was made with (its mid-run estimator STD).
+    pub planning_robot_std: f64,
+    /// How the plan ended.
+    pub plan_stop: String,
+    /// The plan's length.
+    pub plan_length: f64,
+    /// Points of the plan.
+    pub plan_points: usize,
+    /// `1 − Π(1 − P_i)`: the predicted probability that the run collides.
+    pub path_risk: f64,
+    /// `min(1, Σ P_i)`.
+    pub union_bound: f64,
+    /// `P_i` per obstacle.
+    pub per_obstacle: Vec<f64>,
+    /// Bound on the quadrature error of `path_risk`.
+    pub quadrature_error: f64,
+    /// Probability that the true start already overlaps some obstacle.
+    pub start_overlap: f64,
+    /// Largest believed per-instant collision probability along the plan.
+    pub max_instant_probability: f64,
+}
+
+/// The plan a prediction is made on.
+pub(crate) fn planning_path<const N: usize>(
+    scene: &Scene<N>,
+    start: &SVector<f64, N>,
+    kind: ControllerKind,
+    tolerance: f64,
+) -> Result<Path<N>, SimError> {
+    let step = (scene.world_radius / 500.0).min(0.1 * scene.robot.radius.max(1e-3));
+    let options = PlannerOptions {
+        step,
+        goal_tolerance: step.min(tolerance),
+        max_steps: 200_000,
+        ..PlannerOptions::default()
+    };
+    let planned = match kind {
+        ControllerKind::Pnf => plan(&PnfField::new(scene)?, start, &options),
+        ControllerKind::Nf => plan(&NfField::new(scene)?, start, &options),
+    };
+    Ok(planned?)
+}
+
+/// Predicts the path risk of `scenario` run by `kind` with exponent `k`
+/// and per-instant threshold `threshold` (see the module documentation).
+pub fn predict<const N: usize>(
+    scenario: &TypedScenario<'_, N>,
+    kind: ControllerKind,
+    k: f64,
+    threshold: Threshold,
+) -> Result<RiskPrediction, SimError> {
+    let belief = planning::planning_belief(scenario);
+    let mut config = scenario.controller_config(kind, k);
+    config.threshold = threshold;
+    let scene = config.scene(&belief);
+    let start = scenario.robot_mean();
+    let path = planning_path(&scene, &start, kind, scenario.target_tolerance())?;
+    let obstacles = risk_obstacles(scenario);
+    let offset_variance = belief.robot.variance;
+    let risk = path_risk(&path.points, &obstacles, offset_variance)?;
+    let prior_robot = scenario.prior_belief().robot.variance;
+    let mut none = 1.0;
+    for obstacle in &obstacles {
+        let p = start_overlap_probability(&start, obstacle, prior_robot)?;
+        none *= p.complement;
+    }
+    Ok(RiskPrediction {
+        controller: kind,
+        k,
+        threshold,
+        threshold_mode: match threshold {
+            Threshold::MaxCollisionProbability(_) => "max_collision_probability",
+            Threshold::Confidence(_) => "confidence",
+        },
+        threshold_value: threshold.value(),
+        planning_robot_std: offset_variance.sqrt(),
+        plan_stop: stop_word(path.stop).to_string(),
+        plan_length: path.length,
+        plan_points: path.points.len(),
+        path_risk: risk.joint,
+        union_bound: risk.union_bound,
+        per_obstacle: risk.obstacles.iter().map(|o| o.probability).collect(),
+        quadrature_error: risk.error_estimate,
+        start_overlap: 1.0 - none,
+        max_instant_probability: path.max_collision_probability,
+    })
+}
+
+/// The obstacles as the risk sees them: prior means and variances, radii
+/// combined with the robot's.
+pub(crate) fn risk_obstacles<const N: usize>(
+    scenario: &TypedScenario<'_, N>,
+) -> Vec<RiskObstacle<N>> {
+    scenario
+        .obstacle_means()
+        .iter()
+        .zip(scenario.obstacles())
+        .map(|(mean, spec)| RiskObstacle {
+            mean: *mean,
+            variance: spec.std * spec.std,
+            radius: scenario.robot().radius + spec.radius,
+        })
+        .collect()
+}
+
+fn stop_word(stop: StopReason) -> &'static str {
+    match stop {
+        StopReason::Reached => "reached",
+        StopReason::CriticalPoint => "critical_point",
+        StopReason::LeftFreeSet => "left_free_set",
+        StopReason::StepLimit => "step_limit",
+    }
+}

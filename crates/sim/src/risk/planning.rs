@@ -1,0 +1,66 @@
+//! The belief a prediction plans on: the one the controller will act on.
+//!
+//! Rule (decided for the path-risk mode and `pnf risk`, docs/risk.md):
+//! obstacle beliefs are the prior ones (obstacle sensors, if any, only make
+//! the prediction conservative); the robot's variance is the one its
+//! estimator will hold *mid-run*, at `t_mid = |target − start| / (2 v_max)`
+//! (half the time of a straight run at the speed limit), computed by
+//! replaying the estimator's covariance clock exactly: the Kalman variance
+//! does not depend on the measured values, only on the sensor schedule and
+//! the process noise. A static estimator keeps the prior variance. For the
+//! Table 1 scene (prior STD 4, fixes at 5 Hz with STD 1, process noise 1)
+//! this is STD 0.6 — the localised robot, not the prior that would make
+//! every small Δ inadmissible.
+
+use nalgebra::SVector;
+
+use crate::belief::Belief;
+use crate::estimator::Estimator;
+use crate::scenario::{EstimatorKind, TypedScenario};
+use crate::sensor::{Body, Observation};
+
+/// The time at which the planning variance is read (see the module doc).
+pub fn planning_time<const N: usize>(scenario: &TypedScenario<'_, N>) -> f64 {
+    let distance = (scenario.target() - scenario.robot_mean()).norm();
+    0.5 * distance / scenario.robot().speed_limit
+}
+
+/// The robot variance the estimator holds at `time`, from the prior
+/// belief, the sensor schedule and the process noise (zero innovations:
+/// the variance does not depend on them).
+pub fn robot_variance_at<const N: usize>(scenario: &TypedScenario<'_, N>, time: f64) -> f64 {
+    let prior = scenario.prior_belief();
+    let simulation = scenario.simulation();
+    if simulation.estimator == EstimatorKind::Static {
+        return prior.robot.variance;
+    }
+    let sensor = scenario.sensors().robot;
+    let dt = simulation.time_step;
+    let steps = (time / dt).ceil().max(0.0) as u64;
+    let mut estimator = Estimator::new(simulation.estimator, simulation.process_noise, prior);
+    let mut taken: u64 = 0;
+    let zero = SVector::<f64, N>::zeros();
+    for step in 0..steps {
+        let now = step as f64 * dt;
+        // The sensor's own schedule (`sensor.rs`): due when t·rate ≥ taken.
+        if sensor.rate > 0.0 && now * sensor.rate + 1e-9 >= taken as f64 {
+            taken += 1;
+            let mean = estimator.belief().robot.mean;
+            estimator.observe(&Observation {
+                body: Body::Robot,
+                position: mean,
+                variance: sensor.std * sensor.std,
+            });
+        }
+        estimator.predict(&zero, dt);
+    }
+    estimator.belief().robot.variance
+}
+
+/// The planning belief: prior obstacle beliefs, the robot at its start
+/// mean with the mid-run variance.
+pub fn planning_belief<const N: usize>(scenario: &TypedScenario<'_, N>) -> Belief<N> {
+    let mut belief = scenario.prior_belief();
+    belief.robot.variance = robot_variance_at(scenario, planning_time(scenario));
+    belief
+}
