@@ -16,6 +16,9 @@
 //!   numerical certificate (critical-point search) with a search for `k`;
 //! * [`stats`]: the exact Clopper–Pearson interval of a trial failure rate
 //!   (regularized incomplete beta and its quantiles) and sample summaries;
+//! * [`risk`]: the path-level collision probability, the Gaussian measure of
+//!   the tube swept by the robot along a polyline, by deterministic
+//!   quadrature over ray directions;
 //!
 //! ```
 //! use pnf_core::probability::collision_probability;
@@ -27,6 +30,7 @@ pub mod convergence;
 pub mod field;
 pub mod planner;
 pub mod probability;
+pub mod risk;
 mod roots;
 pub mod stats;
 pub mod threshold;

@@ -1,0 +1,688 @@
+//! Path-level collision probability: the Gaussian measure of the swept tube.
+//!
+//! # Definitions
+//!
+//! A static obstacle `i` has its true centre `c_i ~ N(μ_i, σ_i² I_n)`, drawn
+//! once per trial. The robot (radius `r_r`) follows the polyline path
+//! `q(t)`; its true position is the believed path plus one common offset
+//! `e ~ N(0, σ_e² I_n)`. The trial collides with obstacle `i` iff
+//! `min_t |q(t) + e − c_i| ≤ R_i = r_r + r_i`, i.e. iff `c_i − e` lies in
+//! the tube `T_i = path ⊕ ball(R_i)` — the union over the segments of their
+//! capsules (segment ⊕ ball). As `c_i − e ~ N(μ_i, s_i² I_n)` with
+//! `s_i² = σ_i² + σ_e²`, the path-level risk of obstacle `i` is
+//!
+//! ```text
+//! P_i = P(Y ∈ T_i),   Y ~ N(μ_i, s_i² I_n).
+//! ```
+//!
+//! [`tube_probability`] computes `P = P(Y ∈ T)` and `1 − P` for one tube;
+//! [`path_risk`] does it for a list of obstacles and combines them (joint
+//! risk `1 − Π(1 − P_i)` for independent obstacles, union bound
+//! `min(1, Σ P_i)`); [`start_overlap_probability`] is the probability that
+//! the start already overlaps an obstacle. Limits: a one-point path gives
+//! the per-instant `F_n(|q − μ|; R, s²)` of
+//! [`collision_probability`](crate::probability::collision_probability); a
+//! long straight segment far from its ends gives the Gaussian measure of
+//! its cross-section (`Φ((R−h)/s) − Φ((−R−h)/s)` in 2-D, `F_2(h; R, s²)` in
+//! 3-D, at offset `h`).
+//!
+//! # Method
+//!
+//! In standardised coordinates (mean at the origin, unit variance) write
+//! `Y = r u` with `r = |Y|` chi-distributed with `n` degrees of freedom,
+//! independent of the direction `u`, uniform on the sphere. Along the ray
+//! `r u` the tube is a union of intervals, each ray ∩ ball and ray ∩ finite
+//! cylinder being one interval in closed form ([`rays`](self) module:
+//! quadratics solved without cancellation, merged into disjoint intervals);
+//! their radial mass is closed form too (2-D `e^{−a²/2} − e^{−b²/2}`, 3-D
+//! through `erfc` and `e^{−x²/2}`). So
+//!
+//! ```text
+//! P = ∫_{S^{n−1}} P(r ∈ U(u)) dσ(u)
+//! ```
+//!
+//! over directions, a 1-D integral in 2-D and an iterated one (rings of
+//! constant polar angle, the polar axis along the path near the mean) in
+//! 3-D. The direction integrand is analytic except on the tube's
+//! silhouette seen from the mean (square-root onsets) and at rays through
+//! the union's edges (kinks). The silhouette is known in closed form — ball
+//! tangents in 2-D; small circles (balls) and great-circle arcs (cylinder
+//! contact generators) in 3-D, kept where their tangent point is not
+//! strictly inside another capsule — so the singular directions are put at
+//! panel ends, where a quadratic change of variables makes the integrand
+//! analytic. Panels are integrated by globally adaptive Gauss–Kronrod
+//! (7, 15), bisecting where `|K15 − G7|` is largest; kinks are found by the
+//! bisection. Both `P` and `1 − P` are summed from directly computed small
+//! terms (the outside share of each ray is its own sum), so whichever is
+//! small keeps its relative accuracy.
+//!
+//! Speed-ups that cannot change the result beyond the stated bound:
+//! capsules whose half-space bound `Φ̄(D_k/s)` (each capsule lies beyond a
+//! plane at its distance `D_k` from the mean) is below `1e-13·min(P, 1−P)`
+//! per capsule are culled (a rigorous lower bound — the ball around the
+//! path point nearest the mean, and the ball around the mean when it is
+//! outside — sets the first threshold; it is lowered and the integral
+//! redone when the result shows `1 − P` smaller); segments are clipped to
+//! `40 s + R` around the mean (the mass beyond is `< 1e-340`); each panel
+//! only tests the primitives whose cone of directions meets it.
+//!
+//! # Error bound
+//!
+//! The returned [`TubeProbability::error_estimate`] is the sum of the panel
+//! estimates (inner rings included in 3-D) plus the culled mass bound; the
+//! quadrature stops when it is at most `relative_tolerance · min(P, 1−P)`
+//! ([`TubeOptions`], default `1e-8`). On panels that are analytic the
+//! estimate is the error of the 7-point rule, orders of magnitude above
+//! the 15-point rule's. A kink inside a panel (a union edge) makes it a
+//! sound estimate rather than a proof. Measured (tests/path_risk.rs): the
+//! actual error is below the estimate on every scene tried, below `1e-9`
+//! absolute against a tolerance-`1e-13` run and an independent strip
+//! quadrature, within the binomial tolerance of independent Monte Carlo,
+//! and below `1e-10` against the analytic limits. The documented bound is
+//! `1e-6` absolute (typical error ≤ `1e-8·min(P, 1−P)`).
+//!
+//! # When it fails or degrades
+//!
+//! * Invalid input (NaN, infinite, negative radius or variance, empty path)
+//!   and dimensions other than 2 and 3 are errors ([`RiskError`]).
+//! * If the panel budget ([`TubeOptions::max_panels`]) is spent with an
+//!   estimate above `1e-6` the result is [`RiskError::NoConvergence`];
+//!   below that the result is returned with its (larger than asked)
+//!   estimate.
+//! * Features of the tube that open and close between two corners inside
+//!   one panel without a tangent ray (a pocket narrower than the node
+//!   spacing) can be missed; their mass is at most their area times the
+//!   density there.
+//! * Inputs far larger than `s` (`|q − μ|/s` or `R/s` above ~`1e6`) lose
+//!   the digits the coordinates themselves lack (the rounding of a
+//!   coordinate is `1e-16·|q|`, i.e. `1e-10 s` there).
+//! * `s = 0` gives the indicator (`P = 1` iff the mean is in the closed
+//!   tube); radius `0` gives `P = 0`.
+//!
+//! ```
+//! use nalgebra::Vector2;
+//! use pnf_core::risk::tube_probability;
+//! let path = [Vector2::new(-3.0, 1.0), Vector2::new(3.0, 1.0)];
+//! let p = tube_probability(&path, 0.5, &Vector2::zeros(), 0.25).unwrap();
+//! assert!(p.probability > 0.0 && p.probability < 0.5);
+//! assert!((p.probability + p.complement - 1.0).abs() < 1e-12);
+//! ```
+
+mod geometry;
+mod path_risk;
+mod piece_mass;
+mod pieces;
+mod quadrature;
+mod rays;
+mod smooth;
+mod tube_2d;
+mod tube_3d;
+
+pub use path_risk::{PathRisk, RiskObstacle, path_risk, path_risk_with, start_overlap_probability};
+
+use crate::probability::{ProbabilityError, collision_probability};
+use geometry::{Capsule, Tube};
+use nalgebra::SVector;
+use piece_mass::Accuracy;
+use pieces::Pieces;
+use quadrature::Estimate;
+use thiserror::Error;
+
+/// `P`, `1 − P` and the error estimate of one tube.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TubeProbability {
+    /// `P(Y ∈ T)`, in `[0, 1]`.
+    pub probability: f64,
+    /// `1 − P`, summed directly (accurate where it is the small one).
+    pub complement: f64,
+    /// Estimated absolute error of either (quadrature plus culled mass).
+    pub error_estimate: f64,
+    /// Number of rays cast (the unit of work).
+    pub rays: usize,
+}
+
+/// Which method [`tube_probability_with`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TubeMethod {
+    /// The Voronoi pieces where the path allows them, else rays.
+    #[default]
+    Auto,
+    /// Always the ray quadrature (the general method; slower on dense
+    /// paths, used to cross-check the pieces).
+    Rays,
+}
+
+/// Quadrature settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TubeOptions {
+    /// Target of the error estimate relative to `min(P, 1 − P)`, in
+    /// `[1e-14, 1e-2]`.
+    pub relative_tolerance: f64,
+    /// Panel budget of the (outer) adaptive quadrature, at least 64; the 3-D
+    /// outer and inner integrals each get an eighth of it.
+    pub max_panels: usize,
+    /// The method.
+    pub method: TubeMethod,
+}
+
+impl Default for TubeOptions {
+    fn default() -> Self {
+        Self {
+            relative_tolerance: 1e-8,
+            max_panels: 20_000,
+            method: TubeMethod::Auto,
+        }
+    }
+}
+
+impl TubeOptions {
+    /// Checks the ranges documented on the fields.
+    pub fn validate(&self) -> Result<(), RiskError> {
+        let t = self.relative_tolerance;
+        if !(t.is_finite() && (1e-14..=1e-2).contains(&t)) {
+            return Err(invalid("options.relative_tolerance", "in [1e-14, 1e-2]", t));
+        }
+        if self.max_panels < 64 {
+            return Err(invalid(
+                "options.max_panels",
+                ">= 64",
+                self.max_panels as f64,
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Why a tube probability could not be computed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RiskError {
+    /// An argument is out of its domain.
+    #[error("{name} must be {requirement}, got {value}")]
+    InvalidArgument {
+        /// The argument, e.g. `path[3][1]` or `obstacles[2].variance`.
+        name: String,
+        /// What it must satisfy.
+        requirement: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+    /// The path has no points.
+    #[error("path must have at least one point")]
+    EmptyPath,
+    /// Only dimensions 2 and 3 are implemented.
+    #[error("tube probabilities are implemented for dimensions 2 and 3, got {0}")]
+    UnsupportedDimension(usize),
+    /// The quadrature spent its panel budget with an error estimate above
+    /// `1e-6` (not observed on valid scenes).
+    #[error(
+        "tube quadrature did not converge: error estimate {error_estimate:e} after {panels} panels (P ≈ {probability})"
+    )]
+    NoConvergence {
+        /// The estimate reached.
+        probability: f64,
+        /// Its error estimate.
+        error_estimate: f64,
+        /// Panels used.
+        panels: usize,
+    },
+    /// A per-instant collision probability failed.
+    #[error(transparent)]
+    Probability(#[from] ProbabilityError),
+}
+
+pub(crate) fn invalid(name: impl Into<String>, requirement: &'static str, value: f64) -> RiskError {
+    RiskError::InvalidArgument {
+        name: name.into(),
+        requirement,
+        value,
+    }
+}
+
+/// Above this estimate an unconverged quadrature is an error.
+const FAILURE_ERROR: f64 = 1e-6;
+
+/// Culled mass per capsule relative to `min(P, 1 − P)`.
+const CULL_RELATIVE: f64 = 1e-13;
+
+/// `P(Y ∈ path ⊕ ball(radius))` for `Y ~ N(mean, variance·I_N)` and its
+/// complement, with the default [`TubeOptions`] (module docs for the
+/// method and its error bound).
+///
+/// Fails with [`RiskError`] for an empty path, a non-finite coordinate,
+/// a negative or non-finite radius or variance, or `N ∉ {2, 3}`.
+///
+/// ```
+/// use nalgebra::Vector3;
+/// use pnf_core::probability::collision_probability;
+/// use pnf_core::risk::tube_probability;
+/// // A one-point path is a ball: the per-instant probability.
+/// let q = Vector3::new(1.0, 2.0, 0.5);
+/// let p = tube_probability(&[q], 1.5, &Vector3::zeros(), 2.0).unwrap();
+/// let f = collision_probability(3, q.norm(), 1.5, 2.0).unwrap();
+/// assert!((p.probability - f.probability).abs() < 1e-9);
+/// ```
+pub fn tube_probability<const N: usize>(
+    path: &[SVector<f64, N>],
+    radius: f64,
+    mean: &SVector<f64, N>,
+    variance: f64,
+) -> Result<TubeProbability, RiskError> {
+    tube_probability_with(path, radius, mean, variance, &TubeOptions::default())
+}
+
+/// [`tube_probability`] with explicit [`TubeOptions`] (which are checked).
+pub fn tube_probability_with<const N: usize>(
+    path: &[SVector<f64, N>],
+    radius: f64,
+    mean: &SVector<f64, N>,
+    variance: f64,
+    options: &TubeOptions,
+) -> Result<TubeProbability, RiskError> {
+    options.validate()?;
+    check_path(path)?;
+    check_non_negative("radius", radius)?;
+    check_vector("mean", mean)?;
+    check_non_negative("variance", variance)?;
+    match N {
+        2 => solve::<N, 2>(path, radius, mean, variance, options),
+        3 => solve::<N, 3>(path, radius, mean, variance, options),
+        _ => Err(RiskError::UnsupportedDimension(N)),
+    }
+}
+
+pub(crate) fn check_path<const N: usize>(path: &[SVector<f64, N>]) -> Result<(), RiskError> {
+    if path.is_empty() {
+        return Err(RiskError::EmptyPath);
+    }
+    for (i, point) in path.iter().enumerate() {
+        for (j, x) in point.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(invalid(format!("path[{i}][{j}]"), "finite", *x));
+            }
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn check_non_negative(name: &str, value: f64) -> Result<(), RiskError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(name, "finite and >= 0", value))
+    }
+}
+
+pub(crate) fn check_vector<const N: usize>(
+    name: &str,
+    v: &SVector<f64, N>,
+) -> Result<(), RiskError> {
+    for (j, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(invalid(format!("{name}[{j}]"), "finite", *x));
+        }
+    }
+    Ok(())
+}
+
+fn exact(inside: bool) -> TubeProbability {
+    TubeProbability {
+        probability: if inside { 1.0 } else { 0.0 },
+        complement: if inside { 0.0 } else { 1.0 },
+        error_estimate: 0.0,
+        rays: 0,
+    }
+}
+
+/// Distance from the origin to the polyline and the index of the nearest
+/// segment (`0` for a one-point path).
+fn nearest<const D: usize>(points: &[[f64; D]]) -> (f64, usize) {
+    if points.len() == 1 {
+        return (geometry::norm(&points[0]), 0);
+    }
+    let origin = [0.0; D];
+    let mut best = (f64::INFINITY, 0);
+    for (k, pair) in points.windows(2).enumerate() {
+        let d = Capsule::new(pair[0], pair[1]).distance_squared(&origin);
+        if d < best.0 {
+            best = (d, k);
+        }
+    }
+    (best.0.sqrt(), best.1)
+}
+
+/// An orthonormal frame `(e1, e2, e3)` with `e3` along the path near the
+/// mean (the first segment of positive length from the nearest outwards),
+/// so that the tube there runs along meridians.
+fn polar_frame(points: &[[f64; 3]], nearest_segment: usize) -> [[f64; 3]; 3] {
+    let segments = points.len().saturating_sub(1);
+    let mut axis = [0.0, 0.0, 1.0];
+    'search: for offset in 0..segments {
+        for k in [nearest_segment.checked_sub(offset), Some(nearest_segment + offset)]
+            .into_iter()
+            .flatten()
+        {
+            if k < segments {
+                let d = geometry::sub(&points[k + 1], &points[k]);
+                let length = geometry::norm(&d);
+                if length > 0.0 {
+                    axis = geometry::scale(1.0 / length, &d);
+                    break 'search;
+                }
+            }
+        }
+    }
+    // The coordinate axis least aligned with e3 completes the frame.
+    let mut helper = [0.0; 3];
+    let smallest = (0..3)
+        .min_by(|&i, &j| axis[i].abs().total_cmp(&axis[j].abs()))
+        .unwrap_or(0);
+    helper[smallest] = 1.0;
+    let e1 = geometry::add_scaled(&helper, -geometry::dot(&helper, &axis), &axis);
+    let e1 = geometry::scale(1.0 / geometry::norm(&e1), &e1);
+    let e2 = [
+        axis[1] * e1[2] - axis[2] * e1[1],
+        axis[2] * e1[0] - axis[0] * e1[2],
+        axis[0] * e1[1] - axis[1] * e1[0],
+    ];
+    [e1, e2, axis]
+}
+
+fn solve<const N: usize, const D: usize>(
+    path: &[SVector<f64, N>],
+    radius: f64,
+    mean: &SVector<f64, N>,
+    variance: f64,
+    options: &TubeOptions,
+) -> Result<TubeProbability, RiskError>
+where
+    Tube<D>: DirectionIntegral,
+    Pieces<D>: PieceMasses,
+{
+    // Coordinates relative to the mean; consecutive points closer than
+    // 1e-12 R are merged (the tube moves by less than that).
+    let mut points: Vec<[f64; D]> = Vec::with_capacity(path.len());
+    for q in path {
+        let mut p = [0.0; D];
+        for (j, x) in p.iter_mut().enumerate() {
+            *x = q[j] - mean[j];
+        }
+        if points
+            .last()
+            .is_some_and(|last| geometry::norm(&geometry::sub(&p, last)) <= 1e-12 * radius)
+        {
+            continue;
+        }
+        points.push(p);
+    }
+    let (distance, nearest_segment) = nearest(&points);
+    let inside = distance <= radius;
+    if radius == 0.0 {
+        return Ok(exact(false));
+    }
+    let std_dev = variance.sqrt();
+    if std_dev == 0.0 || !(radius / std_dev).is_finite() || !(distance / std_dev).is_finite() {
+        return Ok(exact(inside));
+    }
+    let r = radius / std_dev;
+    let d = distance / std_dev;
+    let ball = collision_probability(D as u32, d, r, 1.0)?;
+    if points.len() == 1 {
+        return Ok(TubeProbability {
+            probability: ball.probability,
+            complement: ball.complement,
+            error_estimate: 0.0,
+            rays: 0,
+        });
+    }
+    // Rigorous lower bounds: the ball around the nearest path point is in
+    // the tube; outside, the ball around the mean misses it.
+    let lower_p = ball.probability;
+    let lower_q = if d > r {
+        collision_probability(D as u32, 0.0, d - r, 1.0)?.probability
+    } else {
+        0.0
+    };
+    let lower = if inside {
+        0.0
+    } else {
+        lower_p.min(lower_q)
+    };
+    let capsules = (points.len() - 1) as f64;
+    let first_threshold = CULL_RELATIVE * if inside { lower_p } else { lower } / capsules;
+
+    // The fast exact method where the path is a clean strip.
+    let mut threshold = first_threshold;
+    let mut relative = options.relative_tolerance;
+    for _ in 0..6 {
+        if options.method == TubeMethod::Rays {
+            break;
+        }
+        let Some(pieces) = pieces::decompose(&points, radius, std_dev, threshold) else {
+            break;
+        };
+        let items = (pieces.pieces.len() + pieces.wedges.len()).max(1) as f64;
+        let accuracy = Accuracy {
+            relative,
+            floor: 0.1 * options.relative_tolerance * lower_p / items,
+        };
+        let (mass, error, converged) = pieces.masses(accuracy);
+        let probability = mass.clamp(0.0, 1.0);
+        let complement = 1.0 - probability;
+        let small = probability.min(complement);
+        let retry = CULL_RELATIVE * small / capsules;
+        if pieces.culled_mass > 1e2 * CULL_RELATIVE * small && retry < 0.5 * threshold {
+            threshold = retry;
+            continue;
+        }
+        if inside && complement < 1e-8 {
+            // 1 − P from the sum has lost its relative accuracy: rays sum
+            // the complement directly.
+            break;
+        }
+        let error_estimate = error + pieces.culled_mass;
+        if error > options.relative_tolerance * small && relative > 1e-15 && converged {
+            // Each item met `relative` of its own mass; 1 − P is the
+            // smaller side: ask more of every item.
+            relative = (0.5 * relative * small / probability.max(small)).max(1e-15);
+            continue;
+        }
+        if !converged && error_estimate > FAILURE_ERROR {
+            break;
+        }
+        return Ok(TubeProbability {
+            probability,
+            complement,
+            error_estimate,
+            rays: 0,
+        });
+    }
+
+    // The general method: rays from the mean.
+    if D == 3 {
+        let mut as3: Vec<[f64; 3]> = points
+            .iter()
+            .map(|p| [p[0], p[1], p.get(2).copied().unwrap_or(0.0)])
+            .collect();
+        let frame = polar_frame(&as3, nearest_segment);
+        for p in &mut as3 {
+            *p = [
+                geometry::dot(&frame[0], p),
+                geometry::dot(&frame[1], p),
+                geometry::dot(&frame[2], p),
+            ];
+        }
+        for (p, q) in points.iter_mut().zip(&as3) {
+            p.copy_from_slice(&q[..D]);
+        }
+    }
+    let mut threshold = first_threshold;
+    let floor = 1e-300;
+    for _ in 0..4 {
+        let tube = Tube::<D>::new(&points, radius, std_dev, threshold);
+        if tube.capsules.is_empty() {
+            return Ok(TubeProbability {
+                probability: 0.0,
+                complement: 1.0,
+                error_estimate: tube.culled_mass,
+                rays: 0,
+            });
+        }
+        let (estimate, rays) = tube.integrate(options, floor, lower)?;
+        let small = estimate.inside.min(estimate.outside).max(0.0);
+        let retry = CULL_RELATIVE * small / capsules;
+        if tube.culled_mass > 1e2 * CULL_RELATIVE * small && retry < 0.5 * threshold {
+            threshold = retry;
+            continue;
+        }
+        return finish(estimate, rays, tube.culled_mass);
+    }
+    let tube = Tube::<D>::new(&points, radius, std_dev, 0.0);
+    let (estimate, rays) = tube.integrate(options, floor, lower)?;
+    finish(estimate, rays, tube.culled_mass)
+}
+
+/// The summed piece masses of a decomposition of one dimension.
+trait PieceMasses {
+    /// `(Σ mass, Σ error, all converged)`.
+    fn masses(&self, accuracy: Accuracy) -> (f64, f64, bool);
+}
+
+/// Sums the masses; an item whose upper bound is below `skip` is not
+/// integrated (its bound is added to the error instead).
+fn sum_masses<P, W>(
+    pieces: &[P],
+    wedges: &[W],
+    skip: f64,
+    piece: impl Fn(&P) -> (f64, smooth::Value),
+    wedge: impl Fn(&W) -> (f64, smooth::Value),
+) -> (f64, f64, bool) {
+    let mut sum = 0.0;
+    let mut compensation = 0.0;
+    let mut error = 0.0;
+    let mut converged = true;
+    let _ = skip;
+    for (bound, value) in pieces.iter().map(piece).chain(wedges.iter().map(wedge)) {
+        error += bound;
+        // Neumaier summation: many small terms.
+        let t = sum + value.value;
+        if sum.abs() >= value.value.abs() {
+            compensation += (sum - t) + value.value;
+        } else {
+            compensation += (value.value - t) + sum;
+        }
+        sum = t;
+        error += value.error;
+        converged &= value.converged;
+    }
+    (sum + compensation, error, converged)
+}
+
+/// `(bound, value)`: the bound alone when it is below `skip`.
+fn bounded(bound: f64, skip: f64, value: impl FnOnce() -> smooth::Value) -> (f64, smooth::Value) {
+    if bound <= skip {
+        (
+            bound,
+            smooth::Value {
+                value: 0.0,
+                error: 0.0,
+                converged: true,
+            },
+        )
+    } else {
+        (0.0, value())
+    }
+}
+
+impl PieceMasses for Pieces<2> {
+    fn masses(&self, accuracy: Accuracy) -> (f64, f64, bool) {
+        let r = self.radius;
+        let skip = 0.1 * accuracy.floor;
+        sum_masses(
+            &self.pieces,
+            &self.wedges,
+            skip,
+            |p| {
+                bounded(piece_mass::piece_bound(p, r), skip, || {
+                    piece_mass::piece_2d(p, r, accuracy)
+                })
+            },
+            |w| {
+                bounded(piece_mass::wedge_bound(w, r), skip, || {
+                    piece_mass::wedge_2d(w, r, accuracy)
+                })
+            },
+        )
+    }
+}
+
+impl PieceMasses for Pieces<3> {
+    fn masses(&self, accuracy: Accuracy) -> (f64, f64, bool) {
+        let r = self.radius;
+        let skip = 0.1 * accuracy.floor;
+        sum_masses(
+            &self.pieces,
+            &self.wedges,
+            skip,
+            |p| {
+                bounded(piece_mass::piece_bound(p, r), skip, || {
+                    piece_mass::piece_3d(p, r, accuracy)
+                })
+            },
+            |w| {
+                bounded(piece_mass::wedge_bound(w, r), skip, || {
+                    piece_mass::wedge_3d(w, r, accuracy)
+                })
+            },
+        )
+    }
+}
+
+/// The direction quadrature of a standardised tube of one dimension.
+trait DirectionIntegral {
+    /// `(P, 1 − P)` estimate and the rays cast.
+    fn integrate(
+        &self,
+        options: &TubeOptions,
+        floor: f64,
+        lower: f64,
+    ) -> Result<(Estimate, usize), RiskError>;
+}
+
+impl DirectionIntegral for Tube<2> {
+    fn integrate(
+        &self,
+        options: &TubeOptions,
+        floor: f64,
+        _lower: f64,
+    ) -> Result<(Estimate, usize), RiskError> {
+        tube_2d::integrate_2d(self, options, floor)
+    }
+}
+
+impl DirectionIntegral for Tube<3> {
+    fn integrate(
+        &self,
+        options: &TubeOptions,
+        floor: f64,
+        lower: f64,
+    ) -> Result<(Estimate, usize), RiskError> {
+        tube_3d::integrate_3d(self, options, floor, lower)
+    }
+}
+
+fn finish(estimate: Estimate, rays: usize, culled: f64) -> Result<TubeProbability, RiskError> {
+    let error_estimate = estimate.error + culled;
+    if !estimate.converged && error_estimate > FAILURE_ERROR {
+        return Err(RiskError::NoConvergence {
+            probability: estimate.inside,
+            error_estimate,
+            panels: estimate.panels,
+        });
+    }
+    Ok(TubeProbability {
+        probability: estimate.inside.clamp(0.0, 1.0),
+        complement: estimate.outside.clamp(0.0, 1.0),
+        error_estimate,
+        rays,
+    })
+}
