@@ -7,6 +7,7 @@ mod observer;
 mod plot;
 mod probability;
 mod regress;
+mod risk;
 mod run;
 mod trials;
 
@@ -137,6 +138,20 @@ enum RawCommand {
         #[arg(long, default_value_t = 2.0)]
         scale: f32,
     },
+    /// The predicted path-level collision probability of the scenario's plan
+    /// (per obstacle and joint), the probability that the start already
+    /// overlaps an obstacle, and the largest per-instant probability along
+    /// the plan; for `path_risk = ε`, the per-instant level found.
+    Risk {
+        /// The scenario file (TOML).
+        scenario: std::path::PathBuf,
+        /// Controller, overriding the scenario's.
+        #[arg(long, value_parser = ["pnf", "nf"])]
+        controller: Option<String>,
+        /// Print the prediction as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Channels, message counts, duration, metadata and contact episodes of
     /// an MCAP log (also of a truncated one).
     Inspect {
@@ -164,6 +179,11 @@ enum Command {
         scenario: std::path::PathBuf,
         json: bool,
     },
+    Risk {
+        scenario: std::path::PathBuf,
+        controller: Option<pnf_sim::ControllerKind>,
+        json: bool,
+    },
 }
 
 impl Command {
@@ -178,12 +198,7 @@ impl Command {
                 no_log,
                 force,
             } => {
-                let controller = match controller.as_deref() {
-                    None => None,
-                    Some("pnf") => Some(pnf_sim::ControllerKind::Pnf),
-                    Some("nf") => Some(pnf_sim::ControllerKind::Nf),
-                    Some(other) => anyhow::bail!("--controller: expected pnf or nf, got `{other}`"),
-                };
+                let controller = parse_controller(controller.as_deref())?;
                 let log = match (log, no_log) {
                     (_, true) => run::LogTarget::Disabled,
                     (Some(path), false) => run::LogTarget::Path(path),
@@ -215,6 +230,15 @@ impl Command {
             }),
             RawCommand::Inspect { file, json } => Command::Inspect { file, json },
             RawCommand::Check { scenario, json } => Command::Check { scenario, json },
+            RawCommand::Risk {
+                scenario,
+                controller,
+                json,
+            } => Command::Risk {
+                scenario,
+                controller: parse_controller(controller.as_deref())?,
+                json,
+            },
             RawCommand::Plot {
                 scenario,
                 output,
@@ -230,6 +254,16 @@ impl Command {
             }),
         })
     }
+}
+
+/// `--controller pnf|nf`.
+fn parse_controller(word: Option<&str>) -> Result<Option<pnf_sim::ControllerKind>> {
+    Ok(match word {
+        None => None,
+        Some("pnf") => Some(pnf_sim::ControllerKind::Pnf),
+        Some("nf") => Some(pnf_sim::ControllerKind::Nf),
+        Some(other) => anyhow::bail!("--controller: expected pnf or nf, got `{other}`"),
+    })
 }
 
 /// Parses the process arguments and runs the command.
@@ -265,6 +299,14 @@ pub fn run() -> Result<Status> {
         }
         Command::Inspect { file, json } => {
             inspect::run(&file, json, std::io::stdout().lock())?;
+            Ok(Status::Success)
+        }
+        Command::Risk {
+            scenario,
+            controller,
+            json,
+        } => {
+            risk::run(&scenario, controller, json, std::io::stdout().lock())?;
             Ok(Status::Success)
         }
         Command::Check { scenario, json } => {

@@ -18,6 +18,9 @@
 //!   (regularized incomplete beta and its quantiles) and sample summaries;
 //! * [`hashing`]: SplitMix64 and the FNV-1a streaming hasher, the fixed
 //!   mixing and digest functions of the workspace (seeds, fingerprints).
+//! * [`risk`]: the path-level collision probability, the Gaussian measure of
+//!   the tube swept by the robot along a polyline, by deterministic
+//!   quadrature over ray directions;
 //!
 //! ```
 //! use pnf_core::probability::collision_probability;
@@ -30,6 +33,7 @@ pub mod field;
 pub mod hashing;
 pub mod planner;
 pub mod probability;
+pub mod risk;
 mod roots;
 pub mod stats;
 pub mod threshold;

@@ -42,13 +42,8 @@ pub fn level_for_budget<const N: usize>(
     budget: f64,
 ) -> Result<RiskPrediction, SimError> {
     let meets = |delta: f64| -> Option<RiskPrediction> {
-        let prediction = predict(
-            scenario,
-            kind,
-            k,
-            Threshold::MaxCollisionProbability(delta),
-        )
-        .ok()?;
+        let prediction =
+            predict(scenario, kind, k, Threshold::MaxCollisionProbability(delta)).ok()?;
         (prediction.plan_stop == "reached" && prediction.path_risk <= budget).then_some(prediction)
     };
     let (high, low) = (0.5f64.ln(), 1e-6f64.ln());
@@ -67,7 +62,8 @@ pub fn level_for_budget<const N: usize>(
         if prediction.plan_stop != "reached" {
             continue;
         }
-        smallest_risk = Some(smallest_risk.map_or(prediction.path_risk, |r| r.min(prediction.path_risk)));
+        smallest_risk =
+            Some(smallest_risk.map_or(prediction.path_risk, |r| r.min(prediction.path_risk)));
         if prediction.path_risk <= budget {
             best = Some((i, prediction));
             break;

@@ -234,16 +234,20 @@ impl ScenarioVisitor for RunItems<'_> {
         // here, once) and the predicted path risk at that level.
         let mut levels = Vec::with_capacity(options.controllers.len());
         for &controller in &options.controllers {
-            let threshold = scenario.resolve_threshold(controller, k).map_err(|source| {
-                TrialsError::Trial {
+            let threshold = scenario
+                .resolve_threshold(controller, k)
+                .map_err(|source| TrialsError::Trial {
                     index: 0,
                     seed: options.seed,
                     controller: controller.as_str().to_string(),
                     source: Box::new(source),
-                }
-            })?;
+                })?;
             let prediction = crate::risk::predict(&scenario, controller, k, threshold).ok();
-            levels.push(ControllerLevel::new(controller, threshold, prediction.as_ref()));
+            levels.push(ControllerLevel::new(
+                controller,
+                threshold,
+                prediction.as_ref(),
+            ));
         }
         let rows = items
             .par_iter()

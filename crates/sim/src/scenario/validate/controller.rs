@@ -59,7 +59,10 @@ pub(super) fn controller(
         }
         [] => return Err(check.invalid("controller", "neither", one_of)),
         several => {
-            let listed: Vec<String> = several.iter().map(|(key, v)| format!("{key} = {v}")).collect();
+            let listed: Vec<String> = several
+                .iter()
+                .map(|(key, v)| format!("{key} = {v}"))
+                .collect();
             return Err(check.invalid("controller", listed.join(" and "), one_of));
         }
     };
