@@ -1,0 +1,26 @@
+//! The command-line tests: one test binary for the whole `pnf` CLI (as
+//! ripgrep does), so it is linked once and its tests share the machine.
+//! Every test runs the real binary (`CARGO_BIN_EXE_pnf`) through the shared
+//! [`harness`]; nothing is written into the repository.
+//!
+//! - [`broken`]: every `tests/broken/*.toml` is rejected with the message
+//!   in its insta snapshot (`snapshots/`), one generated test per file.
+//! - [`regression`]: every `scenarios/*.toml` meets its `[expect]` under
+//!   `pnf regress FILE`, one generated test per file.
+//! - [`check`], [`errors`], [`json`], [`plot`], [`probability`], [`run`],
+//!   [`trials`]: the subcommands, their exit codes, outputs and logs.
+//!
+//! Run one module with `cargo test --test cli broken::` (the filter is a
+//! substring of `module::test`).
+
+mod harness;
+
+mod broken;
+mod check;
+mod errors;
+mod json;
+mod plot;
+mod probability;
+mod regression;
+mod run;
+mod trials;

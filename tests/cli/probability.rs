@@ -1,0 +1,110 @@
+//! `pnf probability` end to end: the real binary, stdin → stdout, checked
+//! against the 50-digit reference table, and its error paths (exit code 2,
+//! message naming the line).
+
+use crate::harness::{ROOT, pnf_with_stdin, stderr, stdout};
+use std::process::Output;
+
+fn run_probability(input: &str) -> Output {
+    pnf_with_stdin(&["probability"], input)
+}
+
+// Guards the whole pipeline (parsing, evaluation, 17-digit printing) on
+// every 7th row of the reference table (copied from shared/reference/):
+// p, q and dp/dd must be within the table's tolerance max(1e-13, 8·eps·cond)
+// after the round trip through text.
+#[test]
+fn matches_the_reference_table_through_text() {
+    let table = std::fs::read_to_string(
+        std::path::Path::new(ROOT)
+            .join("crates/core/tests/data/collision_probability_reference.csv"),
+    )
+    .expect("reference table");
+    let rows: Vec<Vec<&str>> = table
+        .lines()
+        .skip(1)
+        .step_by(7)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let mut input = String::from("dim,distance,radius,variance\n");
+    for r in &rows {
+        input.push_str(&format!("{},{},{},{}\n", r[0], r[1], r[2], r[3]));
+    }
+    let output = run_probability(&input);
+    assert!(output.status.success(), "stderr: {}", stderr(&output));
+    let text = String::from_utf8(output.stdout).expect("utf-8");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("dim,distance,radius,variance,p,q,dp_ddistance")
+    );
+    let mut checked = 0;
+    for (r, line) in rows.iter().zip(lines) {
+        let out: Vec<&str> = line.split(',').collect();
+        assert_eq!(&out[..4], &r[..4], "inputs echoed");
+        let parse = |s: &str| -> f64 { s.parse().expect("number") };
+        let cond_f = parse(r[7]);
+        let cond_q = parse(r[8]);
+        for (got, want, cond) in [
+            (parse(out[4]), parse(r[4]), cond_f),
+            (parse(out[5]), parse(r[6]), cond_q),
+            (parse(out[6]), parse(r[5]), cond_f.max(cond_q)),
+        ] {
+            let tol = (8.0 * f64::EPSILON * cond).max(1e-13);
+            if want.abs() < 1e-300 {
+                assert!(got.abs() <= 1e-300, "{line}");
+            } else {
+                assert!(
+                    ((got - want) / want).abs() <= tol,
+                    "{line}: {got} vs {want}"
+                );
+            }
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, rows.len(), "one output row per input row");
+}
+
+// Guards the error path: a malformed row stops the run with exit code 2
+// and a message naming the line and the bad field; earlier rows are kept.
+#[test]
+fn bad_row_names_its_line_and_exits_2() {
+    let output = run_probability("dim,distance,radius,variance\n2,1,1,1\n2,1,oops,1\n");
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = stderr(&output);
+    assert!(stderr.contains("stdin line 3"), "{stderr}");
+    assert!(
+        stderr.contains("radius: expected a number, got `oops`"),
+        "{stderr}"
+    );
+    let stdout = stdout(&output);
+    assert_eq!(
+        stdout.lines().count(),
+        2,
+        "header and the good row: {stdout}"
+    );
+}
+
+// Guards validation of values: a negative radius is rejected (not NaN).
+#[test]
+fn negative_radius_is_an_error() {
+    let output = run_probability("dim,distance,radius,variance\n3,1,-2,1\n");
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = stderr(&output);
+    assert!(stderr.contains("stdin line 2"), "{stderr}");
+    assert!(
+        stderr.contains("radius must be finite and >= 0, got -2"),
+        "{stderr}"
+    );
+}
+
+// Guards the header check and the dimension check.
+#[test]
+fn wrong_header_and_zero_dimension_are_errors() {
+    let output = run_probability("d,distance,radius,variance\n2,1,1,1\n");
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr(&output).contains("stdin line 1: expected the header"));
+    let output = run_probability("dim,distance,radius,variance\n0,1,1,1\n");
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr(&output).contains("dim: expected a whole number >= 1, got `0`"));
+}

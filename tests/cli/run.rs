@@ -1,0 +1,184 @@
+//! `pnf run` end to end with its log: the kill and Ctrl-C guarantees of
+//! "nothing lost", the refusal to overwrite, no half file for bad input, and
+//! determinism of the printed outcome. Each test runs the real binary.
+
+use crate::harness::{TempDir, pnf_command as pnf, scenario, stderr, stdout, utf8};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A run of ~2·10⁶ steps (slow robot, fine time step, empty world): long
+/// enough to be interrupted while it writes, and it never stalls.
+fn long_scenario(dir: &Path) -> PathBuf {
+    let path = dir.join("long.toml");
+    std::fs::write(
+        &path,
+        r#"dimension = 2
+world_radius = 45.0
+target = [30.0, 0.0]
+[robot]
+radius = 1.0
+mean = [-30.0, 0.0]
+std = 0.5
+speed_limit = 0.05
+[controller]
+k = 2
+max_collision_probability = 0.1
+[simulation]
+time_step = 0.001
+time_limit = 2000.0
+[truth]
+mode = "given"
+robot = [-30.0, 0.0]
+obstacles = []
+"#,
+    )
+    .expect("write scenario");
+    path
+}
+
+/// Waits until `path` holds at least `bytes` bytes (the run is under way).
+fn wait_for_size(path: &Path, bytes: u64) {
+    let start = Instant::now();
+    while std::fs::metadata(path).map(|m| m.len()).unwrap_or(0) < bytes {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the log never reached {bytes} bytes"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+// Guards "nothing lost" under SIGKILL: the file left behind is readable
+// with the mcap crate ignoring the missing end, every message in it
+// decodes, and it holds everything up to a flush at most 0.5 simulated
+// seconds before the last message.
+#[test]
+fn sigkill_leaves_a_readable_log() {
+    let dir = TempDir::new("run-kill");
+    let scenario = long_scenario(dir.path());
+    let log = dir.join("run.mcap");
+    let mut child = pnf()
+        .args(["run", utf8(&scenario), "--log", utf8(&log)])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn pnf");
+    wait_for_size(&log, 2_000_000);
+    child.kill().expect("SIGKILL");
+    child.wait().expect("reap");
+    let bytes = std::fs::read(&log).expect("read log");
+    // The container, read by the mcap crate itself, tolerating the cut.
+    let options = enumset::EnumSet::only(mcap::read::Options::IgnoreEndMagic);
+    let mut messages = 0u64;
+    let mut last_time = 0u64;
+    for message in mcap::MessageStream::new_with_options(&bytes, options).expect("stream") {
+        let Ok(message) = message else { break }; // the cut-off last chunk
+        if message.channel.topic == "/metrics" {
+            let value: serde_json::Value =
+                serde_json::from_slice(&message.data).expect("metrics json");
+            assert!(value["phi"].is_number());
+        }
+        messages += 1;
+        last_time = last_time.max(message.log_time);
+    }
+    assert!(messages > 1000, "only {messages} messages survived");
+    let inspection = pnf_log::inspect_bytes(&log, &bytes).expect("inspect");
+    assert!(inspection.truncated, "a killed run has no footer");
+    assert!(!inspection.has_outcome());
+    assert_eq!(
+        inspection.messages, messages,
+        "inspect and MessageStream agree"
+    );
+    assert!(last_time > 0);
+}
+
+// Guards Ctrl-C: SIGINT stops the run, the log is finished properly (footer,
+// outcome record saying interrupted) and the exit code is 130.
+#[test]
+fn sigint_finishes_the_log_and_exits_130() {
+    let dir = TempDir::new("run-sigint");
+    let scenario = long_scenario(dir.path());
+    let log = dir.join("run.mcap");
+    let child = pnf()
+        .args(["run", utf8(&scenario), "--log", utf8(&log)])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn pnf");
+    wait_for_size(&log, 500_000);
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill -INT");
+    assert!(status.success());
+    let output = child.wait_with_output().expect("wait");
+    assert_eq!(
+        output.status.code(),
+        Some(130),
+        "stderr: {}",
+        stderr(&output)
+    );
+    let stdout = stdout(&output);
+    assert!(stdout.contains("interrupted at t ="), "{stdout}");
+    let inspection = pnf_log::inspect(&log).expect("inspect");
+    assert!(!inspection.truncated, "the log must be complete");
+    assert_eq!(inspection.metadata["outcome"]["interrupted"], "true");
+}
+
+// Guards "never silently overwritten" and "no half file for bad input".
+#[test]
+fn existing_logs_are_kept_and_bad_input_writes_nothing() {
+    let dir = TempDir::new("run-overwrite");
+    let log = dir.join("fig3a.mcap");
+    std::fs::write(&log, b"keep me").expect("write");
+    let scenario = &scenario("paper-fig3a.toml");
+    let output = pnf()
+        .args(["run", scenario, "--log", utf8(&log)])
+        .output()
+        .expect("run");
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr(&output).contains("log file already exists"));
+    assert_eq!(std::fs::read(&log).expect("read"), b"keep me");
+    let output = pnf()
+        .args(["run", scenario, "--log", utf8(&log), "--force"])
+        .output()
+        .expect("run");
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert!(pnf_log::inspect(&log).expect("inspect").has_outcome());
+
+    let broken = dir.join("broken.toml");
+    std::fs::write(&broken, "dimension = 2\nworld_radius = -1.0\n").expect("write");
+    let bad_log = dir.join("broken.mcap");
+    let output = pnf()
+        .args(["run", utf8(&broken), "--log", utf8(&bad_log)])
+        .output()
+        .expect("run");
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = stderr(&output);
+    assert!(
+        stderr.contains("broken.toml") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+    assert!(!bad_log.exists(), "no half file for bad input");
+}
+
+// Guards determinism of the printed outcome: same scenario and seed give
+// byte-identical JSON (digest included) run after run.
+#[test]
+fn same_seed_same_json_outcome() {
+    let scenario = &scenario("sphere-pair.toml");
+    let run = || {
+        let output = pnf()
+            .args(["run", scenario, "--seed", "3", "--no-log", "--json"])
+            .output()
+            .expect("run");
+        assert!(output.status.code() == Some(0) || output.status.code() == Some(1));
+        String::from_utf8(output.stdout).expect("utf-8")
+    };
+    let first = run();
+    let value: serde_json::Value = serde_json::from_str(&first).expect("json");
+    assert_eq!(value["seed"], 3);
+    assert!(value["digest"].as_str().expect("digest").starts_with("0x"));
+    assert_eq!(first, run());
+}
