@@ -4,9 +4,18 @@
 //! of its insta snapshot `snapshots/cli__broken__NAME.snap` (the file name,
 //! the field path, the value and what was expected, as the user sees them).
 //! `build.rs` generates one test per file (`delta-one.toml` becomes
-//! `broken::delta_one`), so adding a broken file adds a test; under CI
-//! (`CI=true`) a missing or different snapshot fails the test and nothing is
-//! written. Also: a 10 MB file is rejected quickly, an empty obstacle list
+//! `broken::delta_one`), so adding a broken file adds a test.
+//!
+//! Snapshots (insta's default `INSTA_UPDATE=auto`): under CI (`CI` set to
+//! anything but `false`, `0` or empty) a missing or different snapshot
+//! fails the test and nothing is written; elsewhere it fails too and insta
+//! writes the message as `snapshots/cli__broken__NAME.snap.new` next to it.
+//! To accept new or changed messages, review the diff and rename the
+//! `.snap.new` files, or run `cargo insta review` (cargo-insta), or
+//! `INSTA_UPDATE=always cargo test --test cli broken::` (writes them in
+//! place); then commit the `.snap` files.
+//!
+//! Also: a 10 MB file is rejected quickly, an empty obstacle list
 //! is a valid scene that runs, and the admissibility conditions (overlapping
 //! Δ-regions, a start inside a Δ-region) that `pnf-sim` rejects through
 //! `pnf_core::convergence` are checked there too.

@@ -12,6 +12,15 @@
 //!
 //! Run one module with `cargo test --test cli broken::` (the filter is a
 //! substring of `module::test`).
+//!
+//! Adding a test: put a `#[test]` in the module of its subcommand, opening
+//! with a `// Guards …` comment that says what it protects (the bug, the
+//! message or the guarantee), and run the binary through [`harness`]
+//! (`pnf(&[…])`, `pnf_in`, `pnf_with_stdin`; files in a [`harness::TempDir`]
+//! named after the test). A new bad-input message needs only a file
+//! `tests/broken/NAME.toml` and its snapshot; a new regression case only a
+//! file `scenarios/NAME.toml` with an `[expect]` table. A new module is a
+//! `mod` line here.
 
 mod harness;
 
