@@ -31,3 +31,47 @@ fn missing_scenario_is_exit_2() {
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("no-such-file.toml"));
 }
+
+// Guards `k = "auto"` in `pnf check` (it once checked k = 2 while runs used
+// the certified k = 9 and reported NOT GUARANTEED): the same search as a
+// run, reported at the k it certified, with the k values it tried.
+#[test]
+fn auto_k_is_reported_at_the_certified_k() {
+    let output = pnf(&["check", &scenario("paper-fig3f-auto.toml")]);
+    let text = stdout(&output);
+    assert_eq!(output.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("convergence at k = 9 (k = \"auto\"): GUARANTEED"),
+        "{text}"
+    );
+    assert!(text.contains("k search tried: 1, 2, 4, 8, 16"), "{text}");
+    let value = json_of(&pnf(&[
+        "check",
+        &scenario("paper-fig3f-auto.toml"),
+        "--json",
+    ]));
+    assert_eq!(value["k"], 9.0);
+    assert_eq!(value["k_auto"], true);
+}
+
+// Guards the INADMISSIBLE verdict: an inadmissible scene with the default
+// `admissibility = "require"` is the check's answer (exit 1, the issue
+// named), not an input error (it used to exit 2 before printing a report).
+#[test]
+fn inadmissible_scene_is_a_verdict() {
+    let file = format!(
+        "{}/tests/broken/start-in-delta-region.toml",
+        crate::harness::ROOT
+    );
+    let output = pnf(&["check", &file]);
+    let text = stdout(&output);
+    assert_eq!(output.status.code(), Some(1), "{text}\n{}", stderr(&output));
+    assert!(text.contains(": INADMISSIBLE"), "{text}");
+    assert!(
+        text.contains("inadmissible: the start is inside obstacles[0]'s Δ-region"),
+        "{text}"
+    );
+    let value = json_of(&pnf(&["check", &file, "--json"]));
+    assert_eq!(value["verdict"], "inadmissible");
+    assert_eq!(value["issues"].as_array().map(Vec::len), Some(1));
+}

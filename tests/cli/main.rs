@@ -31,5 +31,6 @@ mod json;
 mod plot;
 mod probability;
 mod regression;
+mod risk;
 mod run;
 mod trials;

@@ -10,7 +10,7 @@ fn run_probability(input: &str) -> Output {
 }
 
 // Guards the whole pipeline (parsing, evaluation, 17-digit printing) on
-// every 7th row of the reference table (copied from shared/reference/):
+// every 7th row of the 50-digit reference table (crates/core/tests/data/):
 // p, q and dp/dd must be within the table's tolerance max(1e-13, 8·eps·cond)
 // after the round trip through text.
 #[test]
@@ -107,4 +107,43 @@ fn wrong_header_and_zero_dimension_are_errors() {
     let output = run_probability("dim,distance,radius,variance\n0,1,1,1\n");
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("dim: expected a whole number >= 1, got `0`"));
+}
+
+// Guards `pnf probability | head -1`: a reader that closes the pipe early
+// ends the command quietly with exit 0 and nothing on stderr (it printed
+// an error and exited 2). 200 000 rows make sure the write happens after
+// the close.
+#[test]
+fn closed_stdout_ends_quietly() {
+    use std::io::{BufRead, BufReader, Write};
+    use std::process::Stdio;
+    let mut child = crate::harness::pnf_command()
+        .arg("probability")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the pnf binary starts");
+    let mut stdin = child.stdin.take().expect("piped stdin");
+    let writer = std::thread::spawn(move || {
+        let mut rows = String::from("dim,distance,radius,variance\n");
+        for i in 0..200_000 {
+            rows.push_str(&format!("2,{},3,4\n", 1 + i % 7));
+        }
+        // The process may stop reading once its stdout is closed.
+        let _ = stdin.write_all(rows.as_bytes());
+    });
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().expect("piped stdout"))
+        .read_line(&mut first)
+        .expect("one line");
+    assert!(
+        first.starts_with("dim,distance,radius,variance,p,q"),
+        "{first}"
+    );
+    // The reader is dropped here: the pipe is closed after one line.
+    let output = child.wait_with_output().expect("pnf finishes");
+    let _ = writer.join();
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert_eq!(stderr(&output), "");
 }

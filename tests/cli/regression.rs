@@ -71,10 +71,10 @@ fn bundled_set_is_complete() {
     let mut largest = 0;
     for path in &files {
         let scenario = pnf_sim::Scenario::from_file(path).unwrap_or_else(|e| panic!("{e}"));
-        if scenario.dimension == 3 {
+        if scenario.dimension() == pnf_sim::Dimension::Three {
             three_d += 1;
         }
-        largest = largest.max(scenario.obstacles.len());
+        largest = largest.max(scenario.obstacles().len());
     }
     let names: Vec<String> = files
         .iter()

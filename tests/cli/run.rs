@@ -182,3 +182,53 @@ fn same_seed_same_json_outcome() {
     assert!(value["digest"].as_str().expect("digest").starts_with("0x"));
     assert_eq!(first, run());
 }
+
+// Guards `[expect]` in `pnf run`: a file's single-run expectations describe
+// its own seed and controller, so another seed or controller is not an
+// expectation failure (`paper-table1 --seed 5` exited 1 with `FAILED
+// expect.digest`); the file's own run still checks them.
+#[test]
+fn expectations_apply_to_the_files_own_run_only() {
+    for args in [vec!["--seed", "5"], vec!["--controller", "nf"]] {
+        let mut command = vec!["run", "--no-log"];
+        let file = scenario("paper-table1.toml");
+        command.push(&file);
+        command.extend(args.iter().copied());
+        let output = pnf().args(&command).output().expect("runs");
+        let text = stdout(&output);
+        assert_eq!(output.status.code(), Some(0), "{args:?}: {text}");
+        assert!(!text.contains("FAILED"), "{args:?}: {text}");
+    }
+}
+
+// Guards the log path: `--log` naming the scenario itself is refused even
+// with `--force` (it overwrote the scenario with MCAP bytes), and a
+// directory is called a directory, not "already exists".
+#[test]
+fn log_path_that_is_the_scenario_or_a_directory_is_refused() {
+    let dir = TempDir::new("log-path");
+    let file = dir.join("own.toml");
+    std::fs::copy(scenario("empty-world.toml"), &file).expect("copy");
+    let before = std::fs::read(&file).expect("read");
+    let output = pnf()
+        .args(["run", utf8(&file), "--log", utf8(&file), "--force"])
+        .output()
+        .expect("runs");
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        stderr(&output).contains("is the scenario file being run"),
+        "{}",
+        stderr(&output)
+    );
+    assert_eq!(std::fs::read(&file).expect("read"), before);
+    let output = pnf()
+        .args(["run", utf8(&file), "--log", utf8(dir.path())])
+        .output()
+        .expect("runs");
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        stderr(&output).contains("is a directory"),
+        "{}",
+        stderr(&output)
+    );
+}

@@ -59,6 +59,12 @@ pub struct Admissibility {
     pub free_world_radius: Option<f64>,
     /// Every violated condition (empty when admissible).
     pub issues: Vec<AdmissibilityIssue>,
+    /// The start that was checked (for messages).
+    pub start: Vec<f64>,
+    /// The target (for messages).
+    pub target: Vec<f64>,
+    /// The obstacle belief means (for messages).
+    pub obstacle_means: Vec<Vec<f64>>,
 }
 
 impl Admissibility {
@@ -130,6 +136,13 @@ pub fn admissibility<const N: usize>(
         region_radii,
         free_world_radius,
         issues,
+        start: start.iter().copied().collect(),
+        target: scene.target.iter().copied().collect(),
+        obstacle_means: scene
+            .obstacles
+            .iter()
+            .map(|o| o.mean.iter().copied().collect())
+            .collect(),
     })
 }
 impl std::fmt::Display for AdmissibilityIssue {
@@ -167,12 +180,30 @@ impl std::fmt::Display for AdmissibilityIssue {
 }
 
 impl std::fmt::Display for Admissibility {
-    /// Every issue with the radii it involves, `; `-separated (`admissible`
-    /// when there is none).
+    /// Every issue with the positions, distances and radii it involves,
+    /// `; `-separated (`admissible` when there is none).
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         if self.issues.is_empty() {
             return f.write_str("admissible");
         }
+        let point = |p: &[f64]| {
+            let parts: Vec<String> = p.iter().map(|x| format!("{x}")).collect();
+            format!("[{}]", parts.join(", "))
+        };
+        let mean = |i: usize| {
+            self.obstacle_means
+                .get(i)
+                .map_or("?".to_string(), |m| point(m))
+        };
+        let distance = |a: &[f64], i: usize| {
+            self.obstacle_means.get(i).map_or(f64::NAN, |m| {
+                a.iter()
+                    .zip(m)
+                    .map(|(x, y)| (x - y) * (x - y))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+        };
         let region = |i: usize| match self.region_radii.get(i).copied().flatten() {
             Some(r) => format!("Δ-region radius {r:.3}"),
             None => "no Δ-region".to_string(),
@@ -180,6 +211,7 @@ impl std::fmt::Display for Admissibility {
         let free = self
             .free_world_radius
             .map_or("empty".to_string(), |r| format!("{r:.3}"));
+        let norm = |p: &[f64]| p.iter().map(|x| x * x).sum::<f64>().sqrt();
         for (position, issue) in self.issues.iter().enumerate() {
             if position > 0 {
                 f.write_str("; ")?;
@@ -187,19 +219,54 @@ impl std::fmt::Display for Admissibility {
             write!(f, "{issue}")?;
             match *issue {
                 AdmissibilityIssue::EmptyFreeWorld => Ok(()),
-                AdmissibilityIssue::StartInRegion { obstacle }
-                | AdmissibilityIssue::TargetInRegion { obstacle } => {
-                    write!(f, " ({})", region(obstacle))
-                }
-                AdmissibilityIssue::StartOutsideWorld | AdmissibilityIssue::TargetOutsideWorld => {
-                    write!(f, " (free world radius {free})")
-                }
+                AdmissibilityIssue::StartInRegion { obstacle } => write!(
+                    f,
+                    " (start {} at distance {:.3} from the mean {}; {})",
+                    point(&self.start),
+                    distance(&self.start, obstacle),
+                    mean(obstacle),
+                    region(obstacle)
+                ),
+                AdmissibilityIssue::TargetInRegion { obstacle } => write!(
+                    f,
+                    " (target {} at distance {:.3} from the mean {}; {})",
+                    point(&self.target),
+                    distance(&self.target, obstacle),
+                    mean(obstacle),
+                    region(obstacle)
+                ),
+                AdmissibilityIssue::StartOutsideWorld => write!(
+                    f,
+                    " (start {} at |q| = {:.3}, free world radius {free})",
+                    point(&self.start),
+                    norm(&self.start)
+                ),
+                AdmissibilityIssue::TargetOutsideWorld => write!(
+                    f,
+                    " (target {} at |q| = {:.3}, free world radius {free})",
+                    point(&self.target),
+                    norm(&self.target)
+                ),
                 AdmissibilityIssue::RegionsOverlap { first, second } => {
-                    write!(f, " ({} and {})", region(first), region(second))
+                    let between = self
+                        .obstacle_means
+                        .get(first)
+                        .map_or(f64::NAN, |m| distance(m, second));
+                    write!(
+                        f,
+                        " (means {} and {} at distance {between:.3}; {} and {})",
+                        mean(first),
+                        mean(second),
+                        region(first),
+                        region(second)
+                    )
                 }
-                AdmissibilityIssue::RegionTouchesBoundary { obstacle } => {
-                    write!(f, " ({}, free world radius {free})", region(obstacle))
-                }
+                AdmissibilityIssue::RegionTouchesBoundary { obstacle } => write!(
+                    f,
+                    " (mean {}, {}, free world radius {free})",
+                    mean(obstacle),
+                    region(obstacle)
+                ),
             }?;
         }
         Ok(())

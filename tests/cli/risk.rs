@@ -1,0 +1,46 @@
+//! `pnf risk`: the predicted path-level collision probability on the
+//! command line (the numbers themselves are tested against Monte Carlo in
+//! `crates/core/tests/path_risk.rs` and against closed-loop trials in
+//! `docs/risk.md`).
+
+use crate::harness::{json_of, pnf, scenario, stdout};
+
+// Guards the JSON contract of `pnf risk --json` on the Table 1 scene: the
+// fields the issue names, probabilities in [0, 1], the joint risk between
+// the largest per-obstacle risk and the union bound, no interval for the
+// deterministic quadrature, and the planning belief is the localised robot
+// (STD ≈ 0.6, not the prior 4).
+#[test]
+fn json_fields_are_consistent() {
+    for controller in ["pnf", "nf"] {
+        let output = pnf(&[
+            "risk",
+            &scenario("paper-table1.toml"),
+            "--controller",
+            controller,
+            "--json",
+        ]);
+        assert_eq!(output.status.code(), Some(0), "{}", stdout(&output));
+        let value = json_of(&output);
+        let risk = value["path_risk"].as_f64().expect("path_risk");
+        let union = value["union_bound"].as_f64().expect("union_bound");
+        let per: Vec<f64> = value["per_obstacle"]
+            .as_array()
+            .expect("per_obstacle")
+            .iter()
+            .map(|v| v.as_f64().expect("number"))
+            .collect();
+        assert_eq!(per.len(), 2);
+        let largest = per.iter().copied().fold(0.0, f64::max);
+        assert!((0.0..=1.0).contains(&risk), "{risk}");
+        assert!(largest <= risk + 1e-12 && risk <= union + 1e-12, "{value}");
+        assert!(value.get("path_risk_interval").is_none());
+        let overlap = value["start_overlap"].as_f64().expect("start_overlap");
+        assert!(overlap > 0.005 && overlap < 0.02, "{overlap}");
+        assert!(value["max_instant_probability"].as_f64().expect("p") > 0.0);
+        assert_eq!(value["threshold"]["key"], "confidence");
+        let std = value["planning_robot_std"].as_f64().expect("std");
+        assert!((std - 0.6).abs() < 0.05, "{std}");
+        assert_eq!(value["plan"]["stop"], "reached");
+    }
+}
