@@ -144,6 +144,9 @@ pub struct Outcome {
     pub min_clearance: Option<f64>,
     /// Smallest true clearance to the world boundary.
     pub min_boundary_clearance: f64,
+    /// Whether the true robot ball already overlapped a true obstacle ball
+    /// at the start (before any step): a failure no controller can avoid.
+    pub start_overlap: bool,
     /// Contact episodes, all obstacles together.
     pub contacts: u64,
     /// Seconds in contact, all obstacles together.

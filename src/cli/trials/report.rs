@@ -83,6 +83,9 @@ fn write_table(
         "STD",
         "failure %",
         "95% CI",
+        "predicted %",
+        "start overlap %",
+        "left world",
         "reached %",
         "contacts/trial",
         "time to goal",
@@ -112,6 +115,13 @@ fn write_table(
                 100.0 * s.failure_ci_lower,
                 100.0 * s.failure_ci_upper
             ),
+            s.predicted_path_risk
+                .map_or("n/a".to_string(), |p| format!("{:.2}", 100.0 * p)),
+            format!(
+                "{:.2}",
+                100.0 * s.start_overlaps as f64 / s.trials.max(1) as f64
+            ),
+            s.left_world.to_string(),
             format!("{:.1}", 100.0 * s.reached_rate),
             format!("{:.3}", s.contacts_per_trial),
             fmt_stats(&s.time_to_goal, |t| format!("{:.2} s", t.mean)),

@@ -67,6 +67,7 @@ pub(super) fn text(scenario: &Scenario) -> String {
         sensors,
         simulation,
         truth,
+        reject_start_overlap,
         expect,
         placement,
     } = scenario;
@@ -139,6 +140,9 @@ pub(super) fn text(scenario: &Scenario) -> String {
             TruthMode::Given => "given",
         },
     );
+    if *reject_start_overlap {
+        out.word("truth.reject_start_overlap", true);
+    }
     expectation(&mut out, expect);
     out.0
 }

@@ -105,6 +105,7 @@ pub struct Scenario {
     sensors: SensorsSpec,
     simulation: SimulationSpec,
     truth: TruthMode,
+    reject_start_overlap: bool,
     expect: Expectation,
     placement: Placement,
 }
@@ -186,6 +187,14 @@ impl Scenario {
     /// How the hidden true positions are chosen.
     pub fn truth(&self) -> TruthMode {
         self.truth
+    }
+
+    /// `[truth] reject_start_overlap`: sampled truths whose robot ball
+    /// overlaps an obstacle ball at the start are drawn again (from the
+    /// same random stream), so that the study measures the controller,
+    /// not the ≈ F_n(d; R, σ_r² + σ_i²) chance of starting in collision.
+    pub fn reject_start_overlap(&self) -> bool {
+        self.reject_start_overlap
     }
 
     /// The expected outcome for [`Scenario::seed`] (every entry optional).

@@ -123,6 +123,7 @@ pub(crate) struct RawTruth {
     pub mode: Option<String>,
     pub robot: Option<Vec<f64>>,
     pub obstacles: Option<Vec<Vec<f64>>>,
+    pub reject_start_overlap: Option<bool>,
 }
 
 /// `[expect]`.

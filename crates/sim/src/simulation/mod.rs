@@ -76,6 +76,7 @@ pub struct Simulation<const N: usize> {
     stall_window: u64,
     stall_distance: f64,
     termination: Option<Termination>,
+    start_overlap: bool,
 }
 
 impl<const N: usize> std::fmt::Debug for Simulation<N> {
@@ -188,6 +189,9 @@ impl<const N: usize> Simulation<N> {
                 .collect(),
         };
         let physics = scenario.build_physics(&setup);
+        let mut start_distances = vec![f64::INFINITY; scenario.obstacles().len()];
+        physics.signed_distances(&mut start_distances);
+        let start_overlap = start_distances.iter().any(|d| *d < 0.0);
         let position = physics.robot_position();
         let mut digest = TrajectoryDigest::new();
         digest.push(position.as_slice());
@@ -235,6 +239,7 @@ impl<const N: usize> Simulation<N> {
             stall_distance: (0.02 * scenario.robot().speed_limit * STALL_WINDOW)
                 .min(0.25 * scenario.target_tolerance()),
             termination: None,
+            start_overlap,
         })
     }
 
@@ -393,6 +398,7 @@ impl<const N: usize> Simulation<N> {
             path_length: self.path_length,
             min_clearance: self.monitor.min_clearance(),
             min_boundary_clearance: self.monitor.min_boundary_clearance(),
+            start_overlap: self.start_overlap,
             contacts: self.monitor.total_episodes(),
             contact_time: contacts.iter().map(|c| c.time_in_contact).sum(),
             max_penetration: contacts

@@ -127,7 +127,28 @@ pub(crate) fn draw_truth<const N: usize>(
         Ok(normal) => b.mean + SVector::<f64, N>::from_fn(|_, _| normal.sample(&mut rng)),
         Err(_) => b.mean,
     };
-    let robot = draw(&belief.robot);
-    let obstacles = belief.obstacles.iter().map(&mut draw).collect();
-    (robot, obstacles)
+    let robot_radius = scenario.robot().radius;
+    let overlaps = |robot: &SVector<f64, N>, obstacles: &[SVector<f64, N>]| {
+        obstacles
+            .iter()
+            .zip(scenario.obstacles())
+            .any(|(centre, spec)| (robot - centre).norm() < robot_radius + spec.radius)
+    };
+    let mut attempt = 0;
+    loop {
+        let robot = draw(&belief.robot);
+        let obstacles: Vec<_> = belief.obstacles.iter().map(&mut draw).collect();
+        attempt += 1;
+        // Bounded: after MAX_TRUTH_DRAWS overlapping draws the last is used
+        // (the outcome then reports the overlap).
+        if !scenario.reject_start_overlap()
+            || !overlaps(&robot, &obstacles)
+            || attempt >= MAX_TRUTH_DRAWS
+        {
+            return (robot, obstacles);
+        }
+    }
 }
+
+/// Most draws of the truth under `reject_start_overlap`.
+pub const MAX_TRUTH_DRAWS: u32 = 10_000;

@@ -30,6 +30,9 @@ pub struct TrialRow {
     pub path_length: f64,
     /// Smallest true clearance to any obstacle (`None` without obstacles).
     pub min_clearance: Option<f64>,
+    /// Whether the true start already overlapped an obstacle.
+    #[serde(default)]
+    pub start_overlap: bool,
     /// Real contact episodes (all obstacles).
     pub contacts: u64,
     /// Seconds in contact.
@@ -55,6 +58,7 @@ impl TrialRow {
             steps: outcome.steps,
             path_length: outcome.path_length,
             min_clearance: outcome.min_clearance,
+            start_overlap: outcome.start_overlap,
             contacts: outcome.contacts,
             contact_time: outcome.contact_time,
             max_penetration: outcome.max_penetration,

@@ -55,6 +55,17 @@ pub struct ControllerSummary {
     pub failure_ci_lower: f64,
     /// 95 % Clopper–Pearson interval of the failure rate, upper end.
     pub failure_ci_upper: f64,
+    /// Runs whose true start already overlapped an obstacle (counted in
+    /// `failures` too: a floor under every controller's failure rate).
+    #[serde(default)]
+    pub start_overlaps: u64,
+    /// Runs that left the world.
+    #[serde(default)]
+    pub left_world: u64,
+    /// The predicted path risk of the controller's plan, made before the
+    /// trials ([`crate::risk`]; `None` if it could not be made).
+    #[serde(default)]
+    pub predicted_path_risk: Option<f64>,
     /// Contact episodes per run.
     pub contacts_per_trial: f64,
     /// True path length over all runs.
@@ -87,6 +98,11 @@ impl ControllerSummary {
                 .or_insert(0) += 1;
         }
         let n = trials as f64;
+        let start_overlaps = rows.iter().filter(|r| r.start_overlap).count() as u64;
+        let left_world = rows
+            .iter()
+            .filter(|r| r.termination == crate::outcome::Termination::LeftWorld)
+            .count() as u64;
         Ok(ControllerSummary {
             controller,
             trials,
@@ -96,6 +112,9 @@ impl ControllerSummary {
             failure_rate: failures as f64 / n,
             failure_ci_lower: ci.lower,
             failure_ci_upper: ci.upper,
+            start_overlaps,
+            left_world,
+            predicted_path_risk: None,
             contacts_per_trial: rows.iter().map(|r| r.contacts as f64).sum::<f64>() / n,
             path_length: Stats::of(&collect(&|r| Some(r.path_length))),
             time_to_goal: Stats::of(&collect(&|r| r.reached.then_some(r.time))),
@@ -114,7 +133,16 @@ impl Study {
             .filter_map(|c| {
                 let rows: Vec<&TrialRow> =
                     self.rows.iter().filter(|r| r.controller == *c).collect();
-                (!rows.is_empty()).then(|| ControllerSummary::of(*c, &rows))
+                (!rows.is_empty()).then(|| {
+                    ControllerSummary::of(*c, &rows).map(|mut summary| {
+                        summary.predicted_path_risk = self
+                            .levels
+                            .iter()
+                            .find(|level| level.controller == *c)
+                            .and_then(|level| level.predicted_path_risk);
+                        summary
+                    })
+                })
             })
             .collect()
     }

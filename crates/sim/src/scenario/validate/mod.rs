@@ -127,6 +127,7 @@ fn validate_at<const N: usize>(
     let sensors = run::sensors(&check, raw.sensors.as_ref())?;
     let simulation = run::simulation(&check, raw.simulation.as_ref())?;
     let given_truth = truth::truth::<N>(&check, raw.truth.as_ref(), obstacles.len())?;
+    let reject_start_overlap = truth::reject_start_overlap(&check, raw.truth.as_ref())?;
     let expect = expect::expectation(&check, raw.expect.as_ref())?;
     let positions = Positions {
         target,
@@ -151,6 +152,7 @@ fn validate_at<const N: usize>(
         } else {
             TruthMode::Sampled
         },
+        reject_start_overlap,
         expect,
         placement: place(positions),
     })

@@ -61,3 +61,22 @@ pub(super) fn truth<const N: usize>(
     }
     Ok(Some(GivenTruth { robot, obstacles }))
 }
+
+/// `truth.reject_start_overlap` (default false): only with sampled truth.
+pub(super) fn reject_start_overlap(
+    check: &Check<'_>,
+    raw: Option<&RawTruth>,
+) -> Result<bool, ScenarioError> {
+    let Some(raw) = raw else {
+        return Ok(false);
+    };
+    let reject = raw.reject_start_overlap.unwrap_or(false);
+    if reject && raw.mode.as_deref() == Some("given") {
+        return Err(check.invalid(
+            "truth.reject_start_overlap",
+            "true",
+            "needs mode = \"sampled\" (given positions are used as they are)",
+        ));
+    }
+    Ok(reject)
+}
