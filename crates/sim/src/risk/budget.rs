@@ -50,23 +50,43 @@ pub fn level_for_budget<const N: usize>(
     let level = |i: usize| (high + (low - high) * i as f64 / (GRID - 1) as f64).exp();
     let mut best: Option<(usize, RiskPrediction)> = None;
     let mut smallest_risk: Option<f64> = None;
+    let mut smallest_reaching: Option<usize> = None;
+    let reaching = |delta: f64| -> Option<RiskPrediction> {
+        predict(scenario, kind, k, Threshold::MaxCollisionProbability(delta))
+            .ok()
+            .filter(|p| p.plan_stop == "reached")
+    };
     for i in 0..GRID {
-        let Ok(prediction) = predict(
-            scenario,
-            kind,
-            k,
-            Threshold::MaxCollisionProbability(level(i)),
-        ) else {
+        let Some(prediction) = reaching(level(i)) else {
             continue;
         };
-        if prediction.plan_stop != "reached" {
-            continue;
-        }
-        smallest_risk =
-            Some(smallest_risk.map_or(prediction.path_risk, |r| r.min(prediction.path_risk)));
+        smallest_reaching = Some(i);
+        smallest_risk = Some(smallest_risk.map_or(prediction.path_risk, |r| r.min(prediction.path_risk)));
         if prediction.path_risk <= budget {
             best = Some((i, prediction));
             break;
+        }
+    }
+    // No grid level meets the budget: the smallest reaching level may lie
+    // between the last grid level whose plan reaches and the next one
+    // (where the start or target falls into a Δ-region); bisect there.
+    if best.is_none()
+        && let Some(i) = smallest_reaching
+        && i + 1 < GRID
+    {
+        let (mut ok, mut bad) = (level(i).ln(), level(i + 1).ln());
+        for _ in 0..BISECTIONS {
+            let middle = 0.5 * (ok + bad);
+            match reaching(middle.exp()) {
+                Some(prediction) => {
+                    ok = middle;
+                    smallest_risk = Some(smallest_risk.map_or(prediction.path_risk, |r| r.min(prediction.path_risk)));
+                    if prediction.path_risk <= budget {
+                        return Ok(prediction);
+                    }
+                }
+                None => bad = middle,
+            }
         }
     }
     let Some((index, mut found)) = best else {
