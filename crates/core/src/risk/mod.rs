@@ -241,6 +241,12 @@ pub(crate) fn invalid(name: impl Into<String>, requirement: &'static str, value:
 /// Above this estimate an unconverged quadrature is an error.
 const FAILURE_ERROR: f64 = 1e-6;
 
+/// The ray quadrature's `Σ|K15 − G7|` was seen to fall short of the actual
+/// error by up to 2× where union edges (kinks) sit inside panels: it is
+/// reported multiplied by this, and the rays are run to the tolerance
+/// divided by it.
+const RAY_SAFETY: f64 = 10.0;
+
 /// Culled mass per capsule relative to `min(P, 1 − P)`.
 const CULL_RELATIVE: f64 = 1e-13;
 
@@ -517,6 +523,10 @@ where
     }
     let mut threshold = first_threshold;
     let floor = 1e-300;
+    let options = &TubeOptions {
+        relative_tolerance: options.relative_tolerance / RAY_SAFETY,
+        ..*options
+    };
     for _ in 0..4 {
         let tube = Tube::<D>::new(&points, radius, std_dev, threshold);
         if tube.capsules.is_empty() {
@@ -671,7 +681,7 @@ impl DirectionIntegral for Tube<3> {
 }
 
 fn finish(estimate: Estimate, rays: usize, culled: f64) -> Result<TubeProbability, RiskError> {
-    let error_estimate = estimate.error + culled;
+    let error_estimate = RAY_SAFETY * estimate.error + culled;
     if !estimate.converged && error_estimate > FAILURE_ERROR {
         return Err(RiskError::NoConvergence {
             probability: estimate.inside,

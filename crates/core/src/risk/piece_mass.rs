@@ -21,15 +21,13 @@
 use super::geometry::{add_scaled, dot, norm, scale};
 use super::pieces::{Piece, Wedge};
 use super::smooth::{Goal, Rule, Value, cuts, integrate};
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, PI, TAU};
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, TAU};
 
 const FRAC_1_SQRT_2: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// √(2π).
 const SQRT_TAU: f64 = 2.506_628_274_631_000_7;
 /// √(π/2).
 const SQRT_HALF_PI: f64 = 1.253_314_137_315_500_3;
-pub(crate) static EVALS: [std::sync::atomic::AtomicUsize; 4] = [const { std::sync::atomic::AtomicUsize::new(0) }; 4];
-fn count(i: usize) { EVALS[i].fetch_add(1, std::sync::atomic::Ordering::Relaxed); }
 /// Half-width of the window kept around the mean (standard deviations).
 const WINDOW: f64 = 40.0;
 
@@ -92,6 +90,7 @@ impl Accuracy {
 
     /// The goal for an angle, whose narrow panels (between close kinks)
     /// are nearly linear and get the 7-point rule.
+    #[cfg(test)]
     fn angular_goal(&self) -> Goal {
         Goal {
             narrow: 0.1,
@@ -301,11 +300,14 @@ fn end_integral(
     t: impl Fn(f64, f64) -> f64,
     accuracy: Accuracy,
 ) -> Value {
-    let slope = norm(tilt);
-    let eu = if slope > 1e-300 {
-        scale(1.0 / slope, tilt)
+    // The tilt is normal to d up to rounding; a rounding-sized one is zero
+    // (it moves z by 1e-14 R at most).
+    let tilt = add_scaled(tilt, -dot(tilt, d), d);
+    let size = norm(&tilt);
+    let (slope, eu) = if size > 1e-14 {
+        (size, scale(1.0 / size, &tilt))
     } else {
-        plane_basis(d).0
+        (0.0, plane_basis(d).0)
     };
     let ev = [
         d[1] * eu[2] - d[2] * eu[1],
@@ -335,7 +337,6 @@ fn end_integral(
         k += 1.0;
     }
     let mut f = |angle: f64| {
-        count(0);
         let (sn, cs) = angle.sin_cos();
         let u = r * sn;
         let h = r * cs;
@@ -354,6 +355,7 @@ fn end_integral(
 /// Mass of a 3-D cylinder piece of radius `r` (polar; reference).
 #[cfg(test)]
 pub(crate) fn piece_3d_polar(piece: &Piece<3>, r: f64, accuracy: Accuracy) -> Value {
+    use std::f64::consts::PI;
     let d = piece.direction;
     let (e1, e2) = plane_basis(&d);
     let w = scale(-1.0, &piece.start);
@@ -402,7 +404,6 @@ pub(crate) fn piece_3d_polar(piece: &Piece<3>, r: f64, accuracy: Accuracy) -> Va
     let inner_accuracy = accuracy.inner(outer_width);
     let rho_cuts = cuts(rho_lo, rho_hi, &[], 4.0);
     let mut f = |psi: f64| {
-        count(2);
         let (sn, cs) = psi.sin_cos();
         let along = w1 * cs + w2 * sn;
         let across = -w1 * sn + w2 * cs;
@@ -412,7 +413,6 @@ pub(crate) fn piece_3d_polar(piece: &Piece<3>, r: f64, accuracy: Accuracy) -> Va
         let mut g = |rho: f64| {
             let z_lo = (-rho * slope_lo).max(0.0);
             let z_hi = (l - rho * slope_hi).min(l);
-            count(0);
             let radial = (-0.5 * (rho - along) * (rho - along)).exp();
             (rho * radial * normal_between(z_lo - wz, z_hi - wz), 0.0)
         };
@@ -507,7 +507,6 @@ pub(crate) fn wedge_3d(wedge: &Wedge<3>, r: f64, accuracy: Accuracy) -> Value {
         let t = c1 * cs + c2 * sn;
         let q = -c1 * sn + c2 * cs;
         let mut g = |eta: f64| {
-            count(1);
             let (se, ce) = eta.sin_cos();
             let w = r * se;
             let axial = (-0.5 * (w + ca) * (w + ca)).exp();
@@ -521,7 +520,6 @@ pub(crate) fn wedge_3d(wedge: &Wedge<3>, r: f64, accuracy: Accuracy) -> Value {
     } else {
         Rule::Fifteen
     };
-    count(3);
     integrate(&mut f, &cuts(lo, hi, &breaks, width), rule, accuracy.goal())
 }
 
@@ -554,28 +552,14 @@ mod tests {
     }
 
     #[test]
-    fn count_typical() {
-        for rel in [1e-9, 1e-7, 1e-5] {
-            let accuracy = Accuracy { relative: rel, floor: 0.0 };
-            for (w, l) in [([9.445, 2.872, 5.307], 0.34), ([2.0, 3.0, 1.0], 0.34), ([0.5, 1.0, -2.0], 0.34)] {
-                let piece = Piece { start: [-w[0], -w[1], -w[2]], direction: [0.0, 0.0, 1.0], length: l, start_tilt: [-0.018, -0.0008, 0.0], end_tilt: [0.018, 0.001, 0.0] };
-                EVALS[0].store(0, std::sync::atomic::Ordering::Relaxed);
-                let a = piece_3d(&piece, 2.572, accuracy);
-                let n = EVALS[0].swap(0, std::sync::atomic::Ordering::Relaxed);
-                let b = piece_3d_polar(&piece, 2.572, accuracy);
-                let m = EVALS[0].swap(0, std::sync::atomic::Ordering::Relaxed);
-                eprintln!("rel {rel:e} w {w:?}: cart {} evals {:e} err {:e} | polar {} evals {:e} err {:e}", n, a.value, a.error, m, b.value, b.error);
-            }
-        }
-    }
-
-    #[test]
     fn cartesian_and_polar_pieces_agree() {
         let accuracy = Accuracy {
             relative: 1e-13,
             floor: 0.0,
         };
         for (start, direction, length, s, e) in [
+            ([-3.0, 0.7, 0.0], [1.0, 0.0, 0.0], 6.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
+            ([-3.0, 0.0, 0.7], [1.0, 0.0, 0.0], 6.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
             ([5.0, -0.5, -0.3], [0.0, 1.0, 0.0], 0.3, [0.02, 0.0, 0.0], [-0.03, 0.0, 0.01]),
             ([0.3, -0.5, 0.2], [0.6, 0.8, 0.0], 2.0, [0.0, 0.0, 0.3], [0.2, -0.15, -0.1]),
             ([-2.0, 1.0, 3.0], [0.0, 0.0, 1.0], 0.1, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),

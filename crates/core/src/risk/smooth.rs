@@ -152,10 +152,6 @@ pub(crate) fn integrate(
         let value: f64 = panels.iter().map(|p| p.value).sum();
         let error: f64 = panels.iter().map(|p| p.error).sum();
         if error <= goal.floor.max(goal.relative * value.abs()) {
-            if std::env::var("SMOOTH_DEBUG").is_ok() && goal.narrow > 0.0 {
-                let mut ps = panels.clone(); ps.sort_by(|x, y| x.a.total_cmp(&y.a));
-                eprintln!("outer {} panels: {}", ps.len(), ps.iter().map(|p| format!("[{:.4},{:.4}] v={:.3e} e={:.1e}", p.a, p.b, p.value, p.error)).collect::<Vec<_>>().join(" "));
-            }
             return Value {
                 value,
                 error,

@@ -345,9 +345,6 @@ impl Integrand for Rays3<'_> {
             |a, b| ring.restrict(&all, a, b),
         );
         let estimate = integrate(&mut ring, start, self.inner)?;
-        if std::env::var("RISK_DEBUG").is_ok() {
-            eprintln!("ring θ={theta:.6} cands={} breaks={} panels={} conv={} in={:e} err={:e}", self.ring.len(), self.breaks.len(), estimate.panels, estimate.converged, estimate.inside, estimate.error);
-        }
         Ok(Sample {
             inside: sin_theta * estimate.inside,
             outside: sin_theta * estimate.outside,
@@ -507,7 +504,6 @@ pub(crate) fn integrate_3d(
         }
     }
     sort_dedup(&mut outer_breaks, 1e-13);
-    let outer_breaks_dbg = outer_breaks.clone();
     let relative = options.relative_tolerance / 20.0;
     let mut rays = Rays3 {
         tube,
@@ -534,8 +530,5 @@ pub(crate) fn integrate_3d(
         max_panels: options.max_panels / 8 + 16,
     };
     let estimate = integrate(&mut rays, start, target)?;
-    if std::env::var("RISK_DEBUG").is_ok() {
-        eprintln!("outer breaks={:?} panels={} conv={} rays={}", outer_breaks_dbg, estimate.panels, estimate.converged, rays.rays);
-    }
     Ok((estimate, rays.rays))
 }
