@@ -42,6 +42,7 @@ fn tight(method: TubeMethod) -> TubeOptions {
     TubeOptions {
         relative_tolerance: 1e-12,
         max_panels: 200_000,
+        max_rays: 50_000_000,
         method,
     }
 }
@@ -486,10 +487,11 @@ fn strip_quadrature_2d() {
     }
 }
 
-/// Guards the error estimate and the two methods against each other: on
+/// Guards the error estimates and the two methods against each other: on
 /// seeded random smooth paths (2-D and 3-D) the default run is within its
-/// own estimate and 1e-9 of a tolerance-1e-12 run, and the pieces and the
-/// rays agree to 1e-8; at least most scenes must use the pieces.
+/// own estimate and 1e-9 of a tolerance-1e-12 run, and the rays are within
+/// their own estimate (at most the documented 1e-6) of it; most scenes
+/// must use the pieces.
 #[test]
 fn methods_agree_and_estimates_hold() {
     let mut rng = StdRng::seed_from_u64(7);
@@ -511,7 +513,14 @@ fn methods_agree_and_estimates_hold() {
         let by_rays = tube_probability_with(&path, radius, &mean, variance, &rays()).expect("valid");
         let error = (default.probability - reference.probability).abs();
         assert!(error <= default.error_estimate.max(1e-15) && error < 1e-9, "2-D: {error} vs {}", default.error_estimate);
-        assert!((by_rays.probability - reference.probability).abs() < 1e-8, "2-D rays {} vs {}", by_rays.probability, reference.probability);
+        let rays_error = (by_rays.probability - reference.probability).abs();
+        assert!(
+            rays_error <= by_rays.error_estimate && by_rays.error_estimate <= 1e-6,
+            "2-D rays {} vs {} (estimate {})",
+            by_rays.probability,
+            reference.probability,
+            by_rays.error_estimate
+        );
         used_pieces += usize::from(default.rays == 0);
         scenes += 1;
     }
@@ -531,7 +540,14 @@ fn methods_agree_and_estimates_hold() {
         let by_rays = tube_probability_with(&path, radius, &mean, variance, &rays()).expect("valid");
         let error = (default.probability - reference.probability).abs();
         assert!(error <= default.error_estimate.max(1e-15) && error < 1e-9, "3-D: {error} vs {}", default.error_estimate);
-        assert!((by_rays.probability - reference.probability).abs() < 1e-8, "3-D rays {} vs {}", by_rays.probability, reference.probability);
+        let rays_error = (by_rays.probability - reference.probability).abs();
+        assert!(
+            rays_error <= by_rays.error_estimate && by_rays.error_estimate <= 1e-6,
+            "3-D rays {} vs {} (estimate {})",
+            by_rays.probability,
+            reference.probability,
+            by_rays.error_estimate
+        );
         used_pieces += usize::from(default.rays == 0);
         scenes += 1;
     }

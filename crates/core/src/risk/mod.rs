@@ -161,6 +161,10 @@ pub struct TubeOptions {
     /// Panel budget of the (outer) adaptive quadrature, at least 64; the 3-D
     /// outer and inner integrals each get an eighth of it.
     pub max_panels: usize,
+    /// Work budget of the ray quadrature (rays cast, at least 1000): past
+    /// it the rays return their estimate with its (larger than asked)
+    /// error estimate, an error only above `1e-6`.
+    pub max_rays: usize,
     /// The method.
     pub method: TubeMethod,
 }
@@ -170,6 +174,7 @@ impl Default for TubeOptions {
         Self {
             relative_tolerance: 1e-8,
             max_panels: 20_000,
+            max_rays: 2_000_000,
             method: TubeMethod::Auto,
         }
     }
@@ -188,6 +193,9 @@ impl TubeOptions {
                 ">= 64",
                 self.max_panels as f64,
             ));
+        }
+        if self.max_rays < 1000 {
+            return Err(invalid("options.max_rays", ">= 1000", self.max_rays as f64));
         }
         Ok(())
     }
@@ -521,34 +529,94 @@ where
             p.copy_from_slice(&q[..D]);
         }
     }
-    let mut threshold = first_threshold;
+    // Tolerances from 1e-4 down to the one asked, a hundredfold at a time,
+    // each with the whole ray budget: the last run that converged stands
+    // (the kinks make the cost grow fast as the tolerance shrinks).
+    let asked = options.relative_tolerance;
+    let mut ladder = vec![asked];
+    while ladder.last().is_some_and(|&t| t < 1e-4) {
+        let next = ladder.last().map_or(asked, |t| (t * 100.0).min(1e-4));
+        ladder.push(next);
+    }
+    ladder.reverse();
+    let mut best: Option<TubeProbability> = None;
+    for relative in ladder {
+        let options = TubeOptions {
+            relative_tolerance: relative / RAY_SAFETY,
+            ..*options
+        };
+        match rays_at(&points, radius, std_dev, first_threshold, lower, capsules, &options)? {
+            (result, true) => best = Some(result),
+            (result, false) => {
+                if best.is_none() {
+                    if result.error_estimate > FAILURE_ERROR {
+                        return Err(RiskError::NoConvergence {
+                            probability: result.probability,
+                            error_estimate: result.error_estimate,
+                            panels: result.rays,
+                        });
+                    }
+                    best = Some(result);
+                }
+                break;
+            }
+        }
+    }
+    best.ok_or(RiskError::NoConvergence {
+        probability: f64::NAN,
+        error_estimate: f64::INFINITY,
+        panels: 0,
+    })
+}
+
+/// One ray quadrature at `options` (its tolerance already divided by
+/// [`RAY_SAFETY`]), with the culling threshold lowered as needed; the flag
+/// says whether it converged.
+fn rays_at<const D: usize>(
+    points: &[[f64; D]],
+    radius: f64,
+    std_dev: f64,
+    first_threshold: f64,
+    lower: f64,
+    capsules: f64,
+    options: &TubeOptions,
+) -> Result<(TubeProbability, bool), RiskError>
+where
+    Tube<D>: DirectionIntegral,
+{
     let floor = 1e-300;
-    let options = &TubeOptions {
-        relative_tolerance: options.relative_tolerance / RAY_SAFETY,
-        ..*options
-    };
-    for _ in 0..4 {
-        let tube = Tube::<D>::new(&points, radius, std_dev, threshold);
+    let mut threshold = first_threshold;
+    for attempt in 0..5 {
+        let tube = Tube::<D>::new(points, radius, std_dev, if attempt == 4 { 0.0 } else { threshold });
         if tube.capsules.is_empty() {
-            return Ok(TubeProbability {
+            let result = TubeProbability {
                 probability: 0.0,
                 complement: 1.0,
                 error_estimate: tube.culled_mass,
                 rays: 0,
-            });
+            };
+            return Ok((result, true));
         }
         let (estimate, rays) = tube.integrate(options, floor, lower)?;
         let small = estimate.inside.min(estimate.outside).max(0.0);
         let retry = CULL_RELATIVE * small / capsules;
-        if tube.culled_mass > 1e2 * CULL_RELATIVE * small && retry < 0.5 * threshold {
+        if attempt < 4 && tube.culled_mass > 1e2 * CULL_RELATIVE * small && retry < 0.5 * threshold {
             threshold = retry;
             continue;
         }
-        return finish(estimate, rays, tube.culled_mass);
+        let result = TubeProbability {
+            probability: estimate.inside.clamp(0.0, 1.0),
+            complement: estimate.outside.clamp(0.0, 1.0),
+            error_estimate: RAY_SAFETY * estimate.error + tube.culled_mass,
+            rays,
+        };
+        return Ok((result, estimate.converged));
     }
-    let tube = Tube::<D>::new(&points, radius, std_dev, 0.0);
-    let (estimate, rays) = tube.integrate(options, floor, lower)?;
-    finish(estimate, rays, tube.culled_mass)
+    Err(RiskError::NoConvergence {
+        probability: f64::NAN,
+        error_estimate: f64::INFINITY,
+        panels: 0,
+    })
 }
 
 /// The summed piece masses of a decomposition of one dimension.
@@ -680,19 +748,3 @@ impl DirectionIntegral for Tube<3> {
     }
 }
 
-fn finish(estimate: Estimate, rays: usize, culled: f64) -> Result<TubeProbability, RiskError> {
-    let error_estimate = RAY_SAFETY * estimate.error + culled;
-    if !estimate.converged && error_estimate > FAILURE_ERROR {
-        return Err(RiskError::NoConvergence {
-            probability: estimate.inside,
-            error_estimate,
-            panels: estimate.panels,
-        });
-    }
-    Ok(TubeProbability {
-        probability: estimate.inside.clamp(0.0, 1.0),
-        complement: estimate.outside.clamp(0.0, 1.0),
-        error_estimate,
-        rays,
-    })
-}

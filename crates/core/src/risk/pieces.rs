@@ -167,6 +167,8 @@ pub(crate) fn decompose<const D: usize>(
     let clip = CLIP_RADIUS * std_dev + radius;
     let mut pieces = Vec::new();
     let mut wedges = Vec::new();
+    // Per kept segment, its items in original units (for condition 3).
+    let mut items: Vec<(usize, Vec<Item<D>>)> = Vec::new();
     for k in first..=last {
         let d = &direction[k];
         let mut start = points[k];
@@ -211,6 +213,15 @@ pub(crate) fn decompose<const D: usize>(
         if !kept[k] {
             continue;
         }
+        let end = add_scaled(&start, l, d);
+        let mut own = vec![Item {
+            shape: Shape::Cylinder {
+                start,
+                end,
+                direction: *d,
+            },
+            bounds: vec![(end, end_normal), (start, scale(-1.0, &start_normal))],
+        }];
         pieces.push(Piece {
             start: scale(inverse, &start),
             direction: *d,
@@ -218,38 +229,53 @@ pub(crate) fn decompose<const D: usize>(
             start_tilt,
             end_tilt,
         });
-        if k == 0 && !start_open {
-            wedges.push(Wedge {
-                centre: scale(inverse, &points[0]),
-                first: scale(-1.0, d),
-                second: None,
+        let mut wedge = |centre: [f64; D], first: [f64; D], second: Option<[f64; D]>, bounds| {
+            own.push(Item {
+                shape: Shape::Wedge {
+                    centre,
+                    first,
+                    second,
+                },
+                bounds,
             });
+            wedges.push(Wedge {
+                centre: scale(inverse, &centre),
+                first,
+                second,
+            });
+        };
+        if k == 0 && !start_open {
+            // The start cap lies before the plane normal to d at p_0.
+            wedge(points[0], scale(-1.0, d), None, vec![(points[0], *d)]);
         }
         if !end_open {
             let j = k + 1;
+            let p = points[j];
             if j == segments {
-                wedges.push(Wedge {
-                    centre: scale(inverse, &points[j]),
-                    first: *d,
-                    second: None,
-                });
+                wedge(p, *d, None, vec![(p, scale(-1.0, d))]);
             } else if turn[j] > 0.0 {
-                wedges.push(Wedge {
-                    centre: scale(inverse, &points[j]),
-                    first: *d,
-                    second: Some(scale(-1.0, &direction[j])),
-                });
+                let next = direction[j];
+                wedge(
+                    p,
+                    *d,
+                    Some(scale(-1.0, &next)),
+                    vec![(p, next), (p, scale(-1.0, d))],
+                );
             }
         }
         if !start_open && k > 0 && !kept[k - 1] && turn[k] > 0.0 {
-            wedges.push(Wedge {
-                centre: scale(inverse, &points[k]),
-                first: direction[k - 1],
-                second: Some(scale(-1.0, d)),
-            });
+            let p = points[k];
+            let previous = direction[k - 1];
+            wedge(
+                p,
+                previous,
+                Some(scale(-1.0, d)),
+                vec![(p, *d), (p, scale(-1.0, &previous))],
+            );
         }
+        items.push((k, own));
     }
-    if !separated(points, &direction, &length, &kept, &total_turn, radius) {
+    if !separated(points, &items, &total_turn, radius) {
         return None;
     }
     Some(Pieces {
@@ -260,24 +286,117 @@ pub(crate) fn decompose<const D: usize>(
     })
 }
 
-/// Condition 3: kept segments closer than `2R` are joined by path turning
-/// at most `π/2`. Sweep and prune along the axis of largest extent.
+/// A piece or wedge as condition 3 sees it (original units).
+#[derive(Debug, Clone)]
+struct Item<const D: usize> {
+    shape: Shape<D>,
+    /// Half-spaces `{x : (x − p)·n ≤ 0}` (`n` unit) that contain the item.
+    bounds: Vec<([f64; D], [f64; D])>,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Shape<const D: usize> {
+    /// The finite cylinder around `[start, end]` (contains the piece).
+    Cylinder {
+        start: [f64; D],
+        end: [f64; D],
+        direction: [f64; D],
+    },
+    /// The ball at `centre` in `{(x − c)·first ≥ 0} ∩ {(x − c)·second ≥ 0}`.
+    Wedge {
+        centre: [f64; D],
+        first: [f64; D],
+        second: Option<[f64; D]>,
+    },
+}
+
+impl<const D: usize> Shape<D> {
+    /// `min over the shape of (x − p)·n`, `n` unit, exactly.
+    fn extent(&self, p: &[f64; D], n: &[f64; D], radius: f64) -> f64 {
+        match self {
+            Shape::Cylinder {
+                start,
+                end,
+                direction,
+            } => {
+                let lateral = norm(&add_scaled(n, -dot(n, direction), direction));
+                dot(&sub(start, p), n).min(dot(&sub(end, p), n)) - radius * lateral
+            }
+            Shape::Wedge {
+                centre,
+                first,
+                second,
+            } => dot(&sub(centre, p), n) + radius * cone_min(first, second.as_ref(), n),
+        }
+    }
+}
+
+/// `min(0, min of y·n over unit y with y·n1 ≥ 0 (and y·n2 ≥ 0))`: −1 when
+/// `−n` is in the cone, else attained on a face (or, in 3-D, the edge).
+fn cone_min<const D: usize>(n1: &[f64; D], n2: Option<&[f64; D]>, n: &[f64; D]) -> f64 {
+    let admits = |y: &[f64; D], g: Option<&[f64; D]>| g.is_none_or(|g| dot(y, g) >= -1e-12);
+    let minus = scale(-1.0, n);
+    if admits(&minus, Some(n1)) && admits(&minus, n2) {
+        return -1.0;
+    }
+    let mut best = 0.0_f64;
+    let mut faces = vec![(n1, n2)];
+    if let Some(m) = n2 {
+        faces.push((m, Some(n1)));
+    }
+    for (face, other) in faces {
+        if D == 2 {
+            let mut t = [0.0; D];
+            t[0] = -face[1];
+            t[1] = face[0];
+            for y in [t, scale(-1.0, &t)] {
+                if admits(&y, other) {
+                    best = best.min(dot(&y, n));
+                }
+            }
+        } else {
+            let projected = add_scaled(n, -dot(n, face), face);
+            let size = norm(&projected);
+            if size > 1e-15 {
+                let y = scale(-1.0 / size, &projected);
+                if admits(&y, other) {
+                    best = best.min(dot(&y, n));
+                }
+            }
+        }
+    }
+    if D == 3 {
+        if let Some(m) = n2 {
+            let mut edge = [0.0; D];
+            edge[0] = n1[1] * m[2] - n1[2] * m[1];
+            edge[1] = n1[2] * m[0] - n1[0] * m[2];
+            edge[2] = n1[0] * m[1] - n1[1] * m[0];
+            let size = norm(&edge);
+            if size > 1e-15 {
+                best = best.min(-(dot(&edge, n) / size).abs());
+            }
+        }
+    }
+    best
+}
+
+/// Condition 3: the items of any two kept segments closer than `2R` and
+/// joined by more than `π/2` of turning are separated by a plane that
+/// bounds one of them (its mitre or end plane) with the other entirely on
+/// the far side. Sweep and prune along the axis of largest extent.
 fn separated<const D: usize>(
     points: &[[f64; D]],
-    direction: &[[f64; D]],
-    length: &[f64],
-    kept: &[bool],
+    items: &[(usize, Vec<Item<D>>)],
     total_turn: &[f64],
     radius: f64,
 ) -> bool {
-    let indices: Vec<usize> = (0..kept.len()).filter(|&k| kept[k]).collect();
-    if indices.len() < 3 {
+    if items.len() < 3 {
         return true;
     }
     let mut lo = [f64::INFINITY; D];
     let mut hi = [f64::NEG_INFINITY; D];
-    for &k in &indices {
-        for p in [&points[k], &points[k + 1]] {
+    for (k, _) in items {
+        for p in [&points[*k], &points[k + 1]] {
             for i in 0..D {
                 lo[i] = lo[i].min(p[i]);
                 hi[i] = hi[i].max(p[i]);
@@ -288,33 +407,57 @@ fn separated<const D: usize>(
         .max_by(|&i, &j| (hi[i] - lo[i]).total_cmp(&(hi[j] - lo[j])))
         .unwrap_or(0);
     let reach = 2.0 * radius * (1.0 + 1e-9);
-    let mut spans: Vec<(f64, f64, usize)> = indices
+    let slack = -1e-12 * radius;
+    let mut spans: Vec<(f64, f64, usize)> = items
         .iter()
-        .map(|&k| {
-            let (a, b) = (points[k][axis], points[k + 1][axis]);
-            (a.min(b), a.max(b), k)
+        .enumerate()
+        .map(|(n, (k, _))| {
+            let (a, b) = (points[*k][axis], points[k + 1][axis]);
+            (a.min(b), a.max(b), n)
         })
         .collect();
     spans.sort_by(|x, y| x.0.total_cmp(&y.0));
-    for (n, &(_, top, k)) in spans.iter().enumerate() {
-        for &(bottom, _, j) in &spans[n + 1..] {
+    for (n, &(_, top, x)) in spans.iter().enumerate() {
+        for &(bottom, _, y) in &spans[n + 1..] {
             if bottom > top + reach {
                 break;
             }
-            let (a, b) = if k < j { (k, j) } else { (j, k) };
+            let (first, second) = if items[x].0 < items[y].0 {
+                (&items[x], &items[y])
+            } else {
+                (&items[y], &items[x])
+            };
+            let (a, b) = (first.0, second.0);
             if b < a + 2 || total_turn[b] - total_turn[a] <= FRAC_PI_2 {
                 continue;
             }
+            let da = sub(&points[a + 1], &points[a]);
+            let db = sub(&points[b + 1], &points[b]);
+            let (la, lb) = (norm(&da), norm(&db));
             let gap = segment_segment_distance(
                 &points[a],
-                &direction[a],
-                length[a],
+                &scale(1.0 / la, &da),
+                la,
                 &points[b],
-                &direction[b],
-                length[b],
+                &scale(1.0 / lb, &db),
+                lb,
             );
-            if gap < reach {
-                return false;
+            if gap >= reach {
+                continue;
+            }
+            for u in &first.1 {
+                for v in &second.1 {
+                    let apart = u
+                        .bounds
+                        .iter()
+                        .any(|(p, m)| v.shape.extent(p, m, radius) >= slack)
+                        || v.bounds
+                            .iter()
+                            .any(|(p, m)| u.shape.extent(p, m, radius) >= slack);
+                    if !apart {
+                        return false;
+                    }
+                }
             }
         }
     }
@@ -379,6 +522,42 @@ mod tests {
     fn hairpin_is_rejected() {
         let points = [[0.0, 0.0], [10.0, 0.0], [10.0, 1.0], [0.0, 1.0]];
         assert!(decompose(&points, 1.0, 1.0, 0.0).is_none());
+    }
+
+    #[test]
+    fn cone_minimum() {
+        // Half-disc {y·(0,1) ≥ 0}: min of y·(0,1) is 0, of y·(1,0) is −1.
+        assert_eq!(cone_min(&[0.0, 1.0], None, &[0.0, 1.0]), 0.0);
+        assert_eq!(cone_min(&[0.0, 1.0], None, &[1.0, 0.0]), -1.0);
+        // Quarter space y_x ≥ 0, y_y ≥ 0 in 3-D: along (1,1,0)/√2 the
+        // minimum is 0 (at the edge and the faces' ends).
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let m = cone_min(&[1.0, 0.0, 0.0], Some(&[0.0, 1.0, 0.0]), &[h, h, 0.0]);
+        assert!(m.abs() < 1e-15);
+        // Along (1,−1,0)/√2: on the face y_x = 0, y = (0,1,0): −h.
+        let m = cone_min(&[1.0, 0.0, 0.0], Some(&[0.0, 1.0, 0.0]), &[h, -h, 0.0]);
+        assert!((m + h).abs() < 1e-15);
+    }
+
+    #[test]
+    fn tight_arc_is_valid_and_converging_legs_are_not() {
+        // An arc of radius 1.2 R over 150°: the pieces are disjoint.
+        let arc: Vec<[f64; 2]> = (0..60)
+            .map(|i| {
+                let a = 150f64.to_radians() * i as f64 / 59.0;
+                [1.2 * a.cos(), 1.2 * a.sin()]
+            })
+            .collect();
+        assert!(decompose(&arc, 1.0, 1.0, 0.0).is_some());
+        // A U-turn of radius 1.2 R whose second leg converges on the first.
+        let mut legs = vec![[-10.0, -1.2], [0.0, -1.2]];
+        legs.extend((1..30).map(|i| {
+            let a = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * i as f64 / 30.0;
+            [1.2 * a.cos(), 1.2 * a.sin()]
+        }));
+        legs.push([0.0, 1.2]);
+        legs.push([-10.0, 0.2]);
+        assert!(decompose(&legs, 1.0, 1.0, 0.0).is_none());
     }
 
     #[test]

@@ -79,6 +79,10 @@ pub(crate) trait Integrand {
     fn exact(&self, context: &Self::Context, a: f64, b: f64) -> Option<(f64, f64)>;
     /// The integrands at `x`.
     fn sample(&mut self, x: f64, context: &Self::Context) -> Result<Sample, RiskError>;
+    /// Whether the work budget is spent (no more bisections).
+    fn exhausted(&self) -> bool {
+        false
+    }
 }
 
 /// A panel to start from.
@@ -270,7 +274,7 @@ pub(crate) fn integrate<I: Integrand>(
                 break;
             }
         }
-        if heap.len() + done.len() >= target.max_panels {
+        if heap.len() + done.len() >= target.max_panels || f.exhausted() {
             break;
         }
         let Some(worst) = heap.pop() else {

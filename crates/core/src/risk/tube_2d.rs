@@ -60,6 +60,7 @@ struct Rays2<'a> {
     cones: Vec<Cone>,
     intervals: Intervals,
     rays: usize,
+    max_rays: usize,
 }
 
 impl Integrand for Rays2<'_> {
@@ -99,6 +100,10 @@ impl Integrand for Rays2<'_> {
             outside: outside / TAU,
             error: 0.0,
         })
+    }
+
+    fn exhausted(&self) -> bool {
+        self.rays >= self.max_rays
     }
 }
 
@@ -141,6 +146,7 @@ pub(crate) fn integrate_2d(
         cones,
         intervals: Intervals::default(),
         rays: 0,
+        max_rays: options.max_rays,
     };
     let (lo, singular) = match breaks.first() {
         Some(&first) => (first, true),

@@ -192,6 +192,7 @@ struct Rays3<'a> {
     breaks: Vec<f64>,
     inner: Target,
     rays: usize,
+    max_rays: usize,
 }
 
 struct Ring<'b> {
@@ -201,6 +202,7 @@ struct Ring<'b> {
     cos_theta: f64,
     intervals: &'b mut Intervals,
     rays: &'b mut usize,
+    max_rays: usize,
 }
 
 impl Integrand for Ring<'_> {
@@ -240,6 +242,10 @@ impl Integrand for Ring<'_> {
             outside: outside / FOUR_PI,
             error: 0.0,
         })
+    }
+
+    fn exhausted(&self) -> bool {
+        *self.rays >= self.max_rays
     }
 }
 
@@ -333,6 +339,7 @@ impl Integrand for Rays3<'_> {
             cos_theta,
             intervals: &mut self.intervals,
             rays: &mut self.rays,
+            max_rays: self.max_rays,
         };
         let all: Vec<u32> = (0..ring.candidates.len() as u32).collect();
         let start = start_panels(
@@ -350,6 +357,10 @@ impl Integrand for Rays3<'_> {
             outside: sin_theta * estimate.outside,
             error: sin_theta * estimate.error,
         })
+    }
+
+    fn exhausted(&self) -> bool {
+        self.rays >= self.max_rays
     }
 }
 
@@ -519,6 +530,7 @@ pub(crate) fn integrate_3d(
             max_panels: options.max_panels / 8 + 16,
         },
         rays: 0,
+        max_rays: options.max_rays,
     };
     let all: Vec<u32> = (0..rays.caps.len() as u32).collect();
     let start = start_panels(0.0, PI, &outer_breaks, true, true, FRAC_PI_8, |a, b| {
