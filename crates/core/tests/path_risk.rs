@@ -31,6 +31,15 @@ use rand::{RngExt, SeedableRng, rngs::StdRng};
 use rand_distr::StandardNormal;
 use std::f64::consts::TAU;
 
+/// A test scene: name, path, radius, mean, variance.
+type Scene<const N: usize> = (
+    &'static str,
+    Vec<SVector<f64, N>>,
+    f64,
+    SVector<f64, N>,
+    f64,
+);
+
 fn rays() -> TubeOptions {
     TubeOptions {
         method: TubeMethod::Rays,
@@ -83,7 +92,8 @@ fn monte_carlo<const N: usize>(
     let s = variance.sqrt();
     let mut hits = 0;
     for _ in 0..samples {
-        let y = SVector::<f64, N>::from_fn(|i, _| mean[i] + s * rng.sample::<f64, _>(StandardNormal));
+        let y =
+            SVector::<f64, N>::from_fn(|i, _| mean[i] + s * rng.sample::<f64, _>(StandardNormal));
         if in_tube(&y, path, radius) {
             hits += 1;
         }
@@ -116,7 +126,11 @@ fn helix(points: usize, turns: f64, radius: f64, length: f64) -> Vec<Vector3<f64
         .map(|i| {
             let t = i as f64 / (points - 1) as f64;
             let a = turns * TAU * t;
-            Vector3::new(-0.5 * length + length * t, radius * a.cos(), radius * a.sin())
+            Vector3::new(
+                -0.5 * length + length * t,
+                radius * a.cos(),
+                radius * a.sin(),
+            )
         })
         .collect()
 }
@@ -146,13 +160,43 @@ fn monte_carlo_2d() {
         Vector2::new(0.0, 0.0),
         Vector2::new(0.0, 5.0),
     ];
-    let scenes: Vec<(&str, Vec<Vector2<f64>>, f64, Vector2<f64>, f64)> = vec![
-        ("curved, outside", sine_path(40, 2.0), 1.0, Vector2::new(-3.0, 0.5), 0.5),
-        ("curved, inside", sine_path(40, 2.0), 1.0, Vector2::new(1.5, -1.6), 1.0),
-        ("curved, near", sine_path(40, 2.0), 0.5, Vector2::new(0.0, 1.0), 0.3),
+    let scenes: Vec<Scene<2>> = vec![
+        (
+            "curved, outside",
+            sine_path(40, 2.0),
+            1.0,
+            Vector2::new(-3.0, 0.5),
+            0.5,
+        ),
+        (
+            "curved, inside",
+            sine_path(40, 2.0),
+            1.0,
+            Vector2::new(1.5, -1.6),
+            1.0,
+        ),
+        (
+            "curved, near",
+            sine_path(40, 2.0),
+            0.5,
+            Vector2::new(0.0, 1.0),
+            0.3,
+        ),
         ("corner, outside", corner, 0.8, Vector2::new(1.0, -1.0), 0.6),
-        ("hairpin, between", hairpin, 0.8, Vector2::new(0.0, 1.2), 0.4),
-        ("figure eight", figure_eight, 0.4, Vector2::new(0.5, 0.2), 1.5),
+        (
+            "hairpin, between",
+            hairpin,
+            0.8,
+            Vector2::new(0.0, 1.2),
+            0.4,
+        ),
+        (
+            "figure eight",
+            figure_eight,
+            0.4,
+            Vector2::new(0.5, 0.2),
+            1.5,
+        ),
     ];
     let samples = 400_000;
     for (k, (name, path, radius, mean, variance)) in scenes.iter().enumerate() {
@@ -183,8 +227,14 @@ fn monte_carlo_3d() {
             Vector3::new(4.0 * (3.0 * t).cos(), 4.0 * (3.0 * t).sin(), 2.0 * t)
         })
         .collect();
-    let scenes: Vec<(&str, Vec<Vector3<f64>>, f64, Vector3<f64>, f64)> = vec![
-        ("helix around the mean", helix(80, 2.0, 2.0, 8.0), 1.0, Vector3::zeros(), 1.0),
+    let scenes: Vec<Scene<3>> = vec![
+        (
+            "helix around the mean",
+            helix(80, 2.0, 2.0, 8.0),
+            1.0,
+            Vector3::zeros(),
+            1.0,
+        ),
         (
             "helix through the mean",
             helix(80, 2.0, 2.0, 8.0),
@@ -221,8 +271,12 @@ fn single_point_is_collision_probability() {
         for path2 in [vec![q2], vec![q2, q2, q2]] {
             let p = tube_probability(&path2, r, &Vector2::zeros(), s2).expect("valid");
             let f = collision_probability(2, d, r, s2).expect("valid");
-            assert!((p.probability - f.probability).abs() <= 1e-9 * f.probability.max(1e-300) + 1e-300);
-            assert!((p.complement - f.complement).abs() <= 1e-9 * f.complement.max(1e-300) + 1e-300);
+            assert!(
+                (p.probability - f.probability).abs() <= 1e-9 * f.probability.max(1e-300) + 1e-300
+            );
+            assert!(
+                (p.complement - f.complement).abs() <= 1e-9 * f.complement.max(1e-300) + 1e-300
+            );
         }
         let p = tube_probability(&[q3, q3], r, &Vector3::zeros(), s2).expect("valid");
         let f = collision_probability(3, d, r, s2).expect("valid");
@@ -242,13 +296,28 @@ fn long_segment_cross_section() {
     for h in [0.0, 0.7, 2.0, 4.0] {
         let path2 = [Vector2::new(-60.0 * s, h), Vector2::new(60.0 * s, h)];
         let exact2 = normal_cdf_pair((r - h) / s).0 - normal_cdf_pair((-r - h) / s).0;
-        let path3 = [Vector3::new(-60.0 * s, 0.0, h), Vector3::new(60.0 * s, 0.0, h)];
-        let exact3 = collision_probability(2, h, r, s2).expect("valid").probability;
+        let path3 = [
+            Vector3::new(-60.0 * s, 0.0, h),
+            Vector3::new(60.0 * s, 0.0, h),
+        ];
+        let exact3 = collision_probability(2, h, r, s2)
+            .expect("valid")
+            .probability;
         for options in [TubeOptions::default(), rays()] {
-            let p2 = tube_probability_with(&path2, r, &Vector2::zeros(), s2, &options).expect("valid");
-            assert!((p2.probability - exact2).abs() < 1e-7, "2-D h = {h}: {} vs {exact2}", p2.probability);
-            let p3 = tube_probability_with(&path3, r, &Vector3::zeros(), s2, &options).expect("valid");
-            assert!((p3.probability - exact3).abs() < 1e-7, "3-D h = {h}: {} vs {exact3}", p3.probability);
+            let p2 =
+                tube_probability_with(&path2, r, &Vector2::zeros(), s2, &options).expect("valid");
+            assert!(
+                (p2.probability - exact2).abs() < 1e-7,
+                "2-D h = {h}: {} vs {exact2}",
+                p2.probability
+            );
+            let p3 =
+                tube_probability_with(&path3, r, &Vector3::zeros(), s2, &options).expect("valid");
+            assert!(
+                (p3.probability - exact3).abs() < 1e-7,
+                "3-D h = {h}: {} vs {exact3}",
+                p3.probability
+            );
         }
     }
 }
@@ -259,10 +328,19 @@ fn long_segment_cross_section() {
 #[test]
 fn complement_is_computed_directly() {
     let (r, s2) = (8.0, 1.0);
-    let p2 = tube_probability(&[Vector2::new(-60.0, 0.0), Vector2::new(60.0, 0.0)], r, &Vector2::zeros(), s2)
-        .expect("valid");
+    let p2 = tube_probability(
+        &[Vector2::new(-60.0, 0.0), Vector2::new(60.0, 0.0)],
+        r,
+        &Vector2::zeros(),
+        s2,
+    )
+    .expect("valid");
     let exact2 = 2.0 * normal_cdf_pair(r).1;
-    assert!((p2.complement / exact2 - 1.0).abs() < 1e-6, "{} vs {exact2}", p2.complement);
+    assert!(
+        (p2.complement / exact2 - 1.0).abs() < 1e-6,
+        "{} vs {exact2}",
+        p2.complement
+    );
     let p3 = tube_probability(
         &[Vector3::new(0.0, 0.0, -60.0), Vector3::new(0.0, 0.0, 60.0)],
         r,
@@ -271,7 +349,11 @@ fn complement_is_computed_directly() {
     )
     .expect("valid");
     let exact3 = (-0.5 * r * r).exp();
-    assert!((p3.complement / exact3 - 1.0).abs() < 1e-6, "{} vs {exact3}", p3.complement);
+    assert!(
+        (p3.complement / exact3 - 1.0).abs() < 1e-6,
+        "{} vs {exact3}",
+        p3.complement
+    );
 }
 
 /// Guards monotonicity: a longer prefix of a path never has a smaller P,
@@ -283,7 +365,9 @@ fn monotone_in_path_and_radius() {
     let mean = Vector2::new(0.5, 0.8);
     let mut previous = 0.0;
     for k in 1..=path.len() {
-        let p = tube_probability(&path[..k], 0.8, &mean, 0.6).expect("valid").probability;
+        let p = tube_probability(&path[..k], 0.8, &mean, 0.6)
+            .expect("valid")
+            .probability;
         assert!(p >= previous - 1e-12, "prefix {k}: {p} < {previous}");
         previous = p;
     }
@@ -291,13 +375,17 @@ fn monotone_in_path_and_radius() {
     let mean3 = Vector3::new(0.0, 0.5, 0.5);
     let mut previous = 0.0;
     for k in (1..=helix_path.len()).step_by(3) {
-        let p = tube_probability(&helix_path[..k], 0.8, &mean3, 0.6).expect("valid").probability;
+        let p = tube_probability(&helix_path[..k], 0.8, &mean3, 0.6)
+            .expect("valid")
+            .probability;
         assert!(p >= previous - 1e-12, "3-D prefix {k}: {p} < {previous}");
         previous = p;
     }
     let mut previous = 0.0;
     for radius in [0.1, 0.3, 0.6, 1.0, 1.5, 2.5, 4.0] {
-        let p = tube_probability(&path, radius, &mean, 0.6).expect("valid").probability;
+        let p = tube_probability(&path, radius, &mean, 0.6)
+            .expect("valid")
+            .probability;
         assert!(p >= previous - 1e-12, "radius {radius}: {p} < {previous}");
         previous = p;
     }
@@ -321,11 +409,20 @@ fn limits_in_the_variance() {
         assert!((p.probability - expected).abs() < 1e-9);
     }
     let (r, l, s2) = (0.5, 3.0, 1e8);
-    let p = tube_probability(&[Vector2::new(0.0, 0.0), Vector2::new(l, 0.0)], r, &Vector2::new(1.0, 1.0), s2)
-        .expect("valid");
+    let p = tube_probability(
+        &[Vector2::new(0.0, 0.0), Vector2::new(l, 0.0)],
+        r,
+        &Vector2::new(1.0, 1.0),
+        s2,
+    )
+    .expect("valid");
     let area = 2.0 * r * l + std::f64::consts::PI * r * r;
     let expected = area / (TAU * s2);
-    assert!((p.probability / expected - 1.0).abs() < 1e-6, "{} vs {expected}", p.probability);
+    assert!(
+        (p.probability / expected - 1.0).abs() < 1e-6,
+        "{} vs {expected}",
+        p.probability
+    );
     let p = tube_probability(
         &[Vector3::new(0.0, 0.0, 0.0), Vector3::new(l, 0.0, 0.0)],
         r,
@@ -335,7 +432,11 @@ fn limits_in_the_variance() {
     .expect("valid");
     let volume = std::f64::consts::PI * r * r * l + 4.0 * std::f64::consts::PI * r * r * r / 3.0;
     let expected = volume / (TAU * s2).powf(1.5);
-    assert!((p.probability / expected - 1.0).abs() < 1e-6, "{} vs {expected}", p.probability);
+    assert!(
+        (p.probability / expected - 1.0).abs() < 1e-6,
+        "{} vs {expected}",
+        p.probability
+    );
 }
 
 /// A deterministic 2-D reference independent of the module: `P = ∫ φ_s(x −
@@ -356,7 +457,7 @@ fn strip_reference(path: &[Vector2<f64>], radius: f64, mean: &Vector2<f64>, vari
     const W: [f64; 5] = [
         0.295_524_224_714_752_9,
         0.269_266_719_309_996_4,
-        0.219_086_362_515_982_0,
+        0.219_086_362_515_982,
         0.149_451_349_150_580_6,
         0.066_671_344_308_688_1,
     ];
@@ -442,7 +543,10 @@ fn strip_reference(path: &[Vector2<f64>], radius: f64, mean: &Vector2<f64>, vari
         let (a, b) = (w[0], w[1]);
         let panels = ((b - a) / (s / 200.0)).ceil().max(1.0) as usize;
         for k in 0..panels {
-            let (pa, pb) = (a + (b - a) * k as f64 / panels as f64, a + (b - a) * (k + 1) as f64 / panels as f64);
+            let (pa, pb) = (
+                a + (b - a) * k as f64 / panels as f64,
+                a + (b - a) * (k + 1) as f64 / panels as f64,
+            );
             let h = pb - pa;
             for (x, wt) in X.iter().zip(W.iter()) {
                 for t in [0.5 * (1.0 - x), 0.5 * (1.0 + x)] {
@@ -467,7 +571,13 @@ fn strip_quadrature_2d() {
         (sine_path(25, 2.0), 1.0, Vector2::new(-3.0, 0.5), 0.5),
         (sine_path(25, 2.0), 1.0, Vector2::new(1.5, -1.6), 1.0),
         (
-            vec![Vector2::new(-4.0, 0.0), Vector2::new(3.0, 0.0), Vector2::new(4.0, 1.2), Vector2::new(3.0, 2.4), Vector2::new(-4.0, 2.4)],
+            vec![
+                Vector2::new(-4.0, 0.0),
+                Vector2::new(3.0, 0.0),
+                Vector2::new(4.0, 1.2),
+                Vector2::new(3.0, 2.4),
+                Vector2::new(-4.0, 2.4),
+            ],
             0.8,
             Vector2::new(0.0, 1.2),
             0.4,
@@ -498,21 +608,35 @@ fn methods_agree_and_estimates_hold() {
     let mut used_pieces = 0;
     let mut scenes = 0;
     for _ in 0..6 {
-        let (c1, c2, c3): (f64, f64, f64) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(0.0..TAU));
+        let (c1, c2, c3): (f64, f64, f64) = (
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(0.0..TAU),
+        );
         let path: Vec<Vector2<f64>> = (0..40)
             .map(|i| {
                 let t = i as f64 / 39.0;
-                Vector2::new(8.0 * t + c1 * (3.0 * t + c3).sin(), 1.5 * c2 * (4.0 * t).sin())
+                Vector2::new(
+                    8.0 * t + c1 * (3.0 * t + c3).sin(),
+                    1.5 * c2 * (4.0 * t).sin(),
+                )
             })
             .collect();
         let mean = Vector2::new(rng.random_range(0.0..8.0), rng.random_range(-2.5..2.5));
         let variance = rng.random_range(0.1..2.0);
         let radius = rng.random_range(0.3..1.2);
         let default = tube_probability(&path, radius, &mean, variance).expect("valid");
-        let reference = tube_probability_with(&path, radius, &mean, variance, &tight(TubeMethod::Auto)).expect("valid");
-        let by_rays = tube_probability_with(&path, radius, &mean, variance, &rays()).expect("valid");
+        let reference =
+            tube_probability_with(&path, radius, &mean, variance, &tight(TubeMethod::Auto))
+                .expect("valid");
+        let by_rays =
+            tube_probability_with(&path, radius, &mean, variance, &rays()).expect("valid");
         let error = (default.probability - reference.probability).abs();
-        assert!(error <= default.error_estimate.max(1e-15) && error < 1e-9, "2-D: {error} vs {}", default.error_estimate);
+        assert!(
+            error <= default.error_estimate.max(1e-15) && error < 1e-9,
+            "2-D: {error} vs {}",
+            default.error_estimate
+        );
         let rays_error = (by_rays.probability - reference.probability).abs();
         assert!(
             rays_error <= by_rays.error_estimate && by_rays.error_estimate <= 1e-6,
@@ -532,14 +656,25 @@ fn methods_agree_and_estimates_hold() {
                 Vector3::new(c1 * (2.0 * t).cos(), c1 * (2.0 * t).sin(), c2 * 3.0 * t)
             })
             .collect();
-        let mean = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(0.0..2.0), rng.random_range(0.0..3.0));
+        let mean = Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(0.0..2.0),
+            rng.random_range(0.0..3.0),
+        );
         let variance = rng.random_range(0.2..1.5);
         let radius = rng.random_range(0.4..1.0);
         let default = tube_probability(&path, radius, &mean, variance).expect("valid");
-        let reference = tube_probability_with(&path, radius, &mean, variance, &tight(TubeMethod::Auto)).expect("valid");
-        let by_rays = tube_probability_with(&path, radius, &mean, variance, &rays()).expect("valid");
+        let reference =
+            tube_probability_with(&path, radius, &mean, variance, &tight(TubeMethod::Auto))
+                .expect("valid");
+        let by_rays =
+            tube_probability_with(&path, radius, &mean, variance, &rays()).expect("valid");
         let error = (default.probability - reference.probability).abs();
-        assert!(error <= default.error_estimate.max(1e-15) && error < 1e-9, "3-D: {error} vs {}", default.error_estimate);
+        assert!(
+            error <= default.error_estimate.max(1e-15) && error < 1e-9,
+            "3-D: {error} vs {}",
+            default.error_estimate
+        );
         let rays_error = (by_rays.probability - reference.probability).abs();
         assert!(
             rays_error <= by_rays.error_estimate && by_rays.error_estimate <= 1e-6,
@@ -551,7 +686,10 @@ fn methods_agree_and_estimates_hold() {
         used_pieces += usize::from(default.rays == 0);
         scenes += 1;
     }
-    assert!(used_pieces * 2 > scenes, "pieces used on {used_pieces} of {scenes} scenes");
+    assert!(
+        used_pieces * 2 > scenes,
+        "pieces used on {used_pieces} of {scenes} scenes"
+    );
 }
 
 /// Guards a long dense path: 5 000 points (the cost stays in the culled
@@ -561,7 +699,10 @@ fn thousands_of_points() {
     let path: Vec<Vector2<f64>> = (0..5_000)
         .map(|i| {
             let t = i as f64 / 4_999.0;
-            Vector2::new(-50.0 + 100.0 * t, 3.0 * (0.3 * TAU * 100.0 * t / 10.0).sin())
+            Vector2::new(
+                -50.0 + 100.0 * t,
+                3.0 * (0.3 * TAU * 100.0 * t / 10.0).sin(),
+            )
         })
         .collect();
     let mean = Vector2::new(2.0, 2.5);
@@ -578,9 +719,21 @@ fn thousands_of_points() {
 fn path_risk_combines_obstacles() {
     let path = sine_path(30, 2.0);
     let obstacles = [
-        RiskObstacle { mean: Vector2::new(-3.0, 2.5), variance: 0.3, radius: 1.0 },
-        RiskObstacle { mean: Vector2::new(0.0, -1.0), variance: 0.2, radius: 0.8 },
-        RiskObstacle { mean: Vector2::new(4.0, 4.0), variance: 0.1, radius: 0.5 },
+        RiskObstacle {
+            mean: Vector2::new(-3.0, 2.5),
+            variance: 0.3,
+            radius: 1.0,
+        },
+        RiskObstacle {
+            mean: Vector2::new(0.0, -1.0),
+            variance: 0.2,
+            radius: 0.8,
+        },
+        RiskObstacle {
+            mean: Vector2::new(4.0, 4.0),
+            variance: 0.1,
+            radius: 0.5,
+        },
     ];
     let offset = 0.15;
     let risk = path_risk(&path, &obstacles, offset).expect("valid");
@@ -597,14 +750,21 @@ fn path_risk_combines_obstacles() {
     assert!((risk.union_bound - sum.min(1.0)).abs() < 1e-15);
     assert!(risk.joint <= risk.union_bound);
     let start = start_overlap_probability(&path[0], &obstacles[0], offset).expect("valid");
-    let f = collision_probability(2, (path[0] - obstacles[0].mean).norm(), 1.0, 0.3 + offset).expect("valid");
+    let f = collision_probability(2, (path[0] - obstacles[0].mean).norm(), 1.0, 0.3 + offset)
+        .expect("valid");
     assert_eq!(start, f);
     let mut bad = obstacles;
     bad[1].variance = -1.0;
     let error = path_risk(&path, &bad, offset).expect_err("negative variance");
-    assert_eq!(error.to_string(), "obstacles[1].variance must be finite and >= 0, got -1");
+    assert_eq!(
+        error.to_string(),
+        "obstacles[1].variance must be finite and >= 0, got -1"
+    );
     let none = path_risk(&path, &[], offset).expect("no obstacles");
-    assert_eq!((none.joint, none.joint_complement, none.union_bound), (0.0, 1.0, 0.0));
+    assert_eq!(
+        (none.joint, none.joint_complement, none.union_bound),
+        (0.0, 1.0, 0.0)
+    );
 }
 
 /// Guards the error cases: each invalid argument is an error naming it and
@@ -613,7 +773,10 @@ fn path_risk_combines_obstacles() {
 fn invalid_input_is_an_error() {
     let path = [Vector2::new(0.0, 0.0), Vector2::new(1.0, 0.0)];
     let zero = Vector2::zeros();
-    assert_eq!(tube_probability::<2>(&[], 1.0, &zero, 1.0), Err(RiskError::EmptyPath));
+    assert_eq!(
+        tube_probability::<2>(&[], 1.0, &zero, 1.0),
+        Err(RiskError::EmptyPath)
+    );
     let message = |e: RiskError| e.to_string();
     let nan_path = [Vector2::new(0.0, 0.0), Vector2::new(f64::NAN, 0.0)];
     assert_eq!(
@@ -625,7 +788,9 @@ fn invalid_input_is_an_error() {
         "radius must be finite and >= 0, got -1"
     );
     assert_eq!(
-        message(tube_probability(&path, 1.0, &Vector2::new(0.0, f64::INFINITY), 1.0).expect_err("mean")),
+        message(
+            tube_probability(&path, 1.0, &Vector2::new(0.0, f64::INFINITY), 1.0).expect_err("mean")
+        ),
         "mean[1] must be finite, got inf"
     );
     assert_eq!(
@@ -636,7 +801,10 @@ fn invalid_input_is_an_error() {
         message(tube_probability(&path, 1.0, &zero, f64::NAN).expect_err("variance")),
         "variance must be finite and >= 0, got NaN"
     );
-    let bad = TubeOptions { relative_tolerance: 0.5, ..TubeOptions::default() };
+    let bad = TubeOptions {
+        relative_tolerance: 0.5,
+        ..TubeOptions::default()
+    };
     assert_eq!(
         message(tube_probability_with(&path, 1.0, &zero, 1.0, &bad).expect_err("options")),
         "options.relative_tolerance must be in [1e-14, 1e-2], got 0.5"

@@ -346,7 +346,12 @@ mod tests {
 
     #[test]
     fn joint_balls_are_shared() {
-        let tube = Tube::new(&[[3.0, 0.0], [3.0, 1.0], [3.0, 1.0], [4.0, 1.0]], 0.5, 1.0, 0.0);
+        let tube = Tube::new(
+            &[[3.0, 0.0], [3.0, 1.0], [3.0, 1.0], [4.0, 1.0]],
+            0.5,
+            1.0,
+            0.0,
+        );
         assert_eq!(tube.capsules.len(), 3);
         assert_eq!(tube.balls.len(), 3);
         assert_eq!(tube.cylinders.len(), 2);

@@ -7,7 +7,7 @@
 //! `q(t)`; its true position is the believed path plus one common offset
 //! `e ~ N(0, σ_e² I_n)`. The trial collides with obstacle `i` iff
 //! `min_t |q(t) + e − c_i| ≤ R_i = r_r + r_i`, i.e. iff `c_i − e` lies in
-//! the tube `T_i = path ⊕ ball(R_i)` — the union over the segments of their
+//! the tube `T_i = path ⊕ ball(R_i)`, the union over the segments of their
 //! capsules (segment ⊕ ball). As `c_i − e ~ N(μ_i, s_i² I_n)` with
 //! `s_i² = σ_i² + σ_e²`, the path-level risk of obstacle `i` is
 //!
@@ -15,89 +15,118 @@
 //! P_i = P(Y ∈ T_i),   Y ~ N(μ_i, s_i² I_n).
 //! ```
 //!
-//! [`tube_probability`] computes `P = P(Y ∈ T)` and `1 − P` for one tube;
-//! [`path_risk`] does it for a list of obstacles and combines them (joint
-//! risk `1 − Π(1 − P_i)` for independent obstacles, union bound
+//! [`tube_probability`] computes `P = P(Y ∈ T)` and `1 − P` for one tube
+//! (`n = 2, 3`); [`path_risk()`] does it for a list of obstacles and combines
+//! them (joint risk `1 − Π(1 − P_i)` for independent obstacles, union bound
 //! `min(1, Σ P_i)`); [`start_overlap_probability`] is the probability that
 //! the start already overlaps an obstacle. Limits: a one-point path gives
 //! the per-instant `F_n(|q − μ|; R, s²)` of
-//! [`collision_probability`](crate::probability::collision_probability); a
-//! long straight segment far from its ends gives the Gaussian measure of
-//! its cross-section (`Φ((R−h)/s) − Φ((−R−h)/s)` in 2-D, `F_2(h; R, s²)` in
-//! 3-D, at offset `h`).
+//! [`collision_probability`]
+//! (returned directly); a long straight segment far from its ends gives
+//! the Gaussian measure of its cross-section (`Φ((R−h)/s) − Φ((−R−h)/s)` in
+//! 2-D, `F_2(h; R, s²)` in 3-D, at offset `h`).
 //!
-//! # Method
+//! # Methods
 //!
-//! In standardised coordinates (mean at the origin, unit variance) write
-//! `Y = r u` with `r = |Y|` chi-distributed with `n` degrees of freedom,
-//! independent of the direction `u`, uniform on the sphere. Along the ray
-//! `r u` the tube is a union of intervals, each ray ∩ ball and ray ∩ finite
-//! cylinder being one interval in closed form ([`rays`](self) module:
-//! quadratics solved without cancellation, merged into disjoint intervals);
-//! their radial mass is closed form too (2-D `e^{−a²/2} − e^{−b²/2}`, 3-D
-//! through `erfc` and `e^{−x²/2}`). So
+//! Everything runs in standardised coordinates (mean at the origin, unit
+//! variance). Two deterministic quadratures, chosen per call
+//! ([`TubeMethod::Auto`]):
 //!
-//! ```text
-//! P = ∫_{S^{n−1}} P(r ∈ U(u)) dσ(u)
-//! ```
+//! **1. Voronoi pieces** (`pieces`, `piece_mass`), used when the path is a
+//! clean strip around itself — no turn above `2π/3`, the two mitre planes of
+//! each segment do not cross inside its cylinder, and parts of the path
+//! closer than `2R` are either joined by at most `π/2` of turning or
+//! separated by one of their mitre or end planes (exact test). Then the
+//! nearest-path-point partition of the tube is explicit: each segment's
+//! cylinder cut by the mitre planes at its ends, plus at each joint the
+//! wedge of its ball on the outer side of the bend (half-balls at the path
+//! ends). These are disjoint and cover the tube, so `P` is the sum of their
+//! masses — no union and no kinks:
+//! * a 2-D piece is `∫_{−R}^{R} φ(y − w_y)[Φ(z_hi(y) − w_z) − Φ(z_lo(y) −
+//!   w_z)] dy` (the axial part is exact);
+//! * a 3-D piece is the difference of two 1-D integrals, one per end plane:
+//!   each end's axial limit depends on the cross-section offset through one
+//!   coordinate only, so in that basis the chord is closed form
+//!   (`Φ(h − w_v) − Φ(−h − w_v)`); `u = R sin α` makes the chord smooth;
+//! * a wedge is the angle (2-D) or angle and axial coordinate (3-D) of a
+//!   closed-form radial integral along rays from the ball's centre.
 //!
-//! over directions, a 1-D integral in 2-D and an iterated one (rings of
-//! constant polar angle, the polar axis along the path near the mean) in
-//! 3-D. The direction integrand is analytic except on the tube's
-//! silhouette seen from the mean (square-root onsets) and at rays through
-//! the union's edges (kinks). The silhouette is known in closed form — ball
-//! tangents in 2-D; small circles (balls) and great-circle arcs (cylinder
-//! contact generators) in 3-D, kept where their tangent point is not
-//! strictly inside another capsule — so the singular directions are put at
+//! Each is adaptive Gauss–Kronrod on analytic integrands (every slope
+//! change at a panel end); items whose cheap upper bound is below the
+//! tolerance floor are bounded instead of integrated.
+//!
+//! **2. Rays** (`rays`, `quadrature`, `tube_2d`, `tube_3d`), the general
+//! method for any path (hairpins, self-approach, loops). Write `Y = r u`:
+//! `r = |Y|` is chi-distributed, independent of the uniform direction `u`.
+//! Along the ray `r u` the tube is a union of intervals (ray ∩ ball and ray
+//! ∩ finite cylinder in closed form, merged), whose radial mass is closed
+//! form (2-D `e^{−a²/2} − e^{−b²/2}`, 3-D via `erfc` and `e^{−x²/2}`); `P`
+//! is the integral of that over directions — `θ ∈ [0, 2π)` in 2-D, rings of
+//! constant polar angle (axis along the path near the mean) in 3-D. The
+//! silhouette of the tube seen from the mean (square-root onsets) is known
+//! in closed form — ball tangents in 2-D; small circles (balls) and
+//! great-circle arcs (cylinder contact generators) in 3-D, kept where the
+//! tangent point is not strictly inside another capsule — and is put at
 //! panel ends, where a quadratic change of variables makes the integrand
-//! analytic. Panels are integrated by globally adaptive Gauss–Kronrod
-//! (7, 15), bisecting where `|K15 − G7|` is largest; kinks are found by the
-//! bisection. Both `P` and `1 − P` are summed from directly computed small
-//! terms (the outside share of each ray is its own sum), so whichever is
-//! small keeps its relative accuracy.
+//! analytic; globally adaptive Gauss–Kronrod (7, 15) bisects the rest,
+//! including the kinks at rays through union edges. Each panel tests only
+//! the primitives whose cone of directions meets it. The kinks (one per
+//! joint on dense paths) make this slow at tight tolerances, so it runs
+//! from `1e-4` down to the tolerance asked, a hundredfold at a time, within
+//! [`TubeOptions::max_rays`]; the last converged run stands.
 //!
-//! Speed-ups that cannot change the result beyond the stated bound:
+//! Both sum `P` and `1 − P` from directly computed small terms where the
+//! method allows: the rays sum each ray's outside share; the pieces give
+//! `1 − P` as a difference, so when the mean is inside the tube and
+//! `1 − P < 1e-8` the rays are used instead.
+//!
+//! Common to both, and unable to change the result beyond the stated bound:
 //! capsules whose half-space bound `Φ̄(D_k/s)` (each capsule lies beyond a
 //! plane at its distance `D_k` from the mean) is below `1e-13·min(P, 1−P)`
 //! per capsule are culled (a rigorous lower bound — the ball around the
 //! path point nearest the mean, and the ball around the mean when it is
-//! outside — sets the first threshold; it is lowered and the integral
-//! redone when the result shows `1 − P` smaller); segments are clipped to
-//! `40 s + R` around the mean (the mass beyond is `< 1e-340`); each panel
-//! only tests the primitives whose cone of directions meets it.
+//! outside — sets the first threshold; it is lowered and the sum redone when
+//! the result shows `1 − P` smaller); segments are clipped to `40 s + R`
+//! around the mean (the mass beyond is `< 1e-340`).
 //!
 //! # Error bound
 //!
-//! The returned [`TubeProbability::error_estimate`] is the sum of the panel
-//! estimates (inner rings included in 3-D) plus the culled mass bound; the
-//! quadrature stops when it is at most `relative_tolerance · min(P, 1−P)`
-//! ([`TubeOptions`], default `1e-8`). On panels that are analytic the
-//! estimate is the error of the 7-point rule, orders of magnitude above
-//! the 15-point rule's. A kink inside a panel (a union edge) makes it a
-//! sound estimate rather than a proof. Measured (tests/path_risk.rs): the
-//! actual error is below the estimate on every scene tried, below `1e-9`
-//! absolute against a tolerance-`1e-13` run and an independent strip
-//! quadrature, within the binomial tolerance of independent Monte Carlo,
-//! and below `1e-10` against the analytic limits. The documented bound is
-//! `1e-6` absolute (typical error ≤ `1e-8·min(P, 1−P)`).
+//! [`TubeProbability::error_estimate`] bounds the absolute error of `P` and
+//! of `1 − P`; the quadrature stops once it is at most
+//! `relative_tolerance · min(P, 1−P)` ([`TubeOptions`], default `1e-8`).
+//! * Pieces: the sum of the panel estimates `|K − G|` (the error of the
+//!   lower-order rule; the higher-order value is returned) of analytic
+//!   integrands, plus the bounds of skipped items and the culled mass.
+//! * Rays: `10 × Σ|K15 − G7|` plus the culled mass — kinks inside panels make
+//!   the bare sum an estimate rather than a bound (it was seen to fall short
+//!   up to 2×), hence the factor.
+//!
+//! Measured (tests/path_risk.rs): errors below the estimate on every scene,
+//! below `1e-9` against a tolerance-`1e-12` run and an independent strip
+//! quadrature (2-D), within the binomial tolerance of independent Monte
+//! Carlo, below `1e-10` against the closed-form limits; the two methods agree
+//! to their estimates. Bound as documented: `1e-8·min(P, 1 − P)` (pieces,
+//! typical), `1e-6` absolute (rays within their budget).
 //!
 //! # When it fails or degrades
 //!
 //! * Invalid input (NaN, infinite, negative radius or variance, empty path)
-//!   and dimensions other than 2 and 3 are errors ([`RiskError`]).
-//! * If the panel budget ([`TubeOptions::max_panels`]) is spent with an
-//!   estimate above `1e-6` the result is [`RiskError::NoConvergence`];
-//!   below that the result is returned with its (larger than asked)
-//!   estimate.
-//! * Features of the tube that open and close between two corners inside
-//!   one panel without a tangent ray (a pocket narrower than the node
-//!   spacing) can be missed; their mass is at most their area times the
-//!   density there.
+//!   and dimensions other than 2 and 3 are errors ([`RiskError`]) naming the
+//!   argument and its value.
+//! * [`RiskError::NoConvergence`] when no run converged and the estimate is
+//!   above `1e-6`; a converged ray run at a looser rung of the ladder is
+//!   returned with its (larger than asked) estimate. Dense 3-D paths that
+//!   overlap themselves (coils closer than `2R`) are the slow case: the
+//!   budget bounds them at about a second, estimate `~1e-5`.
+//! * The rays can miss a pocket of the tube that opens and closes between
+//!   two union corners inside one panel without a tangent ray; its mass is
+//!   at most its area times the density there.
 //! * Inputs far larger than `s` (`|q − μ|/s` or `R/s` above ~`1e6`) lose
-//!   the digits the coordinates themselves lack (the rounding of a
-//!   coordinate is `1e-16·|q|`, i.e. `1e-10 s` there).
+//!   the digits the coordinates themselves lack (a coordinate's rounding is
+//!   `1e-16·|q|`, i.e. `1e-10 s` there).
 //! * `s = 0` gives the indicator (`P = 1` iff the mean is in the closed
-//!   tube); radius `0` gives `P = 0`.
+//!   tube); radius `0` gives `P = 0`; consecutive points closer than
+//!   `1e-12 R` are merged.
 //!
 //! ```
 //! use nalgebra::Vector2;
@@ -371,9 +400,12 @@ fn polar_frame(points: &[[f64; 3]], nearest_segment: usize) -> [[f64; 3]; 3] {
     let segments = points.len().saturating_sub(1);
     let mut axis = [0.0, 0.0, 1.0];
     'search: for offset in 0..segments {
-        for k in [nearest_segment.checked_sub(offset), Some(nearest_segment + offset)]
-            .into_iter()
-            .flatten()
+        for k in [
+            nearest_segment.checked_sub(offset),
+            Some(nearest_segment + offset),
+        ]
+        .into_iter()
+        .flatten()
         {
             if k < segments {
                 let d = geometry::sub(&points[k + 1], &points[k]);
@@ -456,11 +488,7 @@ where
     } else {
         0.0
     };
-    let lower = if inside {
-        0.0
-    } else {
-        lower_p.min(lower_q)
-    };
+    let lower = if inside { 0.0 } else { lower_p.min(lower_q) };
     let capsules = (points.len() - 1) as f64;
     let first_threshold = CULL_RELATIVE * if inside { lower_p } else { lower } / capsules;
 
@@ -545,7 +573,15 @@ where
             relative_tolerance: relative / RAY_SAFETY,
             ..*options
         };
-        match rays_at(&points, radius, std_dev, first_threshold, lower, capsules, &options)? {
+        match rays_at(
+            &points,
+            radius,
+            std_dev,
+            first_threshold,
+            lower,
+            capsules,
+            &options,
+        )? {
             (result, true) => best = Some(result),
             (result, false) => {
                 if best.is_none() {
@@ -587,7 +623,12 @@ where
     let floor = 1e-300;
     let mut threshold = first_threshold;
     for attempt in 0..5 {
-        let tube = Tube::<D>::new(points, radius, std_dev, if attempt == 4 { 0.0 } else { threshold });
+        let tube = Tube::<D>::new(
+            points,
+            radius,
+            std_dev,
+            if attempt == 4 { 0.0 } else { threshold },
+        );
         if tube.capsules.is_empty() {
             let result = TubeProbability {
                 probability: 0.0,
@@ -600,7 +641,8 @@ where
         let (estimate, rays) = tube.integrate(options, floor, lower)?;
         let small = estimate.inside.min(estimate.outside).max(0.0);
         let retry = CULL_RELATIVE * small / capsules;
-        if attempt < 4 && tube.culled_mass > 1e2 * CULL_RELATIVE * small && retry < 0.5 * threshold {
+        if attempt < 4 && tube.culled_mass > 1e2 * CULL_RELATIVE * small && retry < 0.5 * threshold
+        {
             threshold = retry;
             continue;
         }
@@ -747,4 +789,3 @@ impl DirectionIntegral for Tube<3> {
         tube_3d::integrate_3d(self, options, floor, lower)
     }
 }
-

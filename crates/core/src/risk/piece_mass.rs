@@ -63,7 +63,8 @@ pub(crate) fn weighted_ray(q2: f64, t: f64, rho: f64) -> f64 {
                     - e * crate::probability::special::erfcx((rho + t) * FRAC_1_SQRT_2));
         (-0.5 * (q2 + t * t)).exp() * bracket.max(0.0)
     } else {
-        let direct = (-0.5 * t * t).exp() - (-0.5 * (rho + t) * (rho + t)).exp()
+        let direct = (-0.5 * t * t).exp()
+            - (-0.5 * (rho + t) * (rho + t)).exp()
             - t * SQRT_TAU * normal_between(t, rho + t);
         (-0.5 * q2).exp() * direct.max(0.0)
     }
@@ -151,7 +152,12 @@ pub(crate) fn piece_2d(piece: &Piece<2>, r: f64, accuracy: Accuracy) -> Value {
         let g = (-0.5 * (y - wy) * (y - wy)).exp() / SQRT_TAU;
         (g * normal_between(z_lo - wz, z_hi - wz), 0.0)
     };
-    integrate(&mut f, &cuts(lo, hi, &[0.0], 4.0), Rule::Fifteen, accuracy.goal())
+    integrate(
+        &mut f,
+        &cuts(lo, hi, &[0.0], 4.0),
+        Rule::Fifteen,
+        accuracy.goal(),
+    )
 }
 
 /// Mass of a 2-D wedge of radius `r`.
@@ -419,7 +425,12 @@ pub(crate) fn piece_3d_polar(piece: &Piece<3>, r: f64, accuracy: Accuracy) -> Va
         let inner = integrate(&mut g, &rho_cuts, Rule::Fifteen, inner_accuracy.goal());
         (prefactor * inner.value, prefactor * inner.error)
     };
-    integrate(&mut f, &cuts(lo, hi, &breaks, width), Rule::Fifteen, accuracy.angular_goal())
+    integrate(
+        &mut f,
+        &cuts(lo, hi, &breaks, width),
+        Rule::Fifteen,
+        accuracy.angular_goal(),
+    )
 }
 
 /// Mass of a 3-D wedge of radius `r`.
@@ -529,7 +540,12 @@ mod tests {
 
     #[test]
     fn ray_integral_matches_quadrature() {
-        for (q2, t, rho) in [(0.3, 0.5, 2.0), (1.0, -1.5, 3.0), (0.0, 6.0, 1.0), (4.0, -8.0, 20.0)] {
+        for (q2, t, rho) in [
+            (0.3, 0.5, 2.0),
+            (1.0, -1.5, 3.0),
+            (0.0, 6.0, 1.0),
+            (4.0, -8.0, 20.0),
+        ] {
             let goal = Goal {
                 relative: 1e-14,
                 floor: 0.0,
@@ -558,11 +574,41 @@ mod tests {
             floor: 0.0,
         };
         for (start, direction, length, s, e) in [
-            ([-3.0, 0.7, 0.0], [1.0, 0.0, 0.0], 6.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
-            ([-3.0, 0.0, 0.7], [1.0, 0.0, 0.0], 6.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
-            ([5.0, -0.5, -0.3], [0.0, 1.0, 0.0], 0.3, [0.02, 0.0, 0.0], [-0.03, 0.0, 0.01]),
-            ([0.3, -0.5, 0.2], [0.6, 0.8, 0.0], 2.0, [0.0, 0.0, 0.3], [0.2, -0.15, -0.1]),
-            ([-2.0, 1.0, 3.0], [0.0, 0.0, 1.0], 0.1, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
+            (
+                [-3.0, 0.7, 0.0],
+                [1.0, 0.0, 0.0],
+                6.0,
+                [0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0],
+            ),
+            (
+                [-3.0, 0.0, 0.7],
+                [1.0, 0.0, 0.0],
+                6.0,
+                [0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0],
+            ),
+            (
+                [5.0, -0.5, -0.3],
+                [0.0, 1.0, 0.0],
+                0.3,
+                [0.02, 0.0, 0.0],
+                [-0.03, 0.0, 0.01],
+            ),
+            (
+                [0.3, -0.5, 0.2],
+                [0.6, 0.8, 0.0],
+                2.0,
+                [0.0, 0.0, 0.3],
+                [0.2, -0.15, -0.1],
+            ),
+            (
+                [-2.0, 1.0, 3.0],
+                [0.0, 0.0, 1.0],
+                0.1,
+                [0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0],
+            ),
         ] {
             let piece = Piece {
                 start,

@@ -145,10 +145,9 @@ pub(crate) fn decompose<const D: usize>(
         total_turn[j] = total_turn[j - 1] + turn[j];
     }
     total_turn[segments] = total_turn[segments - 1];
-    for j in first.max(1)..=(last + 1).min(segments - 1) {
-        if turn[j] > MAX_TURN {
-            return None;
-        }
+    let joints = first.max(1)..=(last + 1).min(segments - 1);
+    if joints.into_iter().any(|j| turn[j] > MAX_TURN) {
+        return None;
     }
     let mitre = |j: usize| -> [f64; D] {
         if j == 0 {
@@ -571,7 +570,8 @@ mod tests {
             2.0,
         );
         assert!((d - 1.0).abs() < 1e-15);
-        let d = segment_segment_distance(&[0.0, 0.0], &[1.0, 0.0], 1.0, &[3.0, 1.0], &[1.0, 0.0], 1.0);
+        let d =
+            segment_segment_distance(&[0.0, 0.0], &[1.0, 0.0], 1.0, &[3.0, 1.0], &[1.0, 0.0], 1.0);
         assert!((d - 5f64.sqrt()).abs() < 1e-15);
     }
 }

@@ -188,7 +188,11 @@ pub(crate) fn integrate(
 /// split into equal parts no wider than `max_width`.
 pub(crate) fn cuts(lo: f64, hi: f64, breaks: &[f64], max_width: f64) -> Vec<f64> {
     let mut fixed = vec![lo];
-    let mut inner: Vec<f64> = breaks.iter().copied().filter(|&x| x > lo && x < hi).collect();
+    let mut inner: Vec<f64> = breaks
+        .iter()
+        .copied()
+        .filter(|&x| x > lo && x < hi)
+        .collect();
     inner.sort_by(f64::total_cmp);
     fixed.extend(inner);
     fixed.push(hi);
@@ -212,7 +216,8 @@ mod tests {
     fn gaussian_integral() {
         // The estimate is the lower-order rule's error, so the 15-point
         // value is far better than asked; the 3/7 pair needs a looser ask.
-        for (rule, relative, expect) in [(Rule::Seven, 1e-9, 1e-11), (Rule::Fifteen, 1e-13, 1e-13)] {
+        for (rule, relative, expect) in [(Rule::Seven, 1e-9, 1e-11), (Rule::Fifteen, 1e-13, 1e-13)]
+        {
             let goal = Goal {
                 relative,
                 floor: 0.0,
@@ -227,8 +232,16 @@ mod tests {
             );
             let exact = (2.0 * std::f64::consts::PI).sqrt() * libm::erf(10.0 / 2f64.sqrt());
             assert!(v.converged, "{rule:?}");
-            assert!(v.error <= relative * exact, "{rule:?}: estimate {}", v.error);
-            assert!((v.value - exact).abs() < expect, "{rule:?}: {}", v.value - exact);
+            assert!(
+                v.error <= relative * exact,
+                "{rule:?}: estimate {}",
+                v.error
+            );
+            assert!(
+                (v.value - exact).abs() < expect,
+                "{rule:?}: {}",
+                v.value - exact
+            );
         }
     }
 }

@@ -261,9 +261,7 @@ impl Integrand for Rays3<'_> {
     }
 
     fn exact(&self, context: &Vec<u32>, a: f64, b: f64) -> Option<(f64, f64)> {
-        context
-            .is_empty()
-            .then(|| (0.0, 0.5 * (a.cos() - b.cos())))
+        context.is_empty().then(|| (0.0, 0.5 * (a.cos() - b.cos())))
     }
 
     fn sample(&mut self, theta: f64, context: &Vec<u32>) -> Result<Sample, RiskError> {
@@ -422,16 +420,10 @@ pub(crate) fn integrate_3d(
             // Polar extremes: on the meridian through the axis, ρ either way.
             let planar = axis[0].hypot(axis[1]);
             if planar > 1e-12 {
-                let north = scale(
-                    1.0 / planar,
-                    &add_scaled(&[0.0, 0.0, 1.0], -axis[2], &axis),
-                );
+                let north = scale(1.0 / planar, &add_scaled(&[0.0, 0.0, 1.0], -axis[2], &axis));
                 for sign in [1.0, -1.0] {
-                    let u = add_scaled(
-                        &scale(circle.cos_rho, &axis),
-                        sign * circle.sin_rho,
-                        &north,
-                    );
+                    let u =
+                        add_scaled(&scale(circle.cos_rho, &axis), sign * circle.sin_rho, &north);
                     if !tube.hidden(&scale(reach, &u), ball.capsule) {
                         outer_breaks.push(polar(&u));
                     }
@@ -469,10 +461,7 @@ pub(crate) fn integrate_3d(
             for sign in [1.0, -1.0] {
                 let contact = add_scaled(&scale(inward, &w), sign * sideways, &v);
                 let contact_norm = norm(&contact);
-                let normal = scale(
-                    1.0 / contact_norm,
-                    &cross(&contact, &cylinder.direction),
-                );
+                let normal = scale(1.0 / contact_norm, &cross(&contact, &cylinder.direction));
                 let generator = Generator {
                     contact,
                     contact_norm,
