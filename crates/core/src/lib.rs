@@ -18,7 +18,7 @@
 //!   (regularized incomplete beta and its quantiles) and sample summaries;
 //! * [`risk`]: the path-level collision probability, the Gaussian measure of
 //!   the tube swept by the robot along a polyline, by deterministic
-//!   quadrature over ray directions;
+//!   quadrature (its Voronoi pieces, or rays from the mean);
 //!
 //! ```
 //! use pnf_core::probability::collision_probability;
