@@ -192,6 +192,7 @@ struct Rays3<'a> {
     breaks: Vec<f64>,
     inner: Target,
     rays: usize,
+    max_rays: usize,
 }
 
 struct Ring<'b> {
@@ -201,6 +202,7 @@ struct Ring<'b> {
     cos_theta: f64,
     intervals: &'b mut Intervals,
     rays: &'b mut usize,
+    max_rays: usize,
 }
 
 impl Integrand for Ring<'_> {
@@ -240,6 +242,10 @@ impl Integrand for Ring<'_> {
             outside: outside / FOUR_PI,
             error: 0.0,
         })
+    }
+
+    fn exhausted(&self) -> bool {
+        *self.rays >= self.max_rays
     }
 }
 
@@ -331,6 +337,7 @@ impl Integrand for Rays3<'_> {
             cos_theta,
             intervals: &mut self.intervals,
             rays: &mut self.rays,
+            max_rays: self.max_rays,
         };
         let all: Vec<u32> = (0..ring.candidates.len() as u32).collect();
         let start = start_panels(
@@ -343,22 +350,15 @@ impl Integrand for Rays3<'_> {
             |a, b| ring.restrict(&all, a, b),
         );
         let estimate = integrate(&mut ring, start, self.inner)?;
-        if std::env::var("RISK_DEBUG").is_ok() {
-            eprintln!(
-                "ring θ={theta:.6} cands={} breaks={} panels={} conv={} in={:e} err={:e}",
-                self.ring.len(),
-                self.breaks.len(),
-                estimate.panels,
-                estimate.converged,
-                estimate.inside,
-                estimate.error
-            );
-        }
         Ok(Sample {
             inside: sin_theta * estimate.inside,
             outside: sin_theta * estimate.outside,
             error: sin_theta * estimate.error,
         })
+    }
+
+    fn exhausted(&self) -> bool {
+        self.rays >= self.max_rays
     }
 }
 
@@ -504,7 +504,6 @@ pub(crate) fn integrate_3d(
         }
     }
     sort_dedup(&mut outer_breaks, 1e-13);
-    let outer_breaks_dbg = outer_breaks.clone();
     let relative = options.relative_tolerance / 20.0;
     let mut rays = Rays3 {
         tube,
@@ -520,6 +519,7 @@ pub(crate) fn integrate_3d(
             max_panels: options.max_panels / 8 + 16,
         },
         rays: 0,
+        max_rays: options.max_rays,
     };
     let all: Vec<u32> = (0..rays.caps.len() as u32).collect();
     let start = start_panels(0.0, PI, &outer_breaks, true, true, FRAC_PI_8, |a, b| {
@@ -531,11 +531,5 @@ pub(crate) fn integrate_3d(
         max_panels: options.max_panels / 8 + 16,
     };
     let estimate = integrate(&mut rays, start, target)?;
-    if std::env::var("RISK_DEBUG").is_ok() {
-        eprintln!(
-            "outer breaks={:?} panels={} conv={} rays={}",
-            outer_breaks_dbg, estimate.panels, estimate.converged, rays.rays
-        );
-    }
     Ok((estimate, rays.rays))
 }
