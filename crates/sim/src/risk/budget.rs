@@ -61,7 +61,8 @@ pub fn level_for_budget<const N: usize>(
             continue;
         };
         smallest_reaching = Some(i);
-        smallest_risk = Some(smallest_risk.map_or(prediction.path_risk, |r| r.min(prediction.path_risk)));
+        smallest_risk =
+            Some(smallest_risk.map_or(prediction.path_risk, |r| r.min(prediction.path_risk)));
         if prediction.path_risk <= budget {
             best = Some((i, prediction));
             break;
@@ -80,7 +81,9 @@ pub fn level_for_budget<const N: usize>(
             match reaching(middle.exp()) {
                 Some(prediction) => {
                     ok = middle;
-                    smallest_risk = Some(smallest_risk.map_or(prediction.path_risk, |r| r.min(prediction.path_risk)));
+                    smallest_risk = Some(
+                        smallest_risk.map_or(prediction.path_risk, |r| r.min(prediction.path_risk)),
+                    );
                     if prediction.path_risk <= budget {
                         return Ok(prediction);
                     }

@@ -28,7 +28,9 @@ pub mod planning;
 use nalgebra::SVector;
 use pnf_core::field::{NfField, PnfField, Scene};
 use pnf_core::planner::{Path, PlannerOptions, StopReason, plan};
-use pnf_core::risk::{RiskObstacle, path_risk, start_overlap_probability};
+use pnf_core::risk::{
+    RiskObstacle, TubeMethod, TubeOptions, path_risk_with, start_overlap_probability,
+};
 use pnf_core::threshold::Threshold;
 use serde::Serialize;
 
@@ -73,6 +75,17 @@ pub struct RiskPrediction {
     pub max_instant_probability: f64,
 }
 
+/// The tube quadrature's settings for predictions: a relative tolerance of
+/// 1e-3 of `min(P, 1 − P)` (the prediction is compared with failure rates
+/// known to ±0.5 points at best, so 1e-3·P is ample), which keeps the ray
+/// fallback of curved 3-D paths to well under a second.
+pub const PREDICTION_TOLERANCE: TubeOptions = TubeOptions {
+    relative_tolerance: 1e-3,
+    max_panels: 20_000,
+    max_rays: 2_000_000,
+    method: TubeMethod::Auto,
+};
+
 /// The plan a prediction is made on.
 pub(crate) fn planning_path<const N: usize>(
     scene: &Scene<N>,
@@ -110,7 +123,22 @@ pub fn predict<const N: usize>(
     let path = planning_path(&scene, &start, kind, scenario.target_tolerance())?;
     let obstacles = risk_obstacles(scenario);
     let offset_variance = belief.robot.variance;
-    let risk = path_risk(&path.points, &obstacles, offset_variance)?;
+    // The planner's small steps are far denser than the tube needs: keep
+    // the points that a chord tolerance of 1e-3·R_min would lose (the
+    // tube of the simplified path is within that distance of the exact
+    // one; its measure moves by far less than the quadrature tolerance
+    // of the risk issue, 0.5 points).
+    let smallest = obstacles
+        .iter()
+        .map(|o| o.radius)
+        .fold(f64::INFINITY, f64::min);
+    let simplified = simplify(&path.points, 1e-3 * smallest.min(scene.world_radius));
+    let risk = path_risk_with(
+        &simplified,
+        &obstacles,
+        offset_variance,
+        &PREDICTION_TOLERANCE,
+    )?;
     let prior_robot = scenario.prior_belief().robot.variance;
     let mut none = 1.0;
     for obstacle in &obstacles {
@@ -153,6 +181,48 @@ pub(crate) fn risk_obstacles<const N: usize>(
             variance: spec.std * spec.std,
             radius: scenario.robot().radius + spec.radius,
         })
+        .collect()
+}
+
+/// Ramer–Douglas–Peucker: the sub-polyline whose every dropped point lies
+/// within `tolerance` of the kept chord (iterative, end points kept).
+pub fn simplify<const N: usize>(
+    points: &[SVector<f64, N>],
+    tolerance: f64,
+) -> Vec<SVector<f64, N>> {
+    if points.len() < 3 || !(tolerance > 0.0) {
+        return points.to_vec();
+    }
+    let mut keep = vec![false; points.len()];
+    keep[0] = true;
+    keep[points.len() - 1] = true;
+    let mut stack = vec![(0usize, points.len() - 1)];
+    while let Some((first, last)) = stack.pop() {
+        let (a, b) = (points[first], points[last]);
+        let ab = b - a;
+        let length2 = ab.norm_squared();
+        let mut farthest = (0.0, first);
+        for (offset, p) in points[first + 1..last].iter().enumerate() {
+            let t = if length2 > 0.0 {
+                ((p - a).dot(&ab) / length2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let distance = (p - (a + ab * t)).norm();
+            if distance > farthest.0 {
+                farthest = (distance, first + 1 + offset);
+            }
+        }
+        if farthest.0 > tolerance {
+            keep[farthest.1] = true;
+            stack.push((first, farthest.1));
+            stack.push((farthest.1, last));
+        }
+    }
+    points
+        .iter()
+        .zip(keep)
+        .filter_map(|(p, k)| k.then_some(*p))
         .collect()
 }
 
