@@ -156,7 +156,7 @@ impl<const N: usize> Observer<N> for Trace<N> {
     }
 }
 
-fn trace<const N: usize, P: PhysicsAdapter<N>>(scenario: &Scenario) -> Trace<N> {
+fn trace<const N: usize>(scenario: &Scenario) -> Trace<N> {
     let mut trace = Trace {
         beliefs: vec![belief::<N>(scenario)],
         commands: Vec::new(),
@@ -185,7 +185,7 @@ fn build<const N: usize>(scenario: &Scenario) -> Simulation<N> {
 }
 
 /// Time `iters` closed-loop steps, restarting the run whenever it ends.
-fn closed_loop<const N: usize, P: PhysicsAdapter<N>>(scenario: &Scenario, iters: u64) -> Duration {
+fn closed_loop<const N: usize>(scenario: &Scenario, iters: u64) -> Duration {
     let mut total = Duration::ZERO;
     let mut remaining = iters;
     while remaining > 0 {
@@ -235,11 +235,11 @@ fn physics<const N: usize, P: PhysicsAdapter<N>>(
 fn bench_dimension<const N: usize, P: PhysicsAdapter<N>>(c: &mut Criterion, label: &str) {
     for count in [3, 50] {
         let scenario = scenario(N, count);
-        let trace = trace::<N, P>(&scenario);
+        let trace = trace::<N>(&scenario);
         c.benchmark_group("closed_loop_step").bench_with_input(
             BenchmarkId::new(label, count),
             &count,
-            |b, _| b.iter_custom(|iters| closed_loop::<N, P>(&scenario, iters)),
+            |b, _| b.iter_custom(|iters| closed_loop::<N>(&scenario, iters)),
         );
         let mut controller = Controller::new(config::<N>(&scenario));
         let mut index = 0;

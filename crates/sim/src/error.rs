@@ -37,7 +37,7 @@ pub enum SimError {
         file: String,
         /// The admissibility report: every violated condition and the
         /// Δ-region radii involved.
-        admissibility: Admissibility,
+        admissibility: Box<Admissibility>,
     },
     /// [`crate::Simulation::from_scenario`] was asked for a dimension the
     /// scenario does not have.
@@ -94,7 +94,7 @@ pub enum NoCertifiedK {
         max_k: f64,
     },
     /// The prior scene is not admissible, so no `k` can be certified.
-    Inadmissible(Admissibility),
+    Inadmissible(Box<Admissibility>),
 }
 
 impl std::fmt::Display for NoCertifiedK {

@@ -190,7 +190,7 @@ pub fn simplify<const N: usize>(
     points: &[SVector<f64, N>],
     tolerance: f64,
 ) -> Vec<SVector<f64, N>> {
-    if points.len() < 3 || !(tolerance > 0.0) {
+    if points.len() < 3 || tolerance.is_nan() || tolerance <= 0.0 {
         return points.to_vec();
     }
     let mut keep = vec![false; points.len()];

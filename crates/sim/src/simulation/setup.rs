@@ -42,7 +42,7 @@ pub fn resolve_k_typed<const N: usize>(scenario: &TypedScenario<'_, N>) -> Resul
                 None if search.report.verdict == Verdict::Inadmissible => {
                     Err(SimError::NoCertifiedK {
                         file,
-                        reason: NoCertifiedK::Inadmissible(search.report.admissibility),
+                        reason: NoCertifiedK::Inadmissible(Box::new(search.report.admissibility)),
                     })
                 }
                 None => Err(SimError::NoCertifiedK {
@@ -108,7 +108,7 @@ pub(crate) fn check_admissible<const N: usize>(
     }
     Err(SimError::Inadmissible {
         file: scenario.file().to_string(),
-        admissibility: report,
+        admissibility: Box::new(report),
     })
 }
 
