@@ -314,7 +314,8 @@ fn confidence_outside_unit_interval() {
     );
 }
 
-// Guards the threshold choice: exactly one of the two keys.
+// Guards the threshold choice: exactly one of the three keys, and a
+// path-risk budget needs a fixed k.
 #[test]
 fn threshold_both_or_neither() {
     assert_eq!(
@@ -322,11 +323,22 @@ fn threshold_both_or_neither() {
             "max_collision_probability = 0.1",
             "max_collision_probability = 0.1\nconfidence = 0.9"
         )),
-        "case.toml: controller: give exactly one of `max_collision_probability` and `confidence`, got max_collision_probability = 0.1 and confidence = 0.9"
+        "case.toml: controller: give exactly one of `max_collision_probability`, `confidence` and `path_risk`, got max_collision_probability = 0.1 and confidence = 0.9"
     );
     assert_eq!(
         message(&edit("max_collision_probability = 0.1", "")),
-        "case.toml: controller: give exactly one of `max_collision_probability` and `confidence`, got neither"
+        "case.toml: controller: give exactly one of `max_collision_probability`, `confidence` and `path_risk`, got neither"
+    );
+    assert_eq!(
+        message(&edit("max_collision_probability = 0.1", "path_risk = 1.5")),
+        "case.toml: controller.path_risk: must lie strictly between 0 and 1, got 1.5"
+    );
+    let auto = edit("max_collision_probability = 0.1", "path_risk = 0.05");
+    let auto = auto.replace("k = 5", "k = \"auto\"");
+    assert!(auto.contains("k = \"auto\""), "{auto}");
+    assert_eq!(
+        message(&auto),
+        "case.toml: controller.k: cannot be combined with path_risk (the level search needs a fixed k; run `pnf check` to find one), got \"auto\""
     );
 }
 
