@@ -76,6 +76,7 @@ mod axis;
 pub mod colour;
 pub mod contour;
 pub mod field;
+pub mod frontier;
 mod raster;
 mod svg;
 pub mod trials;
@@ -86,6 +87,7 @@ pub use field::{
     field_contours, field_figure,
 };
 pub use raster::{render_png, save, save_scaled};
+pub use frontier::{FrontierFigure, FrontierPoint, FrontierSeries, frontier_figure};
 pub use trials::{BoxStats, ControllerTrials, TrialsFigure, trials_figure};
 
 /// Re-exported for callers that inspect or rasterise the SVG themselves.
