@@ -2,6 +2,7 @@
 //! commands) and dispatch to one module per subcommand.
 
 mod check;
+mod frontier;
 mod inspect;
 mod observer;
 mod plot;
@@ -152,6 +153,38 @@ enum RawCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Methods compared at equal realised risk: for each per-instant level
+    /// Δ and controller, a study of N trials (failure rate with its
+    /// interval, mean path length, predicted path risk); `--plot` draws
+    /// each method's risk–length frontier.
+    Frontier {
+        /// The scenario file (TOML).
+        scenario: std::path::PathBuf,
+        /// Per-instant levels Δ, comma-separated, each in (0, 1).
+        #[arg(long)]
+        levels: String,
+        /// Trials per level and controller.
+        #[arg(long)]
+        trials: u64,
+        /// Controllers, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "pnf,nf", value_parser = ["pnf", "nf"])]
+        controllers: Vec<String>,
+        /// Study seed (default: the scenario's `seed`).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: the available cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Print the rows as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Also write the rows as CSV here.
+        #[arg(long)]
+        csv: Option<std::path::PathBuf>,
+        /// Draw the frontier here (`.svg` or `.png`).
+        #[arg(long)]
+        plot: Option<std::path::PathBuf>,
+    },
     /// Channels, message counts, duration, metadata and contact episodes of
     /// an MCAP log (also of a truncated one).
     Inspect {
@@ -184,6 +217,7 @@ enum Command {
         controller: Option<pnf_sim::ControllerKind>,
         json: bool,
     },
+    Frontier(frontier::FrontierArgs),
 }
 
 impl Command {
@@ -230,6 +264,46 @@ impl Command {
             }),
             RawCommand::Inspect { file, json } => Command::Inspect { file, json },
             RawCommand::Check { scenario, json } => Command::Check { scenario, json },
+            RawCommand::Frontier {
+                scenario,
+                levels,
+                trials,
+                controllers,
+                seed,
+                jobs,
+                json,
+                csv,
+                plot,
+            } => {
+                if trials == 0 {
+                    anyhow::bail!("--trials: must be at least 1, got 0");
+                }
+                let mut kinds = Vec::new();
+                for name in &controllers {
+                    let Some(kind) = parse_controller(Some(name))? else {
+                        continue;
+                    };
+                    if kinds.contains(&kind) {
+                        anyhow::bail!("--controllers: `{name}` is listed twice");
+                    }
+                    kinds.push(kind);
+                }
+                Command::Frontier(frontier::FrontierArgs {
+                    scenario,
+                    levels: frontier::parse_levels(&levels)?,
+                    trials,
+                    controllers: kinds,
+                    seed,
+                    jobs: match jobs {
+                        Some(0) => anyhow::bail!("--jobs: must be at least 1, got 0"),
+                        Some(j) => j,
+                        None => 0,
+                    },
+                    json,
+                    csv,
+                    plot,
+                })
+            }
             RawCommand::Risk {
                 scenario,
                 controller,
@@ -301,6 +375,7 @@ pub fn run() -> Result<Status> {
             inspect::run(&file, json, std::io::stdout().lock())?;
             Ok(Status::Success)
         }
+        Command::Frontier(args) => frontier::run(&args, interrupted),
         Command::Risk {
             scenario,
             controller,

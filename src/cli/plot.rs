@@ -66,7 +66,7 @@ pub fn run(args: &PlotArgs, mut out: impl Write) -> Result<()> {
     Ok(())
 }
 
-fn check_extension(path: &Path) -> Result<()> {
+pub fn check_extension(path: &Path) -> Result<()> {
     let extension = path
         .extension()
         .and_then(|e| e.to_str())

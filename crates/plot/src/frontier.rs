@@ -61,18 +61,26 @@ pub fn frontier_figure(spec: &FrontierFigure) -> Result<String, PlotError> {
     for p in &all {
         let rates = [p.failure_rate, p.failure_lower, p.failure_upper];
         if !rates.iter().all(|r| (0.0..=1.0).contains(r)) {
-            return Err(invalid("failure_rate", format!("must lie in [0, 1], got {}", p.failure_rate)));
+            return Err(invalid(
+                "failure_rate",
+                format!("must lie in [0, 1], got {}", p.failure_rate),
+            ));
         }
         if !p.mean_length.is_finite() {
-            return Err(invalid("mean_length", format!("must be finite, got {}", p.mean_length)));
+            return Err(invalid(
+                "mean_length",
+                format!("must be finite, got {}", p.mean_length),
+            ));
         }
     }
     let x_max = axis::nice_ceiling(
         (all.iter().map(|p| p.failure_upper).fold(0.0, f64::max) * 100.0 * 1.05).max(1.0),
     );
-    let (mut lo, mut hi) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-        (a.min(p.mean_length), b.max(p.mean_length))
-    });
+    let (mut lo, mut hi) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.mean_length), b.max(p.mean_length))
+        });
     let pad = ((hi - lo) * 0.1).max(0.5);
     lo -= pad;
     hi += pad;
@@ -90,7 +98,13 @@ pub fn frontier_figure(spec: &FrontierFigure) -> Result<String, PlotError> {
     let x_ticks = axis::nice_ticks(0.0, x_max, 6);
     for t in &x_ticks.values {
         let px = LEFT + t / x_max * PLOT_WIDTH;
-        svg.line(px, TOP, px, TOP + PLOT_HEIGHT, &format!("stroke=\"{GRID}\""));
+        svg.line(
+            px,
+            TOP,
+            px,
+            TOP + PLOT_HEIGHT,
+            &format!("stroke=\"{GRID}\""),
+        );
         svg.text(
             px,
             TOP + PLOT_HEIGHT + 18.0,
@@ -101,7 +115,13 @@ pub fn frontier_figure(spec: &FrontierFigure) -> Result<String, PlotError> {
     let y_ticks = axis::nice_ticks(lo, hi, 6);
     for t in &y_ticks.values {
         let py = y(*t);
-        svg.line(LEFT, py, LEFT + PLOT_WIDTH, py, &format!("stroke=\"{GRID}\""));
+        svg.line(
+            LEFT,
+            py,
+            LEFT + PLOT_WIDTH,
+            py,
+            &format!("stroke=\"{GRID}\""),
+        );
         svg.text(
             LEFT - 8.0,
             py + 4.0,
@@ -152,7 +172,12 @@ pub fn frontier_figure(spec: &FrontierFigure) -> Result<String, PlotError> {
                 py,
                 &format!("stroke=\"{color}\" stroke-width=\"1.5\" opacity=\"0.6\""),
             );
-            svg.circle(px, py, 4.0, &format!("class=\"frontier-point\" fill=\"{color}\""));
+            svg.circle(
+                px,
+                py,
+                4.0,
+                &format!("class=\"frontier-point\" fill=\"{color}\""),
+            );
             svg.text(
                 px + 6.0,
                 py - 6.0,

@@ -86,8 +86,8 @@ pub use field::{
     ContourLine, ContourOptions, Disc, FieldFigure, FieldKind, LabelledPath, PlotScene,
     field_contours, field_figure,
 };
-pub use raster::{render_png, save, save_scaled};
 pub use frontier::{FrontierFigure, FrontierPoint, FrontierSeries, frontier_figure};
+pub use raster::{render_png, save, save_scaled};
 pub use trials::{BoxStats, ControllerTrials, TrialsFigure, trials_figure};
 
 /// Re-exported for callers that inspect or rasterise the SVG themselves.

@@ -30,7 +30,7 @@ pub enum SimError {
     /// The scene violates the paper's admissibility conditions and the
     /// scenario does not say `controller.admissibility = "ignore"`.
     #[error(
-        "{file}: the prior scene is not admissible: {admissibility} (the convergence guarantee needs disjoint Δ-regions and a start and target in the free set; set controller.admissibility = \"ignore\" to run anyway)"
+        "{file}: the scene is not admissible on the belief the controller acts on: {admissibility} (the convergence guarantee needs disjoint Δ-regions and a start and target in the free set; set controller.admissibility = \"ignore\" to run anyway)"
     )]
     Inadmissible {
         /// The scenario file.

@@ -164,14 +164,11 @@ impl<const N: usize> Simulation<N> {
         let mut config = scenario.controller_config(kind, k);
         config.threshold = threshold;
         let belief = scenario.prior_belief();
-        // A path-risk budget plans on the localised belief; admissibility is
-        // judged on the same belief (crate::risk::planning).
-        let gate = match scenario.controller().threshold {
-            crate::scenario::ThresholdSpec::PathRisk(_) => {
-                crate::risk::planning::planning_belief(scenario)
-            }
-            _ => belief.clone(),
-        };
+        // Admissibility is judged on the belief the controller will act on
+        // (the planning belief of crate::risk::planning: for a Kalman-
+        // localised robot its mid-run variance, not the prior; for static
+        // beliefs the prior itself), the same belief risk predictions use.
+        let gate = crate::risk::planning::planning_belief(scenario);
         setup::check_admissible(scenario, &config, &gate)?;
         let mut controller = Controller::new(config);
         let (_, sample) = controller.command(&belief)?;
