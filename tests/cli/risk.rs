@@ -44,3 +44,46 @@ fn json_fields_are_consistent() {
         assert_eq!(value["plan"]["stop"], "reached");
     }
 }
+
+// Guards `pnf frontier`: one row per level and controller with the
+// realised failure rate inside its own interval and the predicted risk
+// beside it, an inadmissible level reported as skipped (not an error),
+// a CSV with the same rows, and an SVG figure (20 trials keep it quick).
+#[test]
+fn frontier_rows_csv_and_figure() {
+    let dir = crate::harness::TempDir::new("frontier");
+    let csv = dir.join("frontier.csv");
+    let svg = dir.join("frontier.svg");
+    let output = pnf(&[
+        "frontier",
+        &scenario("paper-table1.toml"),
+        "--levels",
+        "0.001,0.05,0.2",
+        "--trials",
+        "20",
+        "--json",
+        "--csv",
+        crate::harness::utf8(&csv),
+        "--plot",
+        crate::harness::utf8(&svg),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", crate::harness::stderr(&output));
+    let value = json_of(&output);
+    let rows = value["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 4, "{value}");
+    for row in rows {
+        let rate = row["failure_rate"].as_f64().expect("rate");
+        let lower = row["failure_ci_lower"].as_f64().expect("lower");
+        let upper = row["failure_ci_upper"].as_f64().expect("upper");
+        assert!(lower <= rate && rate <= upper, "{row}");
+        assert_eq!(row["trials"], 20);
+        assert!(row["predicted_path_risk"].as_f64().is_some(), "{row}");
+    }
+    let skipped = value["skipped"].as_array().expect("skipped");
+    assert_eq!(skipped.len(), 1);
+    assert_eq!(skipped[0]["level"], 0.001);
+    let text = std::fs::read_to_string(&csv).expect("csv written");
+    assert_eq!(text.lines().count(), 5, "{text}");
+    let figure = std::fs::read_to_string(&svg).expect("svg written");
+    assert_eq!(figure.matches("class=\"frontier-point\"").count(), 4);
+}
