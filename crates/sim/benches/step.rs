@@ -93,7 +93,7 @@ fn scenario(dimension: usize, count: usize) -> Scenario {
             vector(p)
         );
     }
-    text += "[controller]\nk = 12\nmax_collision_probability = 0.01\n[simulation]\ntime_step = 0.01\ntime_limit = 60.0\n";
+    text += "[controller]\nk = 12\nmax_collision_probability = 0.01\nadmissibility = \"ignore\"\n[simulation]\ntime_step = 0.01\ntime_limit = 60.0\n";
     // Truth at the belief means, so that the static belief's arrival is the robot's.
     let listed: Vec<String> = centres.iter().map(|p| vector(p)).collect();
     text += &format!(
