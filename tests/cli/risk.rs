@@ -67,7 +67,12 @@ fn frontier_rows_csv_and_figure() {
         "--plot",
         crate::harness::utf8(&svg),
     ]);
-    assert_eq!(output.status.code(), Some(0), "{}", crate::harness::stderr(&output));
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{}",
+        crate::harness::stderr(&output)
+    );
     let value = json_of(&output);
     let rows = value["rows"].as_array().expect("rows");
     assert_eq!(rows.len(), 4, "{value}");
