@@ -13,6 +13,7 @@
 
 use super::Status;
 use anyhow::{Result, bail};
+use pnf_core::field::NfInflation;
 use pnf_sim::scenario::ThresholdSpec;
 use pnf_sim::trials::{StudyHooks, StudyOptions, run_study};
 use pnf_sim::{ControllerKind, Scenario};
@@ -43,6 +44,27 @@ pub struct FrontierArgs {
     pub csv: Option<PathBuf>,
     /// Draw the frontier (`.svg` or `.png`).
     pub plot: Option<PathBuf>,
+    /// NF inflation rules to compare (each an NF series; `combined` is the
+    /// scenario default).
+    pub nf_inflations: Vec<NfInflation>,
+}
+
+/// Parses `--nf-inflation combined,obstacle,uniform`.
+pub fn parse_inflations(words: &[String]) -> Result<Vec<NfInflation>> {
+    let mut list = Vec::new();
+    for word in words {
+        let inflation = match word.as_str() {
+            "combined" => NfInflation::Combined,
+            "obstacle" => NfInflation::Obstacle,
+            "uniform" => NfInflation::Uniform,
+            other => bail!("--nf-inflation: expected combined, obstacle or uniform, got `{other}`"),
+        };
+        if list.contains(&inflation) {
+            bail!("--nf-inflation: `{word}` is listed twice");
+        }
+        list.push(inflation);
+    }
+    Ok(list)
 }
 
 /// Parses `--levels 0.01,0.05,…`.
@@ -71,6 +93,10 @@ pub struct FrontierRow {
     pub level: f64,
     /// The controller.
     pub controller: ControllerKind,
+    /// The NF's inflation rule (`combined` for the PNF rows).
+    pub nf_inflation: &'static str,
+    /// The series it belongs to (`PNF`, `NF`, `NF (obstacle STD)`, …).
+    pub method: String,
     /// Trials run.
     pub trials: u64,
     /// Trials with a real contact.
@@ -89,6 +115,17 @@ pub struct FrontierRow {
     pub predicted_path_risk: Option<f64>,
 }
 
+/// The series name of a controller under an NF inflation rule.
+fn method_label(controller: ControllerKind, inflation: NfInflation, own: NfInflation) -> String {
+    match (controller, inflation) {
+        (ControllerKind::Pnf, _) => "PNF".to_string(),
+        (ControllerKind::Nf, i) if i == own => "NF".to_string(),
+        (ControllerKind::Nf, NfInflation::Combined) => "NF (combined STD)".to_string(),
+        (ControllerKind::Nf, NfInflation::Obstacle) => "NF (obstacle STD)".to_string(),
+        (ControllerKind::Nf, NfInflation::Uniform) => "NF (uniform margin)".to_string(),
+    }
+}
+
 /// Runs the command.
 pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> {
     if let Some(plot) = &args.plot {
@@ -96,57 +133,77 @@ pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> 
     }
     let scenario = Scenario::from_file(&args.scenario)?;
     let seed = args.seed.unwrap_or(scenario.seed());
-    let mut rows = Vec::new();
+    let mut rows: Vec<FrontierRow> = Vec::new();
     let mut skipped: Vec<(f64, String)> = Vec::new();
-    for &level in &args.levels {
-        if interrupted.load(Ordering::SeqCst) {
-            break;
-        }
-        let at_level = scenario
-            .clone()
-            .with_threshold(ThresholdSpec::MaxCollisionProbability(level))?;
-        let mut options = StudyOptions::new(args.trials, seed, args.controllers.clone());
-        options.jobs = args.jobs;
-        let hooks = StudyHooks {
-            progress: None,
-            interrupted: Some(&interrupted),
-        };
-        let study = match run_study(&at_level, &options, &hooks) {
-            Ok(study) => study,
-            // A level whose scene is inadmissible has no convergence
-            // guarantee: it is reported and skipped, not run.
-            Err(pnf_sim::trials::TrialsError::Trial { source, .. })
-                if matches!(*source, pnf_sim::SimError::Inadmissible { .. }) =>
-            {
-                skipped.push((level, source.to_string()));
-                continue;
+    // The methods: every controller with the scenario's own NF rule, then
+    // each further NF inflation rule asked for.
+    let own = scenario.controller().nf_inflation;
+    let mut methods: Vec<(Vec<ControllerKind>, NfInflation)> =
+        vec![(args.controllers.clone(), own)];
+    if args.controllers.contains(&ControllerKind::Nf) {
+        for &inflation in &args.nf_inflations {
+            if inflation != own {
+                methods.push((vec![ControllerKind::Nf], inflation));
             }
-            Err(other) => return Err(other.into()),
-        };
-        for s in study.summaries()? {
-            rows.push(FrontierRow {
-                level,
-                controller: s.controller,
-                trials: s.trials,
-                failures: s.failures,
-                failure_rate: s.failure_rate,
-                failure_ci_lower: s.failure_ci_lower,
-                failure_ci_upper: s.failure_ci_upper,
-                mean_path_length: s.path_length.map_or(f64::NAN, |p| p.mean),
-                reached_rate: s.reached_rate,
-                predicted_path_risk: s.predicted_path_risk,
-            });
+        }
+    }
+    for &level in &args.levels {
+        for (controllers, inflation) in &methods {
+            if interrupted.load(Ordering::SeqCst) {
+                break;
+            }
+            let at_level = scenario
+                .clone()
+                .with_nf_inflation(*inflation)
+                .with_threshold(ThresholdSpec::MaxCollisionProbability(level))?;
+            let mut options = StudyOptions::new(args.trials, seed, controllers.clone());
+            options.jobs = args.jobs;
+            let hooks = StudyHooks {
+                progress: None,
+                interrupted: Some(&interrupted),
+            };
+            let study = match run_study(&at_level, &options, &hooks) {
+                Ok(study) => study,
+                // A level whose scene is inadmissible has no convergence
+                // guarantee: it is reported and skipped, not run.
+                Err(pnf_sim::trials::TrialsError::Trial { source, .. })
+                    if matches!(*source, pnf_sim::SimError::Inadmissible { .. }) =>
+                {
+                    skipped.push((level, source.to_string()));
+                    continue;
+                }
+                Err(other) => return Err(other.into()),
+            };
+            for s in study.summaries()? {
+                let method = method_label(s.controller, *inflation, own);
+                rows.push(FrontierRow {
+                    level,
+                    controller: s.controller,
+                    nf_inflation: inflation.as_str(),
+                    method,
+                    trials: s.trials,
+                    failures: s.failures,
+                    failure_rate: s.failure_rate,
+                    failure_ci_lower: s.failure_ci_lower,
+                    failure_ci_upper: s.failure_ci_upper,
+                    mean_path_length: s.path_length.map_or(f64::NAN, |p| p.mean),
+                    reached_rate: s.reached_rate,
+                    predicted_path_risk: s.predicted_path_risk,
+                });
+            }
         }
     }
     if let Some(path) = &args.csv {
         let mut text = String::from(
-            "level,controller,trials,failures,failure_rate,failure_ci_lower,failure_ci_upper,mean_path_length,reached_rate,predicted_path_risk\n",
+            "level,method,controller,nf_inflation,trials,failures,failure_rate,failure_ci_lower,failure_ci_upper,mean_path_length,reached_rate,predicted_path_risk\n",
         );
         for r in &rows {
             text.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 r.level,
+                r.method,
                 r.controller.as_str(),
+                r.nf_inflation,
                 r.trials,
                 r.failures,
                 r.failure_rate,
@@ -162,18 +219,26 @@ pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> 
             .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))?;
     }
     if let Some(path) = &args.plot {
-        let series = args
-            .controllers
+        let mut names: Vec<String> = Vec::new();
+        for r in &rows {
+            if !names.contains(&r.method) {
+                names.push(r.method.clone());
+            }
+        }
+        let series = names
             .iter()
-            .map(|&c| pnf_plot::FrontierSeries {
-                label: c.as_str().to_uppercase(),
-                color: match c {
-                    ControllerKind::Pnf => pnf_plot::colour::PNF,
-                    ControllerKind::Nf => pnf_plot::colour::NF,
+            .map(|name| pnf_plot::FrontierSeries {
+                label: name.clone(),
+                color: match name.as_str() {
+                    "PNF" => pnf_plot::colour::PNF,
+                    "NF" => pnf_plot::colour::NF,
+                    "NF (obstacle STD)" => pnf_plot::PALETTE[4],
+                    "NF (uniform margin)" => pnf_plot::PALETTE[2],
+                    _ => pnf_plot::PALETTE[3],
                 },
                 points: rows
                     .iter()
-                    .filter(|r| r.controller == c)
+                    .filter(|r| &r.method == name)
                     .map(|r| pnf_plot::FrontierPoint {
                         level: r.level,
                         failure_rate: r.failure_rate,
@@ -217,14 +282,14 @@ pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> 
         )?;
         writeln!(
             out,
-            "level      method  failure %  95% CI           predicted %  mean length  reached %"
+            "level      method               failure %  95% CI           predicted %  mean length  reached %"
         )?;
         for r in &rows {
             writeln!(
                 out,
-                "{:<10} {:<7} {:<10.2} [{:>6.2}, {:>6.2}]  {:<12} {:<12.2} {:.1}",
+                "{:<10} {:<20} {:<10.2} [{:>6.2}, {:>6.2}]  {:<12} {:<12.2} {:.1}",
                 r.level,
-                r.controller.as_str().to_uppercase(),
+                r.method,
                 100.0 * r.failure_rate,
                 100.0 * r.failure_ci_lower,
                 100.0 * r.failure_ci_upper,

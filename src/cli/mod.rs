@@ -184,6 +184,12 @@ enum RawCommand {
         /// Draw the frontier here (`.svg` or `.png`).
         #[arg(long)]
         plot: Option<std::path::PathBuf>,
+        /// NF inflation rules to compare, comma-separated (`combined`: z
+        /// times the combined robot–obstacle STD, the default; `obstacle`:
+        /// the obstacle STD only; `uniform`: one margin for all obstacles);
+        /// each beyond the scenario's own adds an NF series.
+        #[arg(long, value_delimiter = ',', default_value = "combined")]
+        nf_inflation: Vec<String>,
     },
     /// Channels, message counts, duration, metadata and contact episodes of
     /// an MCAP log (also of a truncated one).
@@ -274,6 +280,7 @@ impl Command {
                 json,
                 csv,
                 plot,
+                nf_inflation,
             } => {
                 if trials == 0 {
                     anyhow::bail!("--trials: must be at least 1, got 0");
@@ -302,6 +309,7 @@ impl Command {
                     json,
                     csv,
                     plot,
+                    nf_inflations: frontier::parse_inflations(&nf_inflation)?,
                 })
             }
             RawCommand::Risk {

@@ -43,7 +43,7 @@ pub struct FrontierFigure {
     pub series: Vec<FrontierSeries>,
 }
 
-const WIDTH: f64 = 760.0;
+const WIDTH: f64 = 840.0;
 const HEIGHT: f64 = 520.0;
 const LEFT: f64 = 80.0;
 const TOP: f64 = 56.0;

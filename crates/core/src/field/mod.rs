@@ -31,7 +31,7 @@ mod nf;
 mod pnf;
 mod scene;
 
-pub use nf::NfField;
+pub use nf::{NfField, NfInflation};
 pub use pnf::PnfField;
 pub use scene::{ObstacleBelief, Robot, Scene, SceneError};
 

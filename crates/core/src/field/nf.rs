@@ -19,6 +19,10 @@
 //! we performed a convolution of the robot's geometry with the geometry of
 //! the obstacles"), which is `R_i = r_r + r_i`.
 //!
+//! [`NfInflation`] chooses other STDs for the baseline (obstacle STD only,
+//! or one margin for all obstacles) so that the paper's claim can be tested
+//! against more than one reading of its NF.
+//!
 //! Each `β_i` is evaluated as `(d − ρ)(d + ρ)` to avoid cancellation at the
 //! boundary. The samples also report the exact collision probabilities
 //! `p_i(q)` under the beliefs, so NF and PNF paths can be compared.
@@ -26,6 +30,33 @@
 use super::{FieldError, FieldSample, NavigationField, Scene, check_query, finish_sample};
 use crate::probability::collision_probability;
 use nalgebra::SVector;
+
+/// Which standard deviation the NF's inflation `z·s` is measured in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NfInflation {
+    /// `s_i = sqrt(σ_r² + σ_i²)`, the combined robot–obstacle STD (the
+    /// default); the world is inflated by `z σ_r`.
+    #[default]
+    Combined,
+    /// `s_i = σ_i`, the obstacle's STD only, and no world inflation: an NF
+    /// that ignores the robot's uncertainty (the reading of the paper under
+    /// which its Table 1 ordering could hold).
+    Obstacle,
+    /// One margin for every obstacle, `s = sqrt(σ_r² + mean_i σ_i²)`;
+    /// the world is inflated by `z σ_r`.
+    Uniform,
+}
+
+impl NfInflation {
+    /// The word used in scenario files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            NfInflation::Combined => "combined",
+            NfInflation::Obstacle => "obstacle",
+            NfInflation::Uniform => "uniform",
+        }
+    }
+}
 
 #[derive(Debug, Clone, PartialEq)]
 struct Term<const N: usize> {
@@ -47,28 +78,47 @@ pub struct NfField<const N: usize> {
 }
 
 impl<const N: usize> NfField<N> {
-    /// Validates the scene and computes the inflation. Fails on an invalid
-    /// scene, or with [`FieldError::EmptyNfWorld`] if `ρ_0 − r_r − z σ_r ≤ 0`.
+    /// Validates the scene and computes the inflation with the combined
+    /// STD ([`NfInflation::Combined`]). Fails on an invalid scene, or with
+    /// [`FieldError::EmptyNfWorld`] if `ρ_0 − r_r − z σ_r ≤ 0`.
     pub fn new(scene: &Scene<N>) -> Result<Self, FieldError> {
+        Self::with_inflation(scene, NfInflation::Combined)
+    }
+
+    /// Like [`NfField::new`] with the STD the inflation is measured in
+    /// chosen by `inflation` (see [`NfInflation`]).
+    pub fn with_inflation(scene: &Scene<N>, inflation: NfInflation) -> Result<Self, FieldError> {
         scene.validate()?;
         let z = scene.threshold.nf_inflation()?;
         let robot_variance = scene.robot.std * scene.robot.std;
+        let count = scene.obstacles.len().max(1) as f64;
+        let mean_obstacle_variance =
+            scene.obstacles.iter().map(|o| o.std * o.std).sum::<f64>() / count;
         let terms = scene
             .obstacles
             .iter()
             .map(|o| {
                 let radius = scene.robot.radius + o.radius;
                 let variance = robot_variance + o.std * o.std;
+                let spread = match inflation {
+                    NfInflation::Combined => variance.sqrt(),
+                    NfInflation::Obstacle => o.std,
+                    NfInflation::Uniform => (robot_variance + mean_obstacle_variance).sqrt(),
+                };
                 Term {
                     center: o.mean,
                     radius,
                     variance,
-                    inflated_radius: radius + z * variance.sqrt(),
+                    inflated_radius: radius + z * spread,
                 }
             })
             .collect();
+        let world_spread = match inflation {
+            NfInflation::Combined | NfInflation::Uniform => scene.robot.std,
+            NfInflation::Obstacle => 0.0,
+        };
         let world_inner_radius = scene.world_radius - scene.robot.radius;
-        let inflated_world_radius = world_inner_radius - z * scene.robot.std;
+        let inflated_world_radius = world_inner_radius - z * world_spread;
         if inflated_world_radius <= 0.0 {
             return Err(FieldError::EmptyNfWorld(inflated_world_radius));
         }

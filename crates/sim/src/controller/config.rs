@@ -31,6 +31,8 @@ pub struct ControllerConfig<const N: usize> {
     pub speed_limit: f64,
     /// Distance to the target below which the speed falls linearly.
     pub slow_radius: f64,
+    /// Which STD the NF's inflation is measured in.
+    pub nf_inflation: pnf_core::field::NfInflation,
 }
 
 impl<const N: usize> ControllerConfig<N> {
@@ -47,6 +49,7 @@ impl<const N: usize> ControllerConfig<N> {
             target: scenario.target(),
             speed_limit: scenario.robot().speed_limit,
             slow_radius: scenario.controller().slow_radius,
+            nf_inflation: scenario.controller().nf_inflation,
         }
     }
 

@@ -128,7 +128,10 @@ impl<const N: usize> Controller<N> {
                         let scene = self.config.scene(belief);
                         let field = match self.config.kind {
                             ControllerKind::Pnf => Field::Pnf(PnfField::new(&scene)?),
-                            ControllerKind::Nf => Field::Nf(NfField::new(&scene)?),
+                            ControllerKind::Nf => Field::Nf(NfField::with_inflation(
+                                &scene,
+                                self.config.nf_inflation,
+                            )?),
                         };
                         self.rebuilds += 1;
                         if let (Some(cache), Some(bits)) = (&self.cache, bits) {

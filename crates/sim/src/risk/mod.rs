@@ -91,6 +91,7 @@ pub(crate) fn planning_path<const N: usize>(
     scene: &Scene<N>,
     start: &SVector<f64, N>,
     kind: ControllerKind,
+    inflation: pnf_core::field::NfInflation,
     tolerance: f64,
 ) -> Result<Path<N>, SimError> {
     let step = (scene.world_radius / 500.0).min(0.1 * scene.robot.radius.max(1e-3));
@@ -102,7 +103,7 @@ pub(crate) fn planning_path<const N: usize>(
     };
     let planned = match kind {
         ControllerKind::Pnf => plan(&PnfField::new(scene)?, start, &options),
-        ControllerKind::Nf => plan(&NfField::new(scene)?, start, &options),
+        ControllerKind::Nf => plan(&NfField::with_inflation(scene, inflation)?, start, &options),
     };
     Ok(planned?)
 }
@@ -120,7 +121,13 @@ pub fn predict<const N: usize>(
     config.threshold = threshold;
     let scene = config.scene(&belief);
     let start = scenario.robot_mean();
-    let path = planning_path(&scene, &start, kind, scenario.target_tolerance())?;
+    let path = planning_path(
+        &scene,
+        &start,
+        kind,
+        config.nf_inflation,
+        scenario.target_tolerance(),
+    )?;
     let obstacles = risk_obstacles(scenario);
     let offset_variance = belief.robot.variance;
     // The planner's small steps are far denser than the tube needs: keep

@@ -96,6 +96,7 @@ pub(super) fn text(scenario: &Scenario) -> String {
         threshold,
         slow_radius,
         admissibility,
+        nf_inflation,
     } = controller;
     out.word("controller.kind", kind.as_str());
     match k {
@@ -111,6 +112,9 @@ pub(super) fn text(scenario: &Scenario) -> String {
     }
     out.number("controller.slow_radius", *slow_radius);
     out.word("controller.admissibility", format!("{admissibility:?}"));
+    if *nf_inflation != pnf_core::field::NfInflation::Combined {
+        out.word("controller.nf_inflation", nf_inflation.as_str());
+    }
     let SensorsSpec {
         robot: robot_sensor,
         obstacles: obstacle_sensor,

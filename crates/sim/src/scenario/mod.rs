@@ -281,6 +281,12 @@ impl Scenario {
         Ok(self)
     }
 
+    /// The same scenario with another NF inflation rule.
+    pub fn with_nf_inflation(mut self, inflation: pnf_core::field::NfInflation) -> Scenario {
+        self.controller.nf_inflation = inflation;
+        self
+    }
+
     /// The same scenario under another file label (messages only).
     pub fn with_file_label(mut self, file: impl Into<String>) -> Scenario {
         self.file = file.into();

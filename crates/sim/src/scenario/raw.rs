@@ -55,6 +55,7 @@ pub(crate) struct RawController {
     pub path_risk: Option<f64>,
     pub slow_radius: Option<f64>,
     pub admissibility: Option<String>,
+    pub nf_inflation: Option<String>,
 }
 
 /// `k = 5` or `k = "auto"`, type-checked here, range-checked in stage two.

@@ -108,6 +108,17 @@ pub struct ControllerSpec {
     /// the workspace boundary; start and target in the free set) is an
     /// input error (`"require"`, the default) or runs anyway (`"ignore"`).
     pub admissibility: AdmissibilityPolicy,
+    /// `nf_inflation`: which STD the NF baseline's inflation `z·s` is
+    /// measured in (`"combined"`, the default; `"obstacle"`; `"uniform"`).
+    #[serde(serialize_with = "serialize_inflation")]
+    pub nf_inflation: pnf_core::field::NfInflation,
+}
+
+fn serialize_inflation<S: serde::Serializer>(
+    inflation: &pnf_core::field::NfInflation,
+    serializer: S,
+) -> Result<S::Ok, S::Error> {
+    serializer.serialize_str(inflation.as_str())
 }
 
 /// `controller.admissibility`.

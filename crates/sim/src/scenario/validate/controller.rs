@@ -4,6 +4,7 @@ use super::super::error::ScenarioError;
 use super::super::raw::{RawController, RawK};
 use super::super::{AdmissibilityPolicy, ControllerKind, ControllerSpec, KChoice, ThresholdSpec};
 use super::check::Check;
+use pnf_core::field::NfInflation;
 
 /// The `[controller]` table; `slow_radius` defaults to 5 × `target_tolerance`.
 pub(super) fn controller(
@@ -81,12 +82,25 @@ pub(super) fn controller(
             ],
         )?,
     };
+    let nf_inflation = match &raw.nf_inflation {
+        None => NfInflation::Combined,
+        Some(word) => check.choice(
+            "controller.nf_inflation",
+            word,
+            &[
+                ("combined", NfInflation::Combined),
+                ("obstacle", NfInflation::Obstacle),
+                ("uniform", NfInflation::Uniform),
+            ],
+        )?,
+    };
     Ok(ControllerSpec {
         kind,
         k,
         threshold,
         slow_radius,
         admissibility,
+        nf_inflation,
     })
 }
 
