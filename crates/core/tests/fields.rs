@@ -679,3 +679,43 @@ fn confidence_mode_boundary_is_the_safety_radius() {
             .free
     );
 }
+
+/// Guards the three NF inflation rules (`NfInflation`): combined STD
+/// `R_i + z·sqrt(σ_r² + σ_i²)` with the world shrunk by `z σ_r`; obstacle
+/// STD only `R_i + z σ_i` with no world inflation; one uniform margin
+/// `z·sqrt(σ_r² + mean σ_i²)` for every obstacle. Exact to 1e-12 against
+/// the formulas with z = Φ⁻¹(1 − Δ/2) at Δ = 0.1 (z = 1.6448536269514722).
+#[test]
+fn nf_inflation_rules() {
+    use pnf_core::field::NfInflation;
+    let scene = paper_scene();
+    let z = 1.644_853_626_951_472_2;
+    let sr2 = scene.robot.std * scene.robot.std;
+    let combined = NfField::with_inflation(&scene, NfInflation::Combined).expect("valid");
+    let obstacle = NfField::with_inflation(&scene, NfInflation::Obstacle).expect("valid");
+    let uniform = NfField::with_inflation(&scene, NfInflation::Uniform).expect("valid");
+    assert_eq!(combined, NfField::new(&scene).expect("valid"));
+    let mean_var =
+        scene.obstacles.iter().map(|o| o.std * o.std).sum::<f64>() / scene.obstacles.len() as f64;
+    for (i, o) in scene.obstacles.iter().enumerate() {
+        let r = scene.robot.radius + o.radius;
+        let expect = [
+            (
+                combined.inflated_radii()[i],
+                r + z * (sr2 + o.std * o.std).sqrt(),
+            ),
+            (obstacle.inflated_radii()[i], r + z * o.std),
+            (uniform.inflated_radii()[i], r + z * (sr2 + mean_var).sqrt()),
+        ];
+        for (got, want) in expect {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+    }
+    let inner = scene.world_radius - scene.robot.radius;
+    assert!((obstacle.inflated_world_radius() - inner).abs() < 1e-12);
+    assert!((combined.inflated_world_radius() - (inner - z * scene.robot.std)).abs() < 1e-12);
+    assert_eq!(
+        uniform.inflated_world_radius(),
+        combined.inflated_world_radius()
+    );
+}

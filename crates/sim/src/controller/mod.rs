@@ -210,6 +210,7 @@ mod tests {
             target: SVector::<f64, 2>::new(20.0, 0.0),
             speed_limit: 5.0,
             slow_radius: 2.0,
+            nf_inflation: pnf_core::field::NfInflation::Combined,
         }
     }
 
