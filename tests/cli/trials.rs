@@ -71,6 +71,45 @@ fn jobs_and_shards_give_the_same_study() {
     assert_eq!(refused.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&refused.stderr);
     assert!(stderr.contains("seed differs"), "{stderr}");
+
+    // An incomplete shard set is summarised but exits 1 (it exited 0),
+    // unless --allow-incomplete.
+    let partial = pnf(&["trials", "merge", "shard0.json"], dir.path());
+    assert_eq!(partial.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&partial.stderr);
+    assert!(stderr.contains("incomplete (4 of 8 runs)"), "{stderr}");
+    let accepted = pnf(
+        &["trials", "merge", "shard0.json", "--allow-incomplete"],
+        dir.path(),
+    );
+    assert_eq!(accepted.status.code(), Some(0));
+}
+
+// Guards option validation before any work: `--jobs` above the limit and a
+// `--plot` with an unsupported extension are refused at once (exit 2, no
+// study run; the plot used to be refused after the whole study).
+#[test]
+fn bad_jobs_and_plot_are_refused_before_the_study() {
+    let dir = TempDir::new("trials-refuse");
+    let file = scenario("paper-table1.toml");
+    let jobs = pnf(
+        &["trials", &file, "--trials", "100000", "--jobs", "100000"],
+        dir.path(),
+    );
+    assert_eq!(jobs.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&jobs.stderr).contains("--jobs: at most 1024"),
+        "{}",
+        String::from_utf8_lossy(&jobs.stderr)
+    );
+    let plot = pnf(
+        &["trials", &file, "--trials", "100000", "--plot", "x.jpg"],
+        dir.path(),
+    );
+    assert_eq!(plot.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&plot.stderr).contains("x.jpg"));
+    // Nothing ran: no summary table was printed.
+    assert!(jobs.stdout.is_empty() && plot.stdout.is_empty());
 }
 
 // Guards --csv (header plus one row per run) and --record failures: every

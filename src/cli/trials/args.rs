@@ -5,6 +5,9 @@ use pnf_sim::ControllerKind;
 use pnf_sim::trials::Shard;
 use std::path::PathBuf;
 
+/// Most worker threads `--jobs` accepts.
+pub const MAX_JOBS: usize = 1024;
+
 /// `pnf trials merge`.
 #[derive(Debug, clap::Subcommand)]
 pub enum RawTrialsAction {
@@ -20,6 +23,10 @@ pub enum RawTrialsAction {
         /// Write one CSV row per trial to FILE.
         #[arg(long, value_name = "FILE")]
         csv: Option<PathBuf>,
+        /// Accept a merge that lacks shards or runs (it is summarised and
+        /// marked INCOMPLETE; without this flag it exits 1).
+        #[arg(long)]
+        allow_incomplete: bool,
     },
 }
 
@@ -110,14 +117,27 @@ pub enum TrialsCommand {
         json: bool,
         /// `--csv`.
         csv: Option<PathBuf>,
+        /// `--allow-incomplete`.
+        allow_incomplete: bool,
     },
 }
 
 impl TrialsCommand {
     /// Validates the raw clap values.
     pub fn from_raw(action: Option<RawTrialsAction>, raw: RawTrialsArgs) -> Result<Self> {
-        if let Some(RawTrialsAction::Merge { files, json, csv }) = action {
-            return Ok(TrialsCommand::Merge { files, json, csv });
+        if let Some(RawTrialsAction::Merge {
+            files,
+            json,
+            csv,
+            allow_incomplete,
+        }) = action
+        {
+            return Ok(TrialsCommand::Merge {
+                files,
+                json,
+                csv,
+                allow_incomplete,
+            });
         }
         let scenario = raw
             .scenario
@@ -140,6 +160,9 @@ impl TrialsCommand {
         }
         let jobs = match raw.jobs {
             Some(0) => bail!("--jobs: must be at least 1, got 0"),
+            Some(j) if j > MAX_JOBS => bail!(
+                "--jobs: at most {MAX_JOBS} worker threads, got {j} (runs are independent; more threads than cores only add memory)"
+            ),
             Some(j) => j,
             None => 0,
         };
@@ -150,6 +173,11 @@ impl TrialsCommand {
             other => bail!("--record: expected none, failures or all, got `{other}`"),
         };
         let shard = raw.shard.as_deref().map(Shard::parse).transpose()?;
+        // Outputs are checked before any trial runs (a `--plot x.jpg` was
+        // refused only after the whole study).
+        if let Some(plot) = &raw.plot {
+            super::super::plot::check_extension(plot)?;
+        }
         Ok(TrialsCommand::Run(TrialsArgs {
             scenario,
             trials,

@@ -39,7 +39,12 @@ use std::time::Instant;
 pub fn run(command: &TrialsCommand, interrupted: Arc<AtomicBool>) -> Result<Status> {
     match command {
         TrialsCommand::Run(args) => run_trials(args, interrupted),
-        TrialsCommand::Merge { files, json, csv } => {
+        TrialsCommand::Merge {
+            files,
+            json,
+            csv,
+            allow_incomplete,
+        } => {
             let mut parts = Vec::with_capacity(files.len());
             for file in files {
                 let text = std::fs::read_to_string(file)
@@ -51,7 +56,16 @@ pub fn run(command: &TrialsCommand, interrupted: Arc<AtomicBool>) -> Result<Stat
             }
             let study = Study::merge(parts)?;
             report(&study, *json, csv.as_deref(), None)?;
-            Ok(Status::Success)
+            if study.complete || *allow_incomplete {
+                Ok(Status::Success)
+            } else {
+                eprintln!(
+                    "error: the merged study is incomplete ({} of {} runs): a shard is missing or was interrupted (--allow-incomplete accepts it)",
+                    study.rows.len(),
+                    study.trials * study.controllers.len() as u64
+                );
+                Ok(Status::ExpectationFailed)
+            }
         }
     }
 }
