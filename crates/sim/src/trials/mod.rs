@@ -72,7 +72,7 @@ pub use study::{ControllerLevel, Study, TrialRow, scenario_fingerprint, threshol
 pub use summary::{ControllerSummary, Stats};
 
 /// The 64-bit golden-ratio increment used to spread trial indices.
-pub const GOLDEN: u64 = 0x9E37_79B9_7F4A_7C15;
+pub const GOLDEN: u64 = pnf_core::hashing::SPLITMIX64_GAMMA;
 
 /// The seed of trial `index` of a study with seed `study_seed`:
 /// `SplitMix64(study_seed ⊕ index·GOLDEN)` (wrapping multiplication).
