@@ -63,6 +63,21 @@ impl Intervals {
     }
 }
 
+/// The interval of ray `u` inside item `id` of `tube`: its balls are
+/// numbered first, then its cylinders (the ids of the candidate lists).
+pub(crate) fn item_interval<const D: usize>(
+    tube: &super::geometry::Tube<D>,
+    id: usize,
+    u: &[f64; D],
+) -> Option<(f64, f64)> {
+    let balls = tube.balls.len();
+    if id < balls {
+        ball_interval(&tube.balls[id], u)
+    } else {
+        cylinder_interval(&tube.cylinders[id - balls], u)
+    }
+}
+
 /// The interval of `r ≥ 0` with `r u` in `ball` (radius² `r2`), if any.
 #[inline]
 pub(crate) fn ball_interval<const D: usize>(ball: &Ball<D>, u: &[f64; D]) -> Option<(f64, f64)> {

@@ -295,12 +295,11 @@ pub(super) trait PieceMasses {
     fn masses(&self, accuracy: Accuracy) -> (f64, f64, bool);
 }
 
-/// Sums the masses; an item whose upper bound is below `skip` is not
-/// integrated (its bound is added to the error instead).
+/// Sums the `(bound, value)` of every piece and wedge (Neumaier summation);
+/// bounds of items that were not integrated count as error.
 fn sum_masses<P, W>(
     pieces: &[P],
     wedges: &[W],
-    skip: f64,
     piece: impl Fn(&P) -> (f64, smooth::Value),
     wedge: impl Fn(&W) -> (f64, smooth::Value),
 ) -> (f64, f64, bool) {
@@ -308,7 +307,6 @@ fn sum_masses<P, W>(
     let mut compensation = 0.0;
     let mut error = 0.0;
     let mut converged = true;
-    let _ = skip;
     for (bound, value) in pieces.iter().map(piece).chain(wedges.iter().map(wedge)) {
         error += bound;
         // Neumaier summation: many small terms.
@@ -341,47 +339,42 @@ fn bounded(bound: f64, skip: f64, value: impl FnOnce() -> smooth::Value) -> (f64
     }
 }
 
+/// The masses of `pieces` with the per-dimension integrals `piece_mass`
+/// and `wedge_mass`; an item whose upper bound is below `0.1·accuracy.floor`
+/// is not integrated (its bound is added to the error instead).
+fn masses_with<const D: usize>(
+    pieces: &Pieces<D>,
+    accuracy: Accuracy,
+    piece_mass: fn(&pieces::Piece<D>, f64, Accuracy) -> smooth::Value,
+    wedge_mass: fn(&pieces::Wedge<D>, f64, Accuracy) -> smooth::Value,
+) -> (f64, f64, bool) {
+    let r = pieces.radius;
+    let skip = 0.1 * accuracy.floor;
+    sum_masses(
+        &pieces.pieces,
+        &pieces.wedges,
+        |p| {
+            bounded(piece_mass::piece_bound(p, r), skip, || {
+                piece_mass(p, r, accuracy)
+            })
+        },
+        |w| {
+            bounded(piece_mass::wedge_bound(w, r), skip, || {
+                wedge_mass(w, r, accuracy)
+            })
+        },
+    )
+}
+
 impl PieceMasses for Pieces<2> {
     fn masses(&self, accuracy: Accuracy) -> (f64, f64, bool) {
-        let r = self.radius;
-        let skip = 0.1 * accuracy.floor;
-        sum_masses(
-            &self.pieces,
-            &self.wedges,
-            skip,
-            |p| {
-                bounded(piece_mass::piece_bound(p, r), skip, || {
-                    piece_mass::piece_2d(p, r, accuracy)
-                })
-            },
-            |w| {
-                bounded(piece_mass::wedge_bound(w, r), skip, || {
-                    piece_mass::wedge_2d(w, r, accuracy)
-                })
-            },
-        )
+        masses_with(self, accuracy, piece_mass::piece_2d, piece_mass::wedge_2d)
     }
 }
 
 impl PieceMasses for Pieces<3> {
     fn masses(&self, accuracy: Accuracy) -> (f64, f64, bool) {
-        let r = self.radius;
-        let skip = 0.1 * accuracy.floor;
-        sum_masses(
-            &self.pieces,
-            &self.wedges,
-            skip,
-            |p| {
-                bounded(piece_mass::piece_bound(p, r), skip, || {
-                    piece_mass::piece_3d(p, r, accuracy)
-                })
-            },
-            |w| {
-                bounded(piece_mass::wedge_bound(w, r), skip, || {
-                    piece_mass::wedge_3d(w, r, accuracy)
-                })
-            },
-        )
+        masses_with(self, accuracy, piece_mass::piece_3d, piece_mass::wedge_3d)
     }
 }
 

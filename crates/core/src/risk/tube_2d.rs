@@ -13,7 +13,7 @@
 
 use super::geometry::Tube;
 use super::quadrature::{Estimate, Integrand, Sample, Target, integrate, sort_dedup, start_panels};
-use super::rays::{Intervals, ball_interval, cylinder_interval, radial_mass_2d};
+use super::rays::{Intervals, item_interval, radial_mass_2d};
 use super::{RiskError, TubeOptions};
 use std::f64::consts::{FRAC_PI_4, PI, TAU};
 
@@ -82,15 +82,8 @@ impl Integrand for Rays2<'_> {
         self.rays += 1;
         let u = [theta.cos(), theta.sin()];
         self.intervals.clear();
-        let balls = self.tube.balls.len();
         for &id in context {
-            let id = id as usize;
-            let hit = if id < balls {
-                ball_interval(&self.tube.balls[id], &u)
-            } else {
-                cylinder_interval(&self.tube.cylinders[id - balls], &u)
-            };
-            if let Some((lo, hi)) = hit {
+            if let Some((lo, hi)) = item_interval(self.tube, id as usize, &u) {
                 self.intervals.insert(lo, hi);
             }
         }

@@ -26,7 +26,7 @@
 
 use super::geometry::{Tube, add_scaled, dot, norm, scale};
 use super::quadrature::{Estimate, Integrand, Sample, Target, integrate, sort_dedup, start_panels};
-use super::rays::{Intervals, ball_interval, cylinder_interval, radial_mass_3d};
+use super::rays::{Intervals, item_interval, radial_mass_3d};
 use super::{RiskError, TubeOptions};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, FRAC_PI_8, PI, TAU};
 
@@ -224,15 +224,9 @@ impl Integrand for Ring<'_> {
         *self.rays += 1;
         let u = direction(self.sin_theta, self.cos_theta, phi);
         self.intervals.clear();
-        let balls = self.tube.balls.len();
         for &k in context {
             let id = self.candidates[k as usize].0 as usize;
-            let hit = if id < balls {
-                ball_interval(&self.tube.balls[id], &u)
-            } else {
-                cylinder_interval(&self.tube.cylinders[id - balls], &u)
-            };
-            if let Some((lo, hi)) = hit {
+            if let Some((lo, hi)) = item_interval(self.tube, id, &u) {
                 self.intervals.insert(lo, hi);
             }
         }
