@@ -123,7 +123,8 @@ pub fn path_risk_with<const N: usize>(
     }
     Ok(PathRisk {
         obstacles: per_obstacle,
-        joint: -log_none.exp_m1(),
+        // `0.0 −` (not unary minus): no obstacle gives +0, not −0.
+        joint: 0.0 - log_none.exp_m1(),
         joint_complement: log_none.exp(),
         union_bound: sum.min(1.0),
         error_estimate,

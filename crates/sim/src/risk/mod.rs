@@ -165,8 +165,7 @@ pub fn predict<const N: usize>(
         plan_stop: stop_word(path.stop).to_string(),
         plan_length: path.length,
         plan_points: path.points.len(),
-        // `+ 0.0` turns the −0 of an empty product into +0.
-        path_risk: risk.joint + 0.0,
+        path_risk: risk.joint,
         union_bound: risk.union_bound,
         per_obstacle: risk.obstacles.iter().map(|o| o.probability).collect(),
         quadrature_error: risk.error_estimate,
