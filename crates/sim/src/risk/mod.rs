@@ -156,10 +156,7 @@ pub fn predict<const N: usize>(
         controller: kind,
         k,
         threshold,
-        threshold_mode: match threshold {
-            Threshold::MaxCollisionProbability(_) => "max_collision_probability",
-            Threshold::Confidence(_) => "confidence",
-        },
+        threshold_mode: threshold_key(threshold),
         threshold_value: threshold.value(),
         planning_robot_std: offset_variance.sqrt(),
         plan_stop: stop_word(path.stop).to_string(),
@@ -172,6 +169,15 @@ pub fn predict<const N: usize>(
         start_overlap: 1.0 - none,
         max_instant_probability: path.max_collision_probability,
     })
+}
+
+/// The scenario-file key of a per-instant threshold
+/// (`max_collision_probability` or `confidence`).
+pub fn threshold_key(threshold: Threshold) -> &'static str {
+    match threshold {
+        Threshold::MaxCollisionProbability(_) => "max_collision_probability",
+        Threshold::Confidence(_) => "confidence",
+    }
 }
 
 /// The obstacles as the risk sees them: prior means and variances, radii

@@ -130,13 +130,9 @@ impl ControllerLevel {
         threshold: Threshold,
         prediction: Option<&crate::risk::RiskPrediction>,
     ) -> Self {
-        let threshold_mode = match threshold {
-            Threshold::MaxCollisionProbability(_) => "max_collision_probability",
-            Threshold::Confidence(_) => "confidence",
-        };
         ControllerLevel {
             controller,
-            threshold_mode: threshold_mode.to_string(),
+            threshold_mode: crate::risk::threshold_key(threshold).to_string(),
             threshold_value: threshold.value(),
             predicted_path_risk: prediction.map(|p| p.path_risk),
             predicted_start_overlap: prediction.map(|p| p.start_overlap),
