@@ -34,6 +34,7 @@ pub fn run(
             "k": prediction.k,
             "threshold": { "key": nominal.key(), "value": nominal.value() },
             "level": { "key": prediction.threshold_mode, "value": prediction.threshold_value },
+            "obstacle_levels": prediction.obstacle_levels,
             "planning_robot_std": prediction.planning_robot_std,
             "plan": {
                 "stop": prediction.plan_stop,
@@ -82,7 +83,13 @@ pub fn describe(scenario: &Scenario, kind: ControllerKind, p: &RiskPrediction) -
         ),
     ];
     for (index, risk) in p.per_obstacle.iter().enumerate() {
-        lines.push(format!("    obstacles[{index}]: {risk:.4}"));
+        match p.obstacle_levels.as_ref().and_then(|l| l.get(index)) {
+            Some(level) => lines.push(format!(
+                "    obstacles[{index}]: {risk:.4} (its own level {} = {level:.6})",
+                p.threshold_mode
+            )),
+            None => lines.push(format!("    obstacles[{index}]: {risk:.4}")),
+        }
     }
     lines.push(format!(
         "  start already overlapping an obstacle: {:.4}",
@@ -102,7 +109,7 @@ impl ScenarioVisitor for Predict {
     type Output = Result<RiskPrediction>;
     fn visit<const N: usize>(self, scenario: TypedScenario<'_, N>) -> Self::Output {
         let k = pnf_sim::simulation::resolve_k_typed(&scenario)?;
-        let threshold = scenario.resolve_threshold(self.0, k)?;
-        Ok(pnf_sim::risk::predict(&scenario, self.0, k, threshold)?)
+        let levels = scenario.resolve_levels(self.0, k)?;
+        Ok(pnf_sim::risk::predict(&scenario, self.0, k, &levels)?)
     }
 }

@@ -44,6 +44,7 @@ fn scene(obstacles: usize) -> Scene<2> {
             .collect(),
         target: Vector2::new(0.0, 0.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
+        obstacle_thresholds: None,
         k: 5.0,
     }
 }

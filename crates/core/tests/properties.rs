@@ -91,6 +91,7 @@ proptest! {
             obstacles: vec![ObstacleBelief { mean: obstacle, radius: obstacle_radius, std: obstacle_std }],
             target,
             threshold: Threshold::MaxCollisionProbability(delta),
+            obstacle_thresholds: None,
             k,
         };
         // Every scene drawn here is valid (radii and STDs in range, Δ in
@@ -141,6 +142,7 @@ proptest! {
             obstacles: vec![ObstacleBelief { mean: Vector2::new(25.0, 25.0), radius: 4.0, std: 1.0 }],
             target: Vector2::new(tx, ty),
             threshold: Threshold::MaxCollisionProbability(0.1),
+            obstacle_thresholds: None,
             k,
         };
         let field = PnfField::new(&scene).expect("an admissible scene builds");

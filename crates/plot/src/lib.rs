@@ -47,6 +47,7 @@
 //!     obstacles: vec![ObstacleBelief { mean: Vector2::new(0.0, 1.0), radius: 2.0, std: 1.5 }],
 //!     target: Vector2::new(12.0, 0.0),
 //!     threshold: Threshold::MaxCollisionProbability(0.1),
+//!     obstacle_thresholds: None,
 //!     k: 4.0,
 //! };
 //! let start = Vector2::new(-12.0, 0.5);

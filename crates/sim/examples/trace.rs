@@ -1,5 +1,6 @@
 //! Run one scenario file and print its trajectory as CSV on stdout
-//! (`step,time,true_x,true_y[,true_z],belief_x,…,speed,max_p,mode,robot_std`) and the outcome
+//! (`step,time,true_x,true_y[,true_z],belief_x,…,speed,max_p,mode,robot_std,distances`, the true signed
+//! distance to each obstacle separated by `;`) and the outcome
 //! as JSON on stderr.
 //!
 //! `cargo run -p pnf-sim --example trace -- scenarios/paper-fig3a.toml [seed] [pnf|nf]`
@@ -30,7 +31,7 @@ impl<const N: usize, W: Write> Observer<N> for Csv<W> {
             .collect();
         let _ = writeln!(
             self.0,
-            "{},{:.3},{},{},{:.4},{:.6},{:?},{:.4}",
+            "{},{:.3},{},{},{:.4},{:.6},{:?},{:.4},{}",
             s.step,
             s.time,
             truth.join(","),
@@ -38,7 +39,12 @@ impl<const N: usize, W: Write> Observer<N> for Csv<W> {
             s.command.velocity.norm(),
             s.field.max_collision_probability,
             s.command.mode,
-            s.belief.robot.std()
+            s.belief.robot.std(),
+            s.distances
+                .iter()
+                .map(|d| format!("{d:.3}"))
+                .collect::<Vec<_>>()
+                .join(";")
         );
     }
 }

@@ -64,6 +64,7 @@ pub struct KSearch<const N: usize> {
 ///     obstacles: vec![],
 ///     target: Vector2::new(5.0, 0.0),
 ///     threshold: Threshold::MaxCollisionProbability(0.1),
+///     obstacle_thresholds: None,
 ///     k: 4.0, // ignored by the search
 /// };
 /// let options = CheckOptions { seeds_per_axis: 6, ..CheckOptions::default() };

@@ -23,6 +23,10 @@
 //! or one margin for all obstacles) so that the paper's claim can be tested
 //! against more than one reading of its NF.
 //!
+//! With a risk allocation ([`Scene::obstacle_thresholds`]) obstacle `i` is
+//! inflated by its own `z_i` from its own threshold; the world keeps the
+//! `z` of [`Scene::threshold`].
+//!
 //! Each `β_i` is evaluated as `(d − ρ)(d + ρ)` to avoid cancellation at the
 //! boundary. The samples also report the exact collision probabilities
 //! `p_i(q)` under the beliefs, so NF and PNF paths can be compared.
@@ -97,7 +101,12 @@ impl<const N: usize> NfField<N> {
         let terms = scene
             .obstacles
             .iter()
-            .map(|o| {
+            .enumerate()
+            .map(|(index, o)| {
+                let z = match &scene.obstacle_thresholds {
+                    Some(_) => scene.obstacle_threshold(index).nf_inflation()?,
+                    None => z,
+                };
                 let radius = scene.robot.radius + o.radius;
                 let variance = robot_variance + o.std * o.std;
                 let spread = match inflation {
@@ -105,14 +114,14 @@ impl<const N: usize> NfField<N> {
                     NfInflation::Obstacle => o.std,
                     NfInflation::Uniform => (robot_variance + mean_obstacle_variance).sqrt(),
                 };
-                Term {
+                Ok(Term {
                     center: o.mean,
                     radius,
                     variance,
                     inflated_radius: radius + z * spread,
-                }
+                })
             })
-            .collect();
+            .collect::<Result<Vec<_>, FieldError>>()?;
         let world_spread = match inflation {
             NfInflation::Combined | NfInflation::Uniform => scene.robot.std,
             NfInflation::Obstacle => 0.0,
@@ -142,7 +151,8 @@ impl<const N: usize> NfField<N> {
         })
     }
 
-    /// `z`, the inflation in standard deviations.
+    /// `z`, the inflation in standard deviations of the world boundary (and
+    /// of every obstacle without a threshold of its own).
     pub fn inflation(&self) -> f64 {
         self.z
     }

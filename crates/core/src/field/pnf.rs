@@ -4,7 +4,8 @@
 //! Per obstacle `i ≥ 1`: `β_i(q) = ℓ_i − p_i(q)`, `p_i = F_n(|q − q_i|; R_i, s_i²)`,
 //! `R_i = r_r + r_i`, `s_i² = σ_r² + σ_i²`, the level `ℓ_i` from the
 //! [`Threshold`](crate::threshold::Threshold) (`Δ`, or `p_Δ` in confidence
-//! mode). `∇β_i = −∇p_i = −(∂F/∂d)·(q − q_i)/|q − q_i|` (zero when
+//! mode) — the obstacle's own one under a risk allocation
+//! ([`Scene::obstacle_threshold`]). `∇β_i = −∇p_i = −(∂F/∂d)·(q − q_i)/|q − q_i|` (zero when
 //! `q = q_i`), with `∂F/∂d` = [`CollisionProbability::derivative`](crate::probability::CollisionProbability).
 //!
 //! Workspace: `β_0(q) = Δ_0 − Q_in(q)`, `Q_in` the directly computed
@@ -48,11 +49,11 @@ impl<const N: usize> PnfField<N> {
         let dimension = N as u32;
         let robot_variance = scene.robot.std * scene.robot.std;
         let mut terms = Vec::with_capacity(scene.obstacles.len());
-        for obstacle in &scene.obstacles {
+        for (index, obstacle) in scene.obstacles.iter().enumerate() {
             let radius = scene.robot.radius + obstacle.radius;
             let variance = robot_variance + obstacle.std * obstacle.std;
             let level = scene
-                .threshold
+                .obstacle_threshold(index)
                 .obstacle_level(dimension, radius, variance)?;
             terms.push(Term {
                 center: obstacle.mean,

@@ -47,8 +47,14 @@ pub struct Scene<const N: usize> {
     pub obstacles: Vec<ObstacleBelief<N>>,
     /// `q_d`, the target.
     pub target: SVector<f64, N>,
-    /// Where the free set ends.
+    /// Where the free set ends: the world boundary's level, and every
+    /// obstacle's unless `obstacle_thresholds` gives its own.
     pub threshold: Threshold,
+    /// A risk allocation: one threshold per obstacle (scene order), each
+    /// replacing `threshold` for that obstacle's term (the PNF's level
+    /// `ℓ_i`, the NF's inflation `z_i`). `None`: every obstacle uses
+    /// `threshold`.
+    pub obstacle_thresholds: Option<Vec<Threshold>>,
     /// The PNF/NF exponent `k >= 1` (real; the paper uses integers).
     pub k: f64,
 }
@@ -114,7 +120,8 @@ fn finite_vector<const N: usize>(field: &str, v: &SVector<f64, N>) -> Result<(),
 
 impl<const N: usize> Scene<N> {
     /// Checks every number: finite; radii `> 0`; STDs `>= 0`; world radius
-    /// larger than the robot radius; threshold value in `(0, 1)`; `k >= 1`.
+    /// larger than the robot radius; threshold values in `(0, 1)` (one per
+    /// obstacle if `obstacle_thresholds` is given); `k >= 1`.
     /// The first violation is returned, naming its field and value.
     pub fn validate(&self) -> Result<(), SceneError> {
         if N == 0 {
@@ -142,6 +149,24 @@ impl<const N: usize> Scene<N> {
         if !(value > 0.0 && value < 1.0) {
             return Err(invalid(name, "in (0, 1)", value));
         }
+        if let Some(thresholds) = &self.obstacle_thresholds {
+            if thresholds.len() != self.obstacles.len() {
+                return Err(invalid(
+                    "obstacle_thresholds.len()",
+                    format!("the obstacle count ({})", self.obstacles.len()),
+                    thresholds.len() as f64,
+                ));
+            }
+            for (i, threshold) in thresholds.iter().enumerate() {
+                let value = threshold.value();
+                let key = threshold.field_name().trim_start_matches("threshold.");
+                let name = format!("obstacle_thresholds[{i}].{key}");
+                finite(&name, value)?;
+                if !(value > 0.0 && value < 1.0) {
+                    return Err(invalid(name, "in (0, 1)", value));
+                }
+            }
+        }
         finite("k", self.k)?;
         if self.k < 1.0 {
             return Err(invalid("k", ">= 1", self.k));
@@ -152,6 +177,15 @@ impl<const N: usize> Scene<N> {
     /// The same scene with another exponent `k` (not validated here).
     pub fn with_k(&self, k: f64) -> Self {
         Scene { k, ..self.clone() }
+    }
+
+    /// The threshold of obstacle `i`'s term: its entry of
+    /// `obstacle_thresholds`, else `threshold`.
+    pub fn obstacle_threshold(&self, i: usize) -> Threshold {
+        self.obstacle_thresholds
+            .as_ref()
+            .and_then(|t| t.get(i).copied())
+            .unwrap_or(self.threshold)
     }
 
     /// `R_i = r_r + r_i`, the combined radius of obstacle `i` (`None` if

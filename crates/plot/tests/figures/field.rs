@@ -95,6 +95,7 @@ fn contours_without_obstacles_are_circles_around_the_target() {
         obstacles: Vec::new(),
         target: Vector2::new(2.0, -1.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
+        obstacle_thresholds: None,
         k: 3.0,
     };
     let mut spec = FieldFigure::new(scene);

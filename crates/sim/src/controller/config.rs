@@ -17,8 +17,12 @@ pub struct ControllerConfig<const N: usize> {
     pub kind: ControllerKind,
     /// The resolved exponent `k >= 1`.
     pub k: f64,
-    /// The free-space threshold.
+    /// The free-space threshold (of the world boundary, and of every
+    /// obstacle unless `obstacle_thresholds` gives its own).
     pub threshold: Threshold,
+    /// A risk allocation's per-obstacle thresholds (scenario order), or
+    /// `None`.
+    pub obstacle_thresholds: Option<Vec<Threshold>>,
     /// World radius.
     pub world_radius: f64,
     /// Robot radius.
@@ -31,6 +35,9 @@ pub struct ControllerConfig<const N: usize> {
     pub speed_limit: f64,
     /// Distance to the target below which the speed falls linearly.
     pub slow_radius: f64,
+    /// The control period (the simulation's time step): the commanded
+    /// step `v dt` is what the line search checks.
+    pub time_step: f64,
     /// Which STD the NF's inflation is measured in.
     pub nf_inflation: pnf_core::field::NfInflation,
 }
@@ -43,12 +50,14 @@ impl<const N: usize> ControllerConfig<N> {
             kind,
             k,
             threshold: threshold_of(scenario.controller().threshold),
+            obstacle_thresholds: None,
             world_radius: scenario.world_radius(),
             robot_radius: scenario.robot().radius,
             obstacle_radii: scenario.obstacles().iter().map(|o| o.radius).collect(),
             target: scenario.target(),
             speed_limit: scenario.robot().speed_limit,
             slow_radius: scenario.controller().slow_radius,
+            time_step: scenario.simulation().time_step,
             nf_inflation: scenario.controller().nf_inflation,
         }
     }
@@ -73,12 +82,36 @@ impl<const N: usize> ControllerConfig<N> {
                 .collect(),
             target: self.target,
             threshold: self.threshold,
+            obstacle_thresholds: self.obstacle_thresholds.clone(),
             k: self.k,
         }
     }
 }
 
 impl<const N: usize> ControllerConfig<N> {
+    /// The same configuration steering by `levels`.
+    pub fn with_levels(mut self, levels: &ControllerLevels) -> Self {
+        self.threshold = levels.threshold;
+        self.obstacle_thresholds = levels.obstacle_thresholds.clone();
+        self
+    }
+
+    /// The levels this configuration steers by.
+    pub fn levels(&self) -> ControllerLevels {
+        ControllerLevels {
+            threshold: self.threshold,
+            obstacle_thresholds: self.obstacle_thresholds.clone(),
+        }
+    }
+
+    /// The threshold of obstacle `index`'s term.
+    pub fn obstacle_threshold(&self, index: usize) -> Threshold {
+        self.obstacle_thresholds
+            .as_ref()
+            .and_then(|t| t.get(index).copied())
+            .unwrap_or(self.threshold)
+    }
+
     /// The radius of obstacle `index`'s Δ-region for the combined offset
     /// variance `variance` (robot + obstacle): the distance from the
     /// obstacle's mean at which its collision probability reaches the
@@ -87,12 +120,34 @@ impl<const N: usize> ControllerConfig<N> {
     pub fn delta_region_radius(&self, index: usize, variance: f64) -> Option<f64> {
         let radius = self.robot_radius + self.obstacle_radii.get(index)?;
         let level = self
-            .threshold
+            .obstacle_threshold(index)
             .obstacle_level(N as u32, radius, variance)
             .ok()?;
         level_radius(N as u32, radius, variance, level)
             .ok()
             .flatten()
+    }
+}
+
+/// The per-instant levels a controller steers by: one threshold for the
+/// world and every obstacle, or (an optimized risk allocation,
+/// [`crate::risk::allocation`]) one per obstacle beside the world's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerLevels {
+    /// The world boundary's threshold, and every obstacle's without its
+    /// own.
+    pub threshold: Threshold,
+    /// One threshold per obstacle (scenario order), or `None`.
+    pub obstacle_thresholds: Option<Vec<Threshold>>,
+}
+
+impl ControllerLevels {
+    /// One threshold for everything.
+    pub fn uniform(threshold: Threshold) -> Self {
+        ControllerLevels {
+            threshold,
+            obstacle_thresholds: None,
+        }
     }
 }
 
@@ -143,10 +198,11 @@ impl DeltaRegions {
 /// [`crate::risk::budget`] finds one; here it stands for
 /// `MaxCollisionProbability(ε)`, the label the search starts from. Runs
 /// and predictions replace it with the level found
-/// ([`crate::scenario::TypedScenario::resolve_threshold`]).
+/// ([`crate::scenario::TypedScenario::resolve_levels`]).
 pub fn threshold_of(spec: ThresholdSpec) -> Threshold {
     match spec {
-        ThresholdSpec::MaxCollisionProbability(delta) | ThresholdSpec::PathRisk(delta) => {
+        ThresholdSpec::MaxCollisionProbability(delta)
+        | ThresholdSpec::PathRisk { budget: delta, .. } => {
             Threshold::MaxCollisionProbability(delta)
         }
         ThresholdSpec::Confidence(c) => Threshold::Confidence(c),

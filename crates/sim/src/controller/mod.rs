@@ -6,8 +6,31 @@
 //! * direction `d = −∇φ/|∇φ|`, taken from
 //!   [`FieldSample::descent_direction`] (computed from `−∇L`, so it exists
 //!   where `∇φ` underflows);
-//! * speed `v = v_max · min(1, |q − q_d| / slow_radius)`;
-//! * zero at a critical point (`d = 0`) or at the target.
+//! * speed `v = v_max · min(1, |q − q_d| / slow_radius)`, then a
+//!   backtracking line search over one control period `dt`: the step
+//!   `q + v d dt` is accepted only if it is in the free set and `φ`
+//!   strictly decreases there (tested as a strict increase of
+//!   `L = ln(β/γ^k)`, the core planner's rule) and the descent direction
+//!   there is within 60° of `d` ([`MIN_TURN_COSINE`]); otherwise `v` is
+//!   halved, at most [`MAX_HALVINGS`] times. If only the turn condition
+//!   fails at every length, the smallest step that decreases `φ` is taken;
+//! * zero at a critical point (`d = 0`), at the target, or when no halving
+//!   gives a descent step (the planner's critical-point rule).
+//!
+//! **Why the line search.** With a fixed speed the step `v_max dt` can
+//! jump across a narrow valley of `φ` between two Δ-boundaries: the next
+//! direction points back, and the robot zig-zags from boundary to
+//! boundary, its true ball touching the obstacle on every other step.
+//! Requiring `φ` to decrease along every commanded step (for the belief
+//! of that instant) rules out such cycles: a 2-step oscillation would need
+//! `φ(a) > φ(b) > φ(a)`. Decrease alone still allows a zig-zag of
+//! accepted steps across the stiff log-barrier at a Δ-boundary (each step
+//! lowers `φ`, the next direction turns by ~90°); the turn condition
+//! shortens the step until the flow no longer reverses within it, as the
+//! continuous flow `q̇ = −∇φ/|∇φ|` would. Far from the boundaries the full
+//! step satisfies both conditions, so the law is unchanged there; the cost
+//! is one more field sample per step (more only while backtracking).
+//! Measured effect (docs/risk.md, "A controller that does not chatter").
 //!
 //! **Outside the free set** (which a Kalman update can cause, or a start
 //! inside a Δ-region) the field has no gradient. The controller then backs
@@ -28,7 +51,7 @@ mod config;
 
 pub use cache::{FIELD_CACHE_CAPACITY, FieldCache};
 use cache::{Field, FieldKey, cache_key};
-pub use config::{ControllerConfig, DeltaRegions, threshold_of};
+pub use config::{ControllerConfig, ControllerLevels, DeltaRegions, threshold_of};
 
 use nalgebra::SVector;
 use pnf_core::field::{FieldSample, NfField, PnfField};
@@ -36,6 +59,14 @@ use pnf_core::field::{FieldSample, NfField, PnfField};
 use crate::belief::Belief;
 use crate::error::SimError;
 use crate::scenario::ControllerKind;
+
+/// How many times the line search halves the speed before it declares a
+/// critical point (the smallest step tried is `v dt / 2^MAX_HALVINGS`).
+pub const MAX_HALVINGS: u32 = 10;
+
+/// The line search also requires the descent direction at the end of the
+/// step to stay within `acos(MIN_TURN_COSINE)` (60°) of the current one.
+pub const MIN_TURN_COSINE: f64 = 0.5;
 
 /// A velocity command for the robot.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -145,27 +176,70 @@ impl<const N: usize> Controller<N> {
         };
         let q = belief.robot.mean;
         let sample = field.sample(&q)?;
-        let command = self.law(belief, &sample);
+        let mut command = law(&self.config, belief, &sample);
+        if command.mode == CommandMode::Descent {
+            command = line_search(field, &q, &sample, command, self.config.time_step)?;
+        }
         Ok((command, sample))
     }
 
-    fn law(&self, belief: &Belief<N>, sample: &FieldSample<N>) -> Command<N> {
-        let q = belief.robot.mean;
-        let speed_limit = self.config.speed_limit;
-        if !sample.free {
-            return recovery(belief, sample, speed_limit);
-        }
-        let direction = sample.descent_direction();
-        let distance = (q - self.config.target).norm();
-        if direction == SVector::<f64, N>::zeros() || distance == 0.0 {
-            return Command::stop(CommandMode::Critical);
-        }
-        let speed = speed_limit * (distance / self.config.slow_radius).min(1.0);
-        Command {
-            velocity: direction * speed,
-            mode: CommandMode::Descent,
-        }
+}
+
+/// The control law before the line search (module docs).
+fn law<const N: usize>(
+    config: &ControllerConfig<N>,
+    belief: &Belief<N>,
+    sample: &FieldSample<N>,
+) -> Command<N> {
+    let q = belief.robot.mean;
+    let speed_limit = config.speed_limit;
+    if !sample.free {
+        return recovery(belief, sample, speed_limit);
     }
+    let direction = sample.descent_direction();
+    let distance = (q - config.target).norm();
+    if direction == SVector::<f64, N>::zeros() || distance == 0.0 {
+        return Command::stop(CommandMode::Critical);
+    }
+    let speed = speed_limit * (distance / config.slow_radius).min(1.0);
+    Command {
+        velocity: direction * speed,
+        mode: CommandMode::Descent,
+    }
+}
+
+/// The descent `command` shortened until one period's step decreases `φ`
+/// (module docs); a stop if [`MAX_HALVINGS`] halvings do not give one.
+fn line_search<const N: usize>(
+    field: &Field<N>,
+    q: &SVector<f64, N>,
+    sample: &FieldSample<N>,
+    command: Command<N>,
+    time_step: f64,
+) -> Result<Command<N>, SimError> {
+    let direction = sample.descent_direction();
+    let mut velocity = command.velocity;
+    let mut fallback = None;
+    for _ in 0..=MAX_HALVINGS {
+        let trial = field.sample(&(q + velocity * time_step))?;
+        if trial.free && trial.log_ratio > sample.log_ratio {
+            if trial.descent_direction().dot(&direction) >= MIN_TURN_COSINE {
+                return Ok(Command {
+                    velocity,
+                    mode: CommandMode::Descent,
+                });
+            }
+            fallback = Some(velocity);
+        }
+        velocity *= 0.5;
+    }
+    Ok(match fallback {
+        Some(velocity) => Command {
+            velocity,
+            mode: CommandMode::Descent,
+        },
+        None => Command::stop(CommandMode::Critical),
+    })
 }
 
 /// Full speed away from the likeliest collision (module docs).
@@ -210,6 +284,8 @@ mod tests {
             target: SVector::<f64, 2>::new(20.0, 0.0),
             speed_limit: 5.0,
             slow_radius: 2.0,
+            time_step: 0.02,
+            obstacle_thresholds: None,
             nf_inflation: pnf_core::field::NfInflation::Combined,
         }
     }

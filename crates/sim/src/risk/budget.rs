@@ -25,26 +25,61 @@
 use pnf_core::threshold::Threshold;
 
 use super::{RiskPrediction, predict};
+use crate::controller::ControllerLevels;
 use crate::error::SimError;
-use crate::scenario::{ControllerKind, TypedScenario};
+use crate::scenario::{ControllerKind, RiskAllocation, TypedScenario};
 
 /// Levels of the initial scan.
 pub const GRID: usize = 14;
 /// Bisection steps after the scan.
 pub const BISECTIONS: usize = 12;
 
-/// The largest level Δ whose prediction meets `budget`, and that
-/// prediction.
+/// The levels for a path-risk `budget` spread by `allocation`, and the
+/// prediction at them: [`level_for_budget`] (uniform) or
+/// [`super::allocation::allocate`] (optimized).
+pub fn levels_for_budget<const N: usize>(
+    scenario: &TypedScenario<'_, N>,
+    kind: ControllerKind,
+    k: f64,
+    budget: f64,
+    allocation: RiskAllocation,
+) -> Result<RiskPrediction, SimError> {
+    match allocation {
+        RiskAllocation::Uniform => level_for_budget(scenario, kind, k, budget),
+        RiskAllocation::Optimized => super::allocation::allocate(scenario, kind, k, budget),
+    }
+}
+
+/// The largest level Δ whose prediction's joint path risk meets `budget`,
+/// and that prediction.
 pub fn level_for_budget<const N: usize>(
     scenario: &TypedScenario<'_, N>,
     kind: ControllerKind,
     k: f64,
     budget: f64,
 ) -> Result<RiskPrediction, SimError> {
+    uniform_level(scenario, kind, k, budget, |p| p.path_risk)
+}
+
+/// The largest level Δ whose prediction has `risk(prediction) ≤ budget`
+/// (the joint risk for [`level_for_budget`], the union bound for the start
+/// of [`super::allocation::allocate`]).
+pub(crate) fn uniform_level<const N: usize>(
+    scenario: &TypedScenario<'_, N>,
+    kind: ControllerKind,
+    k: f64,
+    budget: f64,
+    risk: fn(&RiskPrediction) -> f64,
+) -> Result<RiskPrediction, SimError> {
     let meets = |delta: f64| -> Option<RiskPrediction> {
         let prediction =
-            predict(scenario, kind, k, Threshold::MaxCollisionProbability(delta)).ok()?;
-        (prediction.plan_stop == "reached" && prediction.path_risk <= budget).then_some(prediction)
+            predict(
+                scenario,
+                kind,
+                k,
+                &ControllerLevels::uniform(Threshold::MaxCollisionProbability(delta)),
+            ).ok()?;
+        (prediction.plan_stop == "reached" && risk(&prediction) <= budget).then_some(prediction)
     };
     let (high, low) = (0.5f64.ln(), 1e-6f64.ln());
     let level = |i: usize| (high + (low - high) * i as f64 / (GRID - 1) as f64).exp();
@@ -52,7 +87,12 @@ pub fn level_for_budget<const N: usize>(
     let mut smallest_risk: Option<f64> = None;
     let mut smallest_reaching: Option<usize> = None;
     let reaching = |delta: f64| -> Option<RiskPrediction> {
-        predict(scenario, kind, k, Threshold::MaxCollisionProbability(delta))
+        predict(
+                scenario,
+                kind,
+                k,
+                &ControllerLevels::uniform(Threshold::MaxCollisionProbability(delta)),
+            )
             .ok()
             .filter(|p| p.plan_stop == "reached")
     };
@@ -62,8 +102,8 @@ pub fn level_for_budget<const N: usize>(
         };
         smallest_reaching = Some(i);
         smallest_risk =
-            Some(smallest_risk.map_or(prediction.path_risk, |r| r.min(prediction.path_risk)));
-        if prediction.path_risk <= budget {
+            Some(smallest_risk.map_or(risk(&prediction), |r| r.min(risk(&prediction))));
+        if risk(&prediction) <= budget {
             best = Some((i, prediction));
             break;
         }
@@ -82,9 +122,9 @@ pub fn level_for_budget<const N: usize>(
                 Some(prediction) => {
                     ok = middle;
                     smallest_risk = Some(
-                        smallest_risk.map_or(prediction.path_risk, |r| r.min(prediction.path_risk)),
+                        smallest_risk.map_or(risk(&prediction), |r| r.min(risk(&prediction))),
                     );
-                    if prediction.path_risk <= budget {
+                    if risk(&prediction) <= budget {
                         return Ok(prediction);
                     }
                 }

@@ -22,6 +22,7 @@
 //! [`budget`] inverts it: the per-instant level whose plan meets a
 //! path-risk budget ε (`[controller] path_risk = ε`).
 
+pub mod allocation;
 pub mod budget;
 pub mod planning;
 
@@ -34,8 +35,9 @@ use pnf_core::risk::{
 use pnf_core::threshold::Threshold;
 use serde::Serialize;
 
+use crate::controller::{ControllerLevels, threshold_of};
 use crate::error::SimError;
-use crate::scenario::{ControllerKind, TypedScenario};
+use crate::scenario::{ControllerKind, ThresholdSpec, TypedScenario};
 
 /// A path-risk prediction for one controller.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -44,15 +46,19 @@ pub struct RiskPrediction {
     pub controller: ControllerKind,
     /// The exponent.
     pub k: f64,
-    /// The per-instant threshold the controller uses (for a path-risk
-    /// budget: the level found).
+    /// The per-instant levels the controller uses (for a path-risk
+    /// budget: the levels found).
     #[serde(skip)]
-    pub threshold: Threshold,
-    /// Its mode, `max_collision_probability` or `confidence`.
+    pub levels: ControllerLevels,
+    /// Their mode, `max_collision_probability` or `confidence`.
     pub threshold_mode: &'static str,
-    /// Its value (Δ or c); for the NF, `Δ` sets the inflation
+    /// The world boundary's value (Δ or c), and every obstacle's unless
+    /// `obstacle_levels` is given; for the NF, `Δ` sets the inflation
     /// `z = Φ⁻¹(1 − Δ/2)` and `c` sets `z = Φ⁻¹((1 + c)/2)`.
     pub threshold_value: f64,
+    /// Under an optimized risk allocation, each obstacle's own Δ_i.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub obstacle_levels: Option<Vec<f64>>,
     /// The robot STD the plan was made with (its mid-run estimator STD).
     pub planning_robot_std: f64,
     /// How the plan ended.
@@ -108,17 +114,39 @@ pub(crate) fn planning_path<const N: usize>(
     Ok(planned?)
 }
 
+/// The levels a study of `kind` with exponent `k` runs with, and the
+/// prediction at them: for a path-risk budget the search's own (an error
+/// if no level meets the budget), otherwise a prediction at the file's
+/// threshold (`None` if no plan can be made there).
+pub fn levels_and_prediction<const N: usize>(
+    scenario: &TypedScenario<'_, N>,
+    kind: ControllerKind,
+    k: f64,
+) -> Result<(ControllerLevels, Option<RiskPrediction>), SimError> {
+    match scenario.controller().threshold {
+        ThresholdSpec::PathRisk { budget, allocation } => {
+            let prediction = budget::levels_for_budget(scenario, kind, k, budget, allocation)?;
+            Ok((prediction.levels.clone(), Some(prediction)))
+        }
+        other => {
+            let levels = ControllerLevels::uniform(threshold_of(other));
+            let prediction = predict(scenario, kind, k, &levels).ok();
+            Ok((levels, prediction))
+        }
+    }
+}
+
 /// Predicts the path risk of `scenario` run by `kind` with exponent `k`
-/// and per-instant threshold `threshold` (see the module documentation).
+/// and per-instant `levels` (see the module documentation).
 pub fn predict<const N: usize>(
     scenario: &TypedScenario<'_, N>,
     kind: ControllerKind,
     k: f64,
-    threshold: Threshold,
+    levels: &ControllerLevels,
 ) -> Result<RiskPrediction, SimError> {
     let belief = planning::planning_belief(scenario);
-    let mut config = scenario.controller_config(kind, k);
-    config.threshold = threshold;
+    let config = scenario.controller_config(kind, k).with_levels(levels);
+    let threshold = levels.threshold;
     let scene = config.scene(&belief);
     let start = scenario.robot_mean();
     let path = planning_path(
@@ -155,9 +183,13 @@ pub fn predict<const N: usize>(
     Ok(RiskPrediction {
         controller: kind,
         k,
-        threshold,
+        levels: levels.clone(),
         threshold_mode: threshold_key(threshold),
         threshold_value: threshold.value(),
+        obstacle_levels: levels
+            .obstacle_thresholds
+            .as_ref()
+            .map(|t| t.iter().map(Threshold::value).collect()),
         planning_robot_std: offset_variance.sqrt(),
         plan_stop: stop_word(path.stop).to_string(),
         plan_length: path.length,

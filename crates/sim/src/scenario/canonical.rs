@@ -12,7 +12,7 @@
 use std::fmt::Write as _;
 
 use super::{
-    ControllerSpec, KChoice, ObstacleSpec, Placement, RobotSpec, Scenario, SensorSpec, SensorsSpec,
+    ControllerSpec, KChoice, ObstacleSpec, Placement, RiskAllocation, RobotSpec, Scenario, SensorSpec, SensorsSpec,
     SimulationSpec, ThresholdSpec, TruthMode,
 };
 use crate::expect::{Expectation, LengthRange, RunExpectation, TrialExpectation};
@@ -108,7 +108,14 @@ pub(super) fn text(scenario: &Scenario) -> String {
             out.number("controller.max_collision_probability", *d)
         }
         ThresholdSpec::Confidence(c) => out.number("controller.confidence", *c),
-        ThresholdSpec::PathRisk(e) => out.number("controller.path_risk", *e),
+        ThresholdSpec::PathRisk { budget, allocation } => {
+            out.number("controller.path_risk", *budget);
+            // Uniform is the default and printed as before, so the
+            // fingerprints of existing files do not move.
+            if *allocation != RiskAllocation::Uniform {
+                out.word("controller.risk_allocation", allocation.as_str());
+            }
+        }
     }
     out.number("controller.slow_radius", *slow_radius);
     out.word("controller.admissibility", format!("{admissibility:?}"));

@@ -53,6 +53,7 @@ pub(crate) struct RawController {
     pub max_collision_probability: Option<f64>,
     pub confidence: Option<f64>,
     pub path_risk: Option<f64>,
+    pub risk_allocation: Option<String>,
     pub slow_radius: Option<f64>,
     pub admissibility: Option<String>,
     pub nf_inflation: Option<String>,

@@ -67,8 +67,36 @@ pub enum ThresholdSpec {
     /// `path_risk = ε`: a budget on the predicted *path-level* collision
     /// probability; the per-instant level Δ is chosen before the run so
     /// that the plan's predicted risk is at most ε
-    /// ([`crate::risk::budget`]).
-    PathRisk(f64),
+    /// ([`crate::risk::budget`]); with `risk_allocation = "optimized"` each
+    /// obstacle gets its own level ([`crate::risk::allocation`]).
+    PathRisk {
+        /// ε, in (0, 1).
+        budget: f64,
+        /// How the budget is spread over the obstacles.
+        allocation: RiskAllocation,
+    },
+}
+
+/// `controller.risk_allocation`: how a path-risk budget sets the levels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RiskAllocation {
+    /// One level for every obstacle, the largest whose plan's joint path
+    /// risk `1 − Π(1 − P_i)` is at most ε (the default).
+    Uniform,
+    /// One level per obstacle, chosen so that `Σ_i P_i ≤ ε` while the plan
+    /// gets as short as the search can make it (iterative risk allocation).
+    Optimized,
+}
+
+impl RiskAllocation {
+    /// The word used in scenario files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RiskAllocation::Uniform => "uniform",
+            RiskAllocation::Optimized => "optimized",
+        }
+    }
 }
 
 impl ThresholdSpec {
@@ -77,7 +105,7 @@ impl ThresholdSpec {
         match self {
             ThresholdSpec::MaxCollisionProbability(v)
             | ThresholdSpec::Confidence(v)
-            | ThresholdSpec::PathRisk(v) => v,
+            | ThresholdSpec::PathRisk { budget: v, .. } => v,
         }
     }
 
@@ -86,7 +114,7 @@ impl ThresholdSpec {
         match self {
             ThresholdSpec::MaxCollisionProbability(_) => "max_collision_probability",
             ThresholdSpec::Confidence(_) => "confidence",
-            ThresholdSpec::PathRisk(_) => "path_risk",
+            ThresholdSpec::PathRisk { .. } => "path_risk",
         }
     }
 }
@@ -98,7 +126,8 @@ pub struct ControllerSpec {
     pub kind: ControllerKind,
     /// `k`: a number >= 1 or `"auto"`.
     pub k: KChoice,
-    /// Exactly one of `max_collision_probability` and `confidence`.
+    /// Exactly one of `max_collision_probability`, `confidence` and
+    /// `path_risk` (with its `risk_allocation`).
     pub threshold: ThresholdSpec,
     /// Within this distance of the target the commanded speed falls
     /// linearly to zero (default 5 × `target_tolerance`).

@@ -144,20 +144,23 @@ impl<'a, const N: usize> TypedScenario<'a, N> {
         self.controller_config(kind, k).scene(&self.prior_belief())
     }
 
-    /// The per-instant threshold a run of `kind` with exponent `k` uses:
-    /// the file's Δ or c, or for `path_risk = ε` the level found by
-    /// [`crate::risk::budget::level_for_budget`] (a search of plans and
-    /// tube measures; do it once per study, not per trial).
-    pub fn resolve_threshold(
+    /// The per-instant levels a run of `kind` with exponent `k` uses: the
+    /// file's Δ or c, or for `path_risk = ε` the level found by
+    /// [`crate::risk::budget::level_for_budget`] (uniform) or the levels of
+    /// [`crate::risk::allocation::allocate`] (optimized) — a search of
+    /// plans and tube measures; do it once per study, not per trial.
+    pub fn resolve_levels(
         &self,
         kind: ControllerKind,
         k: f64,
-    ) -> Result<pnf_core::threshold::Threshold, crate::error::SimError> {
+    ) -> Result<crate::controller::ControllerLevels, crate::error::SimError> {
         match self.scenario.controller().threshold {
-            super::ThresholdSpec::PathRisk(budget) => {
-                Ok(crate::risk::budget::level_for_budget(self, kind, k, budget)?.threshold)
+            super::ThresholdSpec::PathRisk { budget, allocation } => {
+                Ok(crate::risk::budget::levels_for_budget(self, kind, k, budget, allocation)?.levels)
             }
-            other => Ok(crate::controller::threshold_of(other)),
+            other => Ok(crate::controller::ControllerLevels::uniform(
+                crate::controller::threshold_of(other),
+            )),
         }
     }
 

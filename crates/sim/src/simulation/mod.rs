@@ -19,7 +19,7 @@
 //!    timeout.
 
 mod observer;
-mod setup;
+pub(crate) mod setup;
 
 use nalgebra::SVector;
 use pnf_core::field::FieldSample;
@@ -148,21 +148,20 @@ impl<const N: usize> Simulation<N> {
         k: f64,
     ) -> Result<Self, SimError> {
         let kind = controller_override.unwrap_or(scenario.controller().kind);
-        let threshold = scenario.resolve_threshold(kind, k)?;
-        Self::with_threshold(scenario, seed, kind, k, threshold)
+        let levels = scenario.resolve_levels(kind, k)?;
+        Self::with_levels(scenario, seed, kind, k, &levels)
     }
 
-    /// Like [`Simulation::with_k`] with an already resolved per-instant
-    /// threshold (a `path_risk` budget's level is searched once per study).
-    pub fn with_threshold(
+    /// Like [`Simulation::with_k`] with already resolved per-instant
+    /// levels (a `path_risk` budget's levels are searched once per study).
+    pub fn with_levels(
         scenario: &TypedScenario<'_, N>,
         seed: u64,
         kind: ControllerKind,
         k: f64,
-        threshold: pnf_core::threshold::Threshold,
+        levels: &crate::controller::ControllerLevels,
     ) -> Result<Self, SimError> {
-        let mut config = scenario.controller_config(kind, k);
-        config.threshold = threshold;
+        let config = scenario.controller_config(kind, k).with_levels(levels);
         let belief = scenario.prior_belief();
         // Admissibility is judged on the belief the controller will act on
         // (the planning belief of crate::risk::planning: for a Kalman-

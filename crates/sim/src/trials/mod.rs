@@ -234,18 +234,18 @@ impl ScenarioVisitor for RunItems<'_> {
         // here, once) and the predicted path risk at that level.
         let mut levels = Vec::with_capacity(options.controllers.len());
         for &controller in &options.controllers {
-            let threshold = scenario
-                .resolve_threshold(controller, k)
-                .map_err(|source| TrialsError::Trial {
-                    index: 0,
-                    seed: options.seed,
-                    controller: controller.as_str().to_string(),
-                    source: Box::new(source),
+            let (resolved, prediction) =
+                crate::risk::levels_and_prediction(&scenario, controller, k).map_err(|source| {
+                    TrialsError::Trial {
+                        index: 0,
+                        seed: options.seed,
+                        controller: controller.as_str().to_string(),
+                        source: Box::new(source),
+                    }
                 })?;
-            let prediction = crate::risk::predict(&scenario, controller, k, threshold).ok();
             levels.push(ControllerLevel::new(
                 controller,
-                threshold,
+                &resolved,
                 prediction.as_ref(),
             ));
         }
@@ -265,15 +265,17 @@ impl ScenarioVisitor for RunItems<'_> {
                     controller: controller.as_str().to_string(),
                     source: Box::new(source),
                 };
-                let threshold = levels
+                let resolved = levels
                     .iter()
                     .find(|level| level.controller == controller)
-                    .map(ControllerLevel::threshold)
+                    .map(ControllerLevel::levels)
                     .unwrap_or_else(|| {
-                        crate::controller::threshold_of(scenario.controller().threshold)
+                        crate::controller::ControllerLevels::uniform(
+                            crate::controller::threshold_of(scenario.controller().threshold),
+                        )
                     });
                 let mut simulation =
-                    Simulation::with_threshold(&scenario, seed, controller, k, threshold)
+                    Simulation::with_levels(&scenario, seed, controller, k, &resolved)
                         .map_err(wrap)?;
                 if let Some((_, cache)) = caches
                     .iter()

@@ -5,7 +5,8 @@ use serde::{Deserialize, Serialize};
 
 use super::Shard;
 use crate::outcome::{Outcome, Termination, TrajectoryDigest};
-use crate::scenario::{ControllerKind, Scenario, ThresholdSpec};
+use crate::controller::ControllerLevels;
+use crate::scenario::{ControllerKind, RiskAllocation, Scenario, ThresholdSpec};
 use pnf_core::hashing::Fnv1a;
 use pnf_core::threshold::Threshold;
 
@@ -113,8 +114,11 @@ pub struct ControllerLevel {
     pub controller: ControllerKind,
     /// `max_collision_probability` or `confidence`.
     pub threshold_mode: String,
-    /// Δ or c.
+    /// Δ or c (under an optimized risk allocation: the world boundary's).
     pub threshold_value: f64,
+    /// Under an optimized risk allocation, each obstacle's own Δ_i.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obstacle_levels: Option<Vec<f64>>,
     /// Predicted path risk `1 − Π(1 − P_i)` (`None` if the plan could not
     /// be made).
     pub predicted_path_risk: Option<f64>,
@@ -124,27 +128,41 @@ pub struct ControllerLevel {
 }
 
 impl ControllerLevel {
-    /// The level of `controller` at `threshold`, with `prediction`.
+    /// The level of `controller` at `levels`, with `prediction`.
     pub fn new(
         controller: ControllerKind,
-        threshold: Threshold,
+        levels: &ControllerLevels,
         prediction: Option<&crate::risk::RiskPrediction>,
     ) -> Self {
+        let threshold = levels.threshold;
         ControllerLevel {
             controller,
             threshold_mode: crate::risk::threshold_key(threshold).to_string(),
             threshold_value: threshold.value(),
+            obstacle_levels: levels
+                .obstacle_thresholds
+                .as_ref()
+                .map(|t| t.iter().map(Threshold::value).collect()),
             predicted_path_risk: prediction.map(|p| p.path_risk),
             predicted_start_overlap: prediction.map(|p| p.start_overlap),
         }
     }
 
-    /// The level as a `pnf-core` threshold.
-    pub fn threshold(&self) -> Threshold {
-        if self.threshold_mode == "confidence" {
+    /// The levels as the controller takes them.
+    pub fn levels(&self) -> ControllerLevels {
+        let threshold = if self.threshold_mode == "confidence" {
             Threshold::Confidence(self.threshold_value)
         } else {
             Threshold::MaxCollisionProbability(self.threshold_value)
+        };
+        ControllerLevels {
+            threshold,
+            obstacle_thresholds: self.obstacle_levels.as_ref().map(|levels| {
+                levels
+                    .iter()
+                    .map(|&delta| Threshold::MaxCollisionProbability(delta))
+                    .collect()
+            }),
         }
     }
 }
@@ -163,6 +181,13 @@ pub fn threshold_label(scenario: &Scenario) -> String {
     match scenario.controller().threshold {
         ThresholdSpec::Confidence(c) => format!("c = {c}"),
         ThresholdSpec::MaxCollisionProbability(delta) => format!("Δ = {delta}"),
-        ThresholdSpec::PathRisk(epsilon) => format!("path risk ε = {epsilon}"),
+        ThresholdSpec::PathRisk {
+            budget,
+            allocation: RiskAllocation::Uniform,
+        } => format!("path risk ε = {budget}"),
+        ThresholdSpec::PathRisk {
+            budget,
+            allocation: RiskAllocation::Optimized,
+        } => format!("path risk ε = {budget}, optimized allocation"),
     }
 }

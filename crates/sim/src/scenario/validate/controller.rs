@@ -2,7 +2,9 @@
 
 use super::super::error::ScenarioError;
 use super::super::raw::{RawController, RawK};
-use super::super::{AdmissibilityPolicy, ControllerKind, ControllerSpec, KChoice, ThresholdSpec};
+use super::super::{
+    AdmissibilityPolicy, ControllerKind, ControllerSpec, KChoice, RiskAllocation, ThresholdSpec,
+};
 use super::check::Check;
 use pnf_core::field::NfInflation;
 
@@ -56,7 +58,21 @@ pub(super) fn controller(
                     "cannot be combined with path_risk (the level search needs a fixed k; run `pnf check` to find one)",
                 ));
             }
-            ThresholdSpec::PathRisk(epsilon)
+            let allocation = match &raw.risk_allocation {
+                None => RiskAllocation::Uniform,
+                Some(word) => check.choice(
+                    "controller.risk_allocation",
+                    word,
+                    &[
+                        ("uniform", RiskAllocation::Uniform),
+                        ("optimized", RiskAllocation::Optimized),
+                    ],
+                )?,
+            };
+            ThresholdSpec::PathRisk {
+                budget: epsilon,
+                allocation,
+            }
         }
         [] => return Err(check.invalid("controller", "neither", one_of)),
         several => {
@@ -67,6 +83,16 @@ pub(super) fn controller(
             return Err(check.invalid("controller", listed.join(" and "), one_of));
         }
     };
+    if let (Some(word), false) = (
+        &raw.risk_allocation,
+        matches!(threshold, ThresholdSpec::PathRisk { .. }),
+    ) {
+        return Err(check.invalid(
+            "controller.risk_allocation",
+            format!("{word:?}"),
+            "applies only with `path_risk` (it spreads a path-risk budget over the obstacles)",
+        ));
+    }
     let slow_radius = match raw.slow_radius {
         Some(value) => check.positive("controller.slow_radius", value)?,
         None => 5.0 * target_tolerance,

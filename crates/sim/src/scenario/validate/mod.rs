@@ -173,8 +173,8 @@ pub(crate) fn check_threshold(file: &str, threshold: ThresholdSpec) -> Result<()
         ThresholdSpec::Confidence(c) => {
             check.open_unit("controller.confidence", c)?;
         }
-        ThresholdSpec::PathRisk(epsilon) => {
-            check.open_unit("controller.path_risk", epsilon)?;
+        ThresholdSpec::PathRisk { budget, .. } => {
+            check.open_unit("controller.path_risk", budget)?;
         }
     }
     Ok(())
