@@ -1,18 +1,29 @@
 //! An optimized risk allocation: `[controller] path_risk = ε` with
 //! `risk_allocation = "optimized"` gives each obstacle its own per-instant
-//! level Δ_i so that the plan's union bound `Σ_i P_i ≤ ε` while the plan
-//! gets as short as the search can make it.
+//! level Δ_i so that the plan's path risk `1 − Π(1 − P_i) ≤ ε` while the
+//! plan gets as short as the search can make it.
+//!
+//! **Which sum is budgeted.** Iterative risk allocation usually budgets
+//! the union bound `Σ_i P_i ≤ ε` (Boole), because its risks are not known
+//! to be independent. Here the obstacles' positions are independent by
+//! construction, so the joint risk is exact, and it is the number the
+//! uniform budget, `pnf risk` and the trials report. Budgeting the union
+//! instead would start the search from a stricter uniform level than
+//! `risk_allocation = "uniform"` and could end with a longer plan when no
+//! exchange helps (on the Table 1 NF it did, by 0.1 %). The union bound is
+//! reported beside the joint risk; it exceeds it by `O(Σ P_i P_j)`.
 //!
 //! Rule (iterative risk allocation in the sense of Ono & Williams 2008 and
 //! Blackmore et al. 2011, adapted to levels that shape a path): the knobs
 //! are the levels `x_i = ln Δ_i` (each within `[ln 1e-6, ln 0.5]`); the
-//! constraint is on the plan they produce, `U(x) = Σ_i P_i(plan(x)) ≤ ε`,
-//! with the plan reaching the target and the scene admissible at `x` (when
-//! the file requires admissibility). The search
+//! constraint is on the plan they produce, `J(x) = 1 − Π_i (1 −
+//! P_i(plan(x))) ≤ ε`, with the plan reaching the target, the scene
+//! admissible at `x` (when the file requires admissibility), and the plan
+//! still reaching when the robot variance is at the peak of its filter
+//! cycle ([`super::planning::peak_variance`]: a passage that closes
+//! between two fixes stalls the closed loop). The search
 //!
-//! 1. starts from the uniform allocation: the largest common level whose
-//!    plan meets `U ≤ ε` (the scan and bisection of [`super::budget`], on
-//!    the union bound instead of the joint risk);
+//! 1. starts from the uniform allocation of [`super::budget`];
 //! 2. proposes, for every obstacle `i` and both directions, to move risk
 //!    to or from it: `x_i ± h`, then shifts *all* levels by a common `t`
 //!    (bisection, [`SHIFT_BISECTIONS`] steps, between a shift known to
@@ -24,23 +35,21 @@
 //!    halves `h` (from `ln 4` down to `ln 1.1`, at most [`ROUNDS`] rounds).
 //!
 //! Every accepted allocation meets the budget, and the first one is the
-//! uniform allocation on the union bound, so the plan is never longer than
-//! that one. It is a local search: it finds the exchange of risk between
+//! uniform allocation, so the plan is never longer than the uniform one. It is a local search: it finds the exchange of risk between
 //! obstacles that shortens the plan (Ono & Williams' "move risk from
 //! inactive to active constraints"), not a global optimum. The world
 //! boundary keeps the uniform start's level.
 //!
 //! **What is guaranteed.** As for the uniform budget ([`super::budget`]):
-//! `Σ_i P_i ≤ ε` holds for the *plan on the planning belief*
-//! ([`super::planning`]); the union bound is at least the joint risk
-//! `1 − Π(1 − P_i)`, so the joint prediction is within the budget too. A
+//! `1 − Π(1 − P_i) ≤ ε` holds for the *plan on the planning belief*
+//! ([`super::planning`]). A
 //! Kalman-localised robot and obstacle sensors change the belief during the
 //! run; the realised failure rate is checked against the prediction in
 //! docs/risk.md.
 
 use pnf_core::threshold::Threshold;
 
-use super::{RiskPrediction, predict};
+use super::{RiskPrediction, predict_on};
 use crate::controller::ControllerLevels;
 use crate::error::SimError;
 use crate::scenario::{ControllerKind, TypedScenario};
@@ -65,13 +74,16 @@ pub fn allocate<const N: usize>(
     k: f64,
     budget: f64,
 ) -> Result<RiskPrediction, SimError> {
-    let start = super::budget::uniform_level(scenario, kind, k, budget, union_bound)?;
+    let start = super::budget::level_for_budget(scenario, kind, k, budget)?;
     let count = scenario.obstacles().len();
     if count < 2 {
         // One obstacle (or none): one level is all there is to allocate.
         return Ok(start);
     }
     let world = start.levels.threshold;
+    let belief = super::planning::planning_belief(scenario);
+    let mut peak = belief.clone();
+    peak.robot.variance = super::planning::peak_variance(scenario);
     let (low, high) = (LEVEL_RANGE.0.ln(), LEVEL_RANGE.1.ln());
     let evaluate = |x: &[f64]| -> Option<RiskPrediction> {
         let levels = ControllerLevels {
@@ -82,16 +94,27 @@ pub fn allocate<const N: usize>(
                     .collect(),
             ),
         };
-        let prediction = predict(scenario, kind, k, &levels).ok()?;
+        let prediction = predict_on(scenario, kind, k, &levels, &belief).ok()?;
         let admissible = crate::simulation::setup::check_admissible(
             scenario,
             &scenario.controller_config(kind, k).with_levels(&levels),
-            &super::planning::planning_belief(scenario),
+            &belief,
         )
         .is_ok();
-        (admissible && prediction.plan_stop == "reached").then_some(prediction)
+        if !admissible || prediction.plan_stop != "reached" {
+            return None;
+        }
+        // The passage the plan takes must stay open when the Δ-regions
+        // are at their widest (the variance just before a fix).
+        if peak.robot.variance > belief.robot.variance {
+            let wide = predict_on(scenario, kind, k, &levels, &peak).ok()?;
+            if wide.plan_stop != "reached" {
+                return None;
+            }
+        }
+        Some(prediction)
     };
-    let meets = |p: &RiskPrediction| p.union_bound <= budget;
+    let meets = |p: &RiskPrediction| p.path_risk <= budget;
     let shifted = |x: &[f64], t: f64| -> Vec<f64> {
         x.iter().map(|v| (v + t).clamp(low, high)).collect()
     };
@@ -168,9 +191,4 @@ pub fn allocate<const N: usize>(
     } else {
         Ok(start)
     }
-}
-
-/// `Σ_i P_i`, the quantity the optimized allocation budgets.
-fn union_bound(prediction: &RiskPrediction) -> f64 {
-    prediction.union_bound
 }

@@ -61,10 +61,8 @@ pub fn level_for_budget<const N: usize>(
     uniform_level(scenario, kind, k, budget, |p| p.path_risk)
 }
 
-/// The largest level Δ whose prediction has `risk(prediction) ≤ budget`
-/// (the joint risk for [`level_for_budget`], the union bound for the start
-/// of [`super::allocation::allocate`]).
-pub(crate) fn uniform_level<const N: usize>(
+/// The largest level Δ whose prediction has `risk(prediction) ≤ budget`.
+fn uniform_level<const N: usize>(
     scenario: &TypedScenario<'_, N>,
     kind: ControllerKind,
     k: f64,

@@ -144,10 +144,26 @@ pub fn predict<const N: usize>(
     k: f64,
     levels: &ControllerLevels,
 ) -> Result<RiskPrediction, SimError> {
-    let belief = planning::planning_belief(scenario);
+    predict_on(
+        scenario,
+        kind,
+        k,
+        levels,
+        &planning::planning_belief(scenario),
+    )
+}
+
+/// [`predict`] on a given planning `belief`.
+pub(crate) fn predict_on<const N: usize>(
+    scenario: &TypedScenario<'_, N>,
+    kind: ControllerKind,
+    k: f64,
+    levels: &ControllerLevels,
+    belief: &crate::belief::Belief<N>,
+) -> Result<RiskPrediction, SimError> {
     let config = scenario.controller_config(kind, k).with_levels(levels);
     let threshold = levels.threshold;
-    let scene = config.scene(&belief);
+    let scene = config.scene(belief);
     let start = scenario.robot_mean();
     let path = planning_path(
         &scene,

@@ -57,6 +57,24 @@ pub fn robot_variance_at<const N: usize>(scenario: &TypedScenario<'_, N>, time: 
     estimator.belief().robot.variance
 }
 
+/// The largest robot variance over one sensor period after the planning
+/// time (the variance just before a fix; the planning variance itself for
+/// a static estimator or a silent sensor): the Δ-regions breathe between
+/// the two as the filter predicts and updates.
+pub fn peak_variance<const N: usize>(scenario: &TypedScenario<'_, N>) -> f64 {
+    let start = planning_time(scenario);
+    let rate = scenario.sensors().robot.rate;
+    let dt = scenario.simulation().time_step;
+    let mut peak = robot_variance_at(scenario, start);
+    if rate > 0.0 && scenario.simulation().estimator != EstimatorKind::Static {
+        let steps = ((1.0 / rate) / dt).ceil().clamp(1.0, 1000.0) as u64;
+        for step in 1..=steps {
+            peak = peak.max(robot_variance_at(scenario, start + step as f64 * dt));
+        }
+    }
+    peak
+}
+
 /// The planning belief: prior obstacle beliefs, the robot at its start
 /// mean with the mid-run variance.
 pub fn planning_belief<const N: usize>(scenario: &TypedScenario<'_, N>) -> Belief<N> {

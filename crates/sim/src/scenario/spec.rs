@@ -84,8 +84,9 @@ pub enum RiskAllocation {
     /// One level for every obstacle, the largest whose plan's joint path
     /// risk `1 − Π(1 − P_i)` is at most ε (the default).
     Uniform,
-    /// One level per obstacle, chosen so that `Σ_i P_i ≤ ε` while the plan
-    /// gets as short as the search can make it (iterative risk allocation).
+    /// One level per obstacle, chosen so that the joint path risk stays
+    /// `≤ ε` while the plan gets as short as the search can make it
+    /// (iterative risk allocation, [`crate::risk::allocation`]).
     Optimized,
 }
 
