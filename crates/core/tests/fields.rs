@@ -722,3 +722,68 @@ fn nf_inflation_rules() {
         combined.inflated_world_radius()
     );
 }
+
+// Guards per-obstacle thresholds (a risk allocation): giving every
+// obstacle the scene's own threshold changes nothing (bit-identical
+// samples, PNF and NF); changing one obstacle's Δ changes that obstacle's
+// level (PNF) or inflation (NF) only; a list of the wrong length or a
+// value outside (0, 1) is refused naming the entry.
+#[test]
+fn per_obstacle_thresholds() {
+    let plain = paper_scene();
+    let same = Scene {
+        obstacle_thresholds: Some(vec![plain.threshold; 3]),
+        ..plain.clone()
+    };
+    let q = Vector2::new(-20.0, -5.0);
+    let a = PnfField::new(&plain).expect("valid");
+    let b = PnfField::new(&same).expect("valid");
+    assert_eq!(a.sample(&q).expect("sample"), b.sample(&q).expect("sample"));
+    let a = NfField::new(&plain).expect("valid");
+    let b = NfField::new(&same).expect("valid");
+    assert_eq!(a.sample(&q).expect("sample"), b.sample(&q).expect("sample"));
+
+    let mut levels = vec![plain.threshold; 3];
+    levels[1] = Threshold::MaxCollisionProbability(0.01);
+    let spread = Scene {
+        obstacle_thresholds: Some(levels),
+        ..plain.clone()
+    };
+    let pnf = PnfField::new(&spread).expect("valid").obstacle_levels();
+    assert_eq!(pnf, vec![0.1, 0.01, 0.1]);
+    let base = NfField::new(&plain).expect("valid").inflated_radii();
+    let nf = NfField::new(&spread).expect("valid").inflated_radii();
+    assert_eq!((nf[0], nf[2]), (base[0], base[2]));
+    // z(0.01) = Φ⁻¹(0.995) = 2.5758 against z(0.1) = 1.6449, times the
+    // combined STD sqrt(4² + 5²) of obstacle 1 (to 1e-3, the quoted digits).
+    let grown = (2.5758 - 1.6449) * (16.0f64 + 25.0).sqrt();
+    assert!(
+        (nf[1] - base[1] - grown).abs() < 1e-3,
+        "{} vs {}",
+        nf[1] - base[1],
+        grown
+    );
+
+    let short = Scene {
+        obstacle_thresholds: Some(vec![plain.threshold; 2]),
+        ..plain.clone()
+    };
+    let message = short.validate().expect_err("wrong length").to_string();
+    assert!(message.contains("obstacle_thresholds"), "{message}");
+    let out_of_range = Scene {
+        obstacle_thresholds: Some(vec![
+            plain.threshold,
+            Threshold::MaxCollisionProbability(1.5),
+            plain.threshold,
+        ]),
+        ..plain
+    };
+    let message = out_of_range
+        .validate()
+        .expect_err("out of range")
+        .to_string();
+    assert!(
+        message.contains("obstacle_thresholds[1].max_collision_probability"),
+        "{message}"
+    );
+}

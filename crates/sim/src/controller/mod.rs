@@ -182,7 +182,6 @@ impl<const N: usize> Controller<N> {
         }
         Ok((command, sample))
     }
-
 }
 
 /// The control law before the line search (module docs).

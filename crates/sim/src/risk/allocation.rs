@@ -115,9 +115,8 @@ pub fn allocate<const N: usize>(
         Some(prediction)
     };
     let meets = |p: &RiskPrediction| p.path_risk <= budget;
-    let shifted = |x: &[f64], t: f64| -> Vec<f64> {
-        x.iter().map(|v| (v + t).clamp(low, high)).collect()
-    };
+    let shifted =
+        |x: &[f64], t: f64| -> Vec<f64> { x.iter().map(|v| (v + t).clamp(low, high)).collect() };
     let mut x = vec![world.value().ln(); count];
     let mut best = match evaluate(&x) {
         Some(p) if meets(&p) => p,

@@ -70,13 +70,13 @@ fn uniform_level<const N: usize>(
     risk: fn(&RiskPrediction) -> f64,
 ) -> Result<RiskPrediction, SimError> {
     let meets = |delta: f64| -> Option<RiskPrediction> {
-        let prediction =
-            predict(
-                scenario,
-                kind,
-                k,
-                &ControllerLevels::uniform(Threshold::MaxCollisionProbability(delta)),
-            ).ok()?;
+        let prediction = predict(
+            scenario,
+            kind,
+            k,
+            &ControllerLevels::uniform(Threshold::MaxCollisionProbability(delta)),
+        )
+        .ok()?;
         (prediction.plan_stop == "reached" && risk(&prediction) <= budget).then_some(prediction)
     };
     let (high, low) = (0.5f64.ln(), 1e-6f64.ln());
@@ -86,21 +86,20 @@ fn uniform_level<const N: usize>(
     let mut smallest_reaching: Option<usize> = None;
     let reaching = |delta: f64| -> Option<RiskPrediction> {
         predict(
-                scenario,
-                kind,
-                k,
-                &ControllerLevels::uniform(Threshold::MaxCollisionProbability(delta)),
-            )
-            .ok()
-            .filter(|p| p.plan_stop == "reached")
+            scenario,
+            kind,
+            k,
+            &ControllerLevels::uniform(Threshold::MaxCollisionProbability(delta)),
+        )
+        .ok()
+        .filter(|p| p.plan_stop == "reached")
     };
     for i in 0..GRID {
         let Some(prediction) = reaching(level(i)) else {
             continue;
         };
         smallest_reaching = Some(i);
-        smallest_risk =
-            Some(smallest_risk.map_or(risk(&prediction), |r| r.min(risk(&prediction))));
+        smallest_risk = Some(smallest_risk.map_or(risk(&prediction), |r| r.min(risk(&prediction))));
         if risk(&prediction) <= budget {
             best = Some((i, prediction));
             break;
@@ -119,9 +118,8 @@ fn uniform_level<const N: usize>(
             match reaching(middle.exp()) {
                 Some(prediction) => {
                     ok = middle;
-                    smallest_risk = Some(
-                        smallest_risk.map_or(risk(&prediction), |r| r.min(risk(&prediction))),
-                    );
+                    smallest_risk =
+                        Some(smallest_risk.map_or(risk(&prediction), |r| r.min(risk(&prediction))));
                     if risk(&prediction) <= budget {
                         return Ok(prediction);
                     }

@@ -12,8 +12,8 @@
 use std::fmt::Write as _;
 
 use super::{
-    ControllerSpec, KChoice, ObstacleSpec, Placement, RiskAllocation, RobotSpec, Scenario, SensorSpec, SensorsSpec,
-    SimulationSpec, ThresholdSpec, TruthMode,
+    ControllerSpec, KChoice, ObstacleSpec, Placement, RiskAllocation, RobotSpec, Scenario,
+    SensorSpec, SensorsSpec, SimulationSpec, ThresholdSpec, TruthMode,
 };
 use crate::expect::{Expectation, LengthRange, RunExpectation, TrialExpectation};
 

@@ -155,9 +155,9 @@ impl<'a, const N: usize> TypedScenario<'a, N> {
         k: f64,
     ) -> Result<crate::controller::ControllerLevels, crate::error::SimError> {
         match self.scenario.controller().threshold {
-            super::ThresholdSpec::PathRisk { budget, allocation } => {
-                Ok(crate::risk::budget::levels_for_budget(self, kind, k, budget, allocation)?.levels)
-            }
+            super::ThresholdSpec::PathRisk { budget, allocation } => Ok(
+                crate::risk::budget::levels_for_budget(self, kind, k, budget, allocation)?.levels,
+            ),
             other => Ok(crate::controller::ControllerLevels::uniform(
                 crate::controller::threshold_of(other),
             )),

@@ -4,8 +4,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::Shard;
-use crate::outcome::{Outcome, Termination, TrajectoryDigest};
 use crate::controller::ControllerLevels;
+use crate::outcome::{Outcome, Termination, TrajectoryDigest};
 use crate::scenario::{ControllerKind, RiskAllocation, Scenario, ThresholdSpec};
 use pnf_core::hashing::Fnv1a;
 use pnf_core::threshold::Threshold;
