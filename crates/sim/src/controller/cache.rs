@@ -22,6 +22,50 @@ impl<const N: usize> Field<N> {
             Field::Nf(field) => field.sample(q)?,
         })
     }
+
+    /// The unit directions away from every constraint `sample` (taken at
+    /// `q`) violates: `(q − q_i)/|q − q_i|` for each obstacle outside
+    /// whose free boundary `q` lies, `−q/|q|` for the world boundary.
+    pub(super) fn away_from_violations(
+        &self,
+        q: &SVector<f64, N>,
+        means: &[SVector<f64, N>],
+        sample: &FieldSample<N>,
+    ) -> Vec<SVector<f64, N>> {
+        let mut away = Vec::new();
+        let unit = |v: SVector<f64, N>| {
+            let norm = v.norm();
+            (norm > 0.0).then(|| v / norm)
+        };
+        match self {
+            Field::Pnf(field) => {
+                for ((p, level), mean) in sample
+                    .collision_probabilities
+                    .iter()
+                    .zip(field.obstacle_levels())
+                    .zip(means)
+                {
+                    if *p >= level {
+                        away.extend(unit(q - mean));
+                    }
+                }
+                if sample.exit_probability >= field.workspace_level() {
+                    away.extend(unit(-q));
+                }
+            }
+            Field::Nf(field) => {
+                for (radius, mean) in field.inflated_radii().into_iter().zip(means) {
+                    if (q - mean).norm() <= radius {
+                        away.extend(unit(q - mean));
+                    }
+                }
+                if q.norm() >= field.inflated_world_radius() {
+                    away.extend(unit(-q));
+                }
+            }
+        }
+        away
+    }
 }
 
 /// The field inputs the current field was built from.

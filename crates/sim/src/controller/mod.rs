@@ -34,9 +34,20 @@
 //!
 //! **Outside the free set** (which a Kalman update can cause, or a start
 //! inside a Δ-region) the field has no gradient. The controller then backs
-//! away at full speed from the most likely collision: away from the mean of
-//! the obstacle with the largest collision probability, or towards the world
-//! centre if leaving the world is more likely than any collision.
+//! out along `n`, the normalised sum of the directions away from every
+//! violated constraint (away from each such obstacle's mean; towards the
+//! world centre for the world boundary), at the speed `depth /
+//! RECOVERY_TIME` (at most the limit; `depth` the distance along `n` to
+//! the free set, found by doubling from `v dt / 2^10` to `v dt · 2^6`), and
+//! spends the rest of the speed limit moving towards the target across
+//! `n`. Summing the violated constraints moves the robot *through* a
+//! passage that two Δ-regions close (their away directions cancel across
+//! it), where backing away from the likeliest one alone bounced it
+//! between the two; the gentle outward speed keeps a belief jump of a few
+//! tenths (a sensor fix) from throwing the true robot back and forth
+//! against a true obstacle. Deep inside a region (farther than `v dt · 2^6`)
+//! it backs out at full speed. Without a direction (at an obstacle mean)
+//! it backs away from the likeliest collision as before.
 //!
 //! The field is rebuilt only when its inputs change: obstacle means or
 //! variances, or the robot variance (the robot mean is the query point).
@@ -67,6 +78,12 @@ pub const MAX_HALVINGS: u32 = 10;
 /// The line search also requires the descent direction at the end of the
 /// step to stay within `acos(MIN_TURN_COSINE)` (60°) of the current one.
 pub const MIN_TURN_COSINE: f64 = 0.5;
+
+/// Recovery backs out of a Δ-region over this time (seconds): at the speed
+/// `depth / RECOVERY_TIME`, at most the limit.
+pub const RECOVERY_TIME: f64 = 0.2;
+/// How far the recovery looks for the free set: `v dt · 2^RECOVERY_DOUBLINGS`.
+const RECOVERY_DOUBLINGS: i32 = 6;
 
 /// A velocity command for the robot.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -177,8 +194,18 @@ impl<const N: usize> Controller<N> {
         let q = belief.robot.mean;
         let sample = field.sample(&q)?;
         let mut command = law(&self.config, belief, &sample);
-        if command.mode == CommandMode::Descent {
-            command = line_search(field, &q, &sample, command, self.config.time_step)?;
+        match command.mode {
+            CommandMode::Descent => {
+                command = line_search(field, &q, &sample, command, self.config.time_step)?;
+            }
+            CommandMode::Recovery => {
+                let means: Vec<SVector<f64, N>> = belief.obstacles.iter().map(|o| o.mean).collect();
+                let away = field.away_from_violations(&q, &means, &sample);
+                if let Some(recovered) = recovery_through(field, &q, &away, &self.config)? {
+                    command = recovered;
+                }
+            }
+            CommandMode::Critical => {}
         }
         Ok((command, sample))
     }
@@ -239,6 +266,53 @@ fn line_search<const N: usize>(
         },
         None => Command::stop(CommandMode::Critical),
     })
+}
+
+/// The recovery outside the free set (module docs): back out along the
+/// normalised sum `n` of the directions away from every violated
+/// constraint, no faster than `depth / RECOVERY_TIME` (`depth` the
+/// distance along `n` to the free set, found by doubling), and spend the
+/// rest of the speed limit moving towards the target across `n` (the
+/// target direction with its `n` component removed). `None` if there is no
+/// violated constraint with a direction (then the plain recovery stands).
+fn recovery_through<const N: usize>(
+    field: &Field<N>,
+    q: &SVector<f64, N>,
+    away: &[SVector<f64, N>],
+    config: &ControllerConfig<N>,
+) -> Result<Option<Command<N>>, SimError> {
+    let sum: SVector<f64, N> = away.iter().sum();
+    let norm = sum.norm();
+    if !(norm > 0.0) {
+        return Ok(None);
+    }
+    let normal = sum / norm;
+    let limit = config.speed_limit;
+    let unit = limit * config.time_step;
+    let mut depth = None;
+    for j in -(MAX_HALVINGS as i32)..=RECOVERY_DOUBLINGS {
+        let distance = unit * 2f64.powi(j);
+        if field.sample(&(q + normal * distance))?.free {
+            depth = Some(distance);
+            break;
+        }
+    }
+    let normal_speed = depth.map_or(limit, |d| (d / RECOVERY_TIME).min(limit));
+    let to_target = config.target - q;
+    let across = to_target - normal * to_target.dot(&normal);
+    let room = (limit * limit - normal_speed * normal_speed)
+        .max(0.0)
+        .sqrt();
+    let across_speed = room.min(across.norm() / config.time_step);
+    let tangential = if across.norm() > 0.0 {
+        across * (across_speed / across.norm())
+    } else {
+        SVector::zeros()
+    };
+    Ok(Some(Command {
+        velocity: normal * normal_speed + tangential,
+        mode: CommandMode::Recovery,
+    }))
 }
 
 /// Full speed away from the likeliest collision (module docs).
@@ -329,8 +403,9 @@ mod tests {
         assert_eq!(command.mode, CommandMode::Critical);
     }
 
-    // Guards the recovery branch: inside the obstacle's Δ-region the robot
-    // backs straight away from the obstacle mean at full speed.
+    // Guards the recovery branch deep inside a Δ-region (more than
+    // v dt · 2^6 = 6.4 from its boundary): the robot backs straight away
+    // from the obstacle mean at full speed (to 1e-12).
     #[test]
     fn recovers_outside_free_set() {
         let mut controller = Controller::new(config(ControllerKind::Pnf));
@@ -340,6 +415,29 @@ mod tests {
         assert!(!sample.free);
         assert_eq!(command.mode, CommandMode::Recovery);
         assert!((command.velocity - SVector::<f64, 2>::new(0.0, -5.0)).norm() < 1e-12);
+    }
+
+    // Guards the shallow recovery: 0.05 inside the Δ-region boundary the
+    // robot backs out at depth / RECOVERY_TIME, where the doubling search
+    // finds a depth in [0.05, 0.1] (steps of v dt · 2^j = 0.1 · 2^j), so an
+    // outward speed in [0.25, 0.5]; the rest of the speed limit (|v| = 5 to
+    // 1e-9) goes across the normal towards the target (+x here).
+    #[test]
+    fn shallow_recovery_backs_out_gently_and_keeps_going() {
+        let config = config(ControllerKind::Pnf);
+        let radius = config
+            .delta_region_radius(0, 2.0)
+            .expect("the obstacle binds");
+        let mut controller = Controller::new(config);
+        let (command, sample) = controller
+            .command(&belief([0.0, 10.0 - (radius - 0.05)]))
+            .expect("field evaluates");
+        assert!(!sample.free);
+        assert_eq!(command.mode, CommandMode::Recovery);
+        let outward = -command.velocity.y;
+        assert!((0.25..=0.5 + 1e-12).contains(&outward), "{outward}");
+        assert!(command.velocity.x > 4.9, "{}", command.velocity.x);
+        assert!((command.velocity.norm() - 5.0).abs() < 1e-9);
     }
 
     // Guards the field cache: an unchanged belief does not rebuild the field,
