@@ -1,10 +1,14 @@
 //! `pnf check SCENARIO [--json]`: the paper's problem statement on the
 //! command line — is convergence guaranteed for this scene at its `k`, and
 //! if not, why, and which `k` would certify it (`pnf_core::convergence`).
-//! The scene is the one a run's controller starts from (prior beliefs,
-//! PNF, the scenario's threshold); `k = "auto"` is resolved by the same
-//! search a run uses and reported at the k it certified. An inadmissible
-//! scene is a verdict (INADMISSIBLE, exit 1), not an input error.
+//! The scene is the one a run's admissibility gate judges: the PNF at the
+//! run's resolved levels (for `path_risk = ε` the levels the budget search
+//! finds, not ε itself) on the planning belief (prior obstacles, the
+//! robot's mid-run estimator variance; docs/risk.md §2). `k = "auto"` is
+//! resolved by the same search a run uses and reported at the k it
+//! certified. An inadmissible scene is a verdict (INADMISSIBLE, exit 1),
+//! not an input error. After the verdict come the figures of `pnf risk`
+//! for the file's controller (the plan's predicted path risk).
 
 use anyhow::Result;
 use pnf_core::convergence::{
@@ -20,8 +24,23 @@ use std::path::Path;
 /// (or inadmissible).
 pub fn run(path: &Path, json: bool, mut out: impl Write) -> Result<bool> {
     let scenario = Scenario::from_file(path)?;
-    let report = scenario.visit(Check)?;
+    let mut report = scenario.visit(Check)?;
     let guaranteed = report.verdict == Verdict::Guaranteed;
+    let kind = scenario.controller().kind;
+    match &report.risk {
+        Ok(prediction) => {
+            report
+                .lines
+                .extend(super::risk::describe(&scenario, kind, prediction));
+            report.json["risk"] = super::risk::prediction_json(&scenario, kind, prediction);
+        }
+        Err(reason) => {
+            report
+                .lines
+                .push(format!("  path risk: not predicted ({reason})"));
+            report.json["risk"] = serde_json::Value::Null;
+        }
+    }
     if json {
         serde_json::to_writer_pretty(&mut out, &report.json)?;
         writeln!(out)?;
@@ -33,11 +52,13 @@ pub fn run(path: &Path, json: bool, mut out: impl Write) -> Result<bool> {
     Ok(guaranteed)
 }
 
-/// The check's verdict, its JSON form and its text lines.
+/// The check's verdict, its JSON form, its text lines and the path-risk
+/// prediction for the file's controller (or why there is none).
 struct Report {
     verdict: Verdict,
     json: serde_json::Value,
     lines: Vec<String>,
+    risk: std::result::Result<pnf_sim::risk::RiskPrediction, String>,
 }
 
 /// The check at the scenario's dimension.
@@ -46,10 +67,30 @@ struct Check;
 impl ScenarioVisitor for Check {
     type Output = Result<Report>;
     fn visit<const N: usize>(self, scenario: TypedScenario<'_, N>) -> Result<Report> {
+        let mut report = self.verdict(&scenario)?;
+        let kind = scenario.controller().kind;
+        report.risk = match pnf_sim::simulation::resolve_k_typed(&scenario)
+            .and_then(|k| pnf_sim::risk::levels_and_prediction(&scenario, kind, k))
+        {
+            Ok((_, Some(prediction))) => Ok(prediction),
+            Ok((_, None)) => Err("no plan could be made at the file's threshold".to_string()),
+            Err(error) => Err(error.to_string()),
+        };
+        Ok(report)
+    }
+}
+
+impl Check {
+    fn verdict<const N: usize>(&self, scenario: &TypedScenario<'_, N>) -> Result<Report> {
         let start = scenario.robot_mean();
         match scenario.controller().k {
             KChoice::Value(k) => {
-                let scene = scenario.prior_scene(ControllerKind::Pnf, k);
+                let levels = scenario.resolve_levels(ControllerKind::Pnf, k)?;
+                let belief = pnf_sim::risk::planning::planning_belief(&scenario);
+                let scene = scenario
+                    .controller_config(ControllerKind::Pnf, k)
+                    .with_levels(&levels)
+                    .scene(&belief);
                 let report = check_convergence(&scene, &start, &CheckOptions::default())?;
                 describe(&scenario, k, None, &report)
             }
@@ -157,5 +198,6 @@ fn describe<const N: usize>(
         verdict,
         json: value,
         lines,
+        risk: Err("not computed".to_string()),
     })
 }

@@ -26,28 +26,8 @@ pub fn run(
     let scenario = Scenario::from_file(path)?;
     let kind = controller.unwrap_or(scenario.controller().kind);
     let prediction = scenario.visit(Predict(kind))?;
-    let nominal = scenario.controller().threshold;
     if json {
-        let value = json!({
-            "scenario": scenario.file(),
-            "controller": kind.as_str(),
-            "k": prediction.k,
-            "threshold": { "key": nominal.key(), "value": nominal.value() },
-            "level": { "key": prediction.threshold_mode, "value": prediction.threshold_value },
-            "obstacle_levels": prediction.obstacle_levels,
-            "planning_robot_std": prediction.planning_robot_std,
-            "plan": {
-                "stop": prediction.plan_stop,
-                "length": prediction.plan_length,
-                "points": prediction.plan_points,
-            },
-            "path_risk": prediction.path_risk,
-            "union_bound": prediction.union_bound,
-            "per_obstacle": prediction.per_obstacle,
-            "quadrature_error": prediction.quadrature_error,
-            "start_overlap": prediction.start_overlap,
-            "max_instant_probability": prediction.max_instant_probability,
-        });
+        let value = prediction_json(&scenario, kind, &prediction);
         serde_json::to_writer_pretty(&mut out, &value)?;
         writeln!(out)?;
         return Ok(());
@@ -56,6 +36,35 @@ pub fn run(
         writeln!(out, "{line}")?;
     }
     Ok(())
+}
+
+/// The `--json` form of a prediction (also `pnf check --json`'s `risk`).
+pub fn prediction_json(
+    scenario: &Scenario,
+    kind: ControllerKind,
+    prediction: &RiskPrediction,
+) -> serde_json::Value {
+    let nominal = scenario.controller().threshold;
+    json!({
+        "scenario": scenario.file(),
+        "controller": kind.as_str(),
+        "k": prediction.k,
+        "threshold": { "key": nominal.key(), "value": nominal.value() },
+        "level": { "key": prediction.threshold_mode, "value": prediction.threshold_value },
+        "obstacle_levels": prediction.obstacle_levels,
+        "planning_robot_std": prediction.planning_robot_std,
+        "plan": {
+            "stop": prediction.plan_stop,
+            "length": prediction.plan_length,
+            "points": prediction.plan_points,
+        },
+        "path_risk": prediction.path_risk,
+        "union_bound": prediction.union_bound,
+        "per_obstacle": prediction.per_obstacle,
+        "quadrature_error": prediction.quadrature_error,
+        "start_overlap": prediction.start_overlap,
+        "max_instant_probability": prediction.max_instant_probability,
+    })
 }
 
 /// The text report.

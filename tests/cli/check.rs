@@ -75,3 +75,34 @@ fn inadmissible_scene_is_a_verdict() {
     assert_eq!(value["verdict"], "inadmissible");
     assert_eq!(value["issues"].as_array().map(Vec::len), Some(1));
 }
+
+// Guards the check of a path-risk budget: it judges the levels the run
+// uses (the budget search's per-obstacle levels on the planning belief),
+// not ε as if it were a per-instant Δ on the prior — judged that way the
+// Table 1 scene was INADMISSIBLE (Δ-regions 14.65 and 10.92 at centre
+// distance 25.55) although every run is admitted — and it reports the
+// plan's predicted path risk beside the verdict (within the budget plus
+// the quadrature error bound).
+#[test]
+fn path_risk_budget_is_checked_at_its_levels() {
+    let output = pnf(&[
+        "check",
+        &scenario("paper-table1-risk05-optimized.toml"),
+        "--json",
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let value = json_of(&output);
+    assert_eq!(value["verdict"], "guaranteed");
+    let risk = &value["risk"];
+    let path_risk = risk["path_risk"].as_f64().expect("path_risk");
+    let error = risk["quadrature_error"].as_f64().expect("error bound");
+    assert!(path_risk <= 0.05 + error, "{risk}");
+    assert_eq!(
+        risk["obstacle_levels"].as_array().map(Vec::len),
+        Some(2),
+        "{risk}"
+    );
+    let text = stdout(&pnf(&["check", &scenario("paper-table1-risk05.toml")]));
+    assert!(text.contains("GUARANTEED"), "{text}");
+    assert!(text.contains("path risk 0.04"), "{text}");
+}
