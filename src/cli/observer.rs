@@ -77,6 +77,8 @@ pub struct LogObserver<const N: usize> {
     regions: DeltaRegions,
     regions_time: Option<f64>,
     last_frame: Option<StepFrame>,
+    /// When the open (or last) contact episode of each obstacle began.
+    episode_starts: Vec<f64>,
 }
 
 impl<const N: usize> LogObserver<N> {
@@ -91,6 +93,7 @@ impl<const N: usize> LogObserver<N> {
             regions: DeltaRegions::new(),
             regions_time: None,
             last_frame: None,
+            episode_starts: Vec::new(),
         }
     }
 
@@ -110,15 +113,24 @@ impl<const N: usize> LogObserver<N> {
             return Ok(());
         };
         for transition in transitions {
+            let index = transition.obstacle;
+            if self.episode_starts.len() <= index {
+                self.episode_starts.resize(index + 1, 0.0);
+            }
+            if transition.phase == SimPhase::Began {
+                self.episode_starts[index] = transition.time;
+            }
             recorder.record_contact(&ContactEvent {
                 time: transition.time,
-                obstacle: Some(transition.obstacle),
+                obstacle: i64::try_from(index).unwrap_or(i64::MAX),
                 phase: match transition.phase {
                     SimPhase::Began => ContactPhase::Began,
                     SimPhase::Ended | SimPhase::EndedAtFinish => ContactPhase::Ended,
                 },
                 depth: transition.depth,
                 episode: transition.episode as usize,
+                start_time: self.episode_starts[index],
+                at_finish: transition.phase == SimPhase::EndedAtFinish,
             })?;
         }
         Ok(())

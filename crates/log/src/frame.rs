@@ -121,12 +121,18 @@ pub enum ContactPhase {
 pub struct ContactEvent {
     /// Simulation time, seconds.
     pub time: f64,
-    /// Obstacle index, or `None` for the world boundary.
-    pub obstacle: Option<usize>,
+    /// Obstacle index, `-1` for the world boundary (JSON-schema parsers of
+    /// the viewers reject a nullable type).
+    pub obstacle: i64,
     /// Began or ended.
     pub phase: ContactPhase,
     /// Penetration depth (largest over the episode, for `Ended`).
     pub depth: f64,
     /// Episode number for this obstacle, from 1.
     pub episode: usize,
+    /// When this episode began.
+    pub start_time: f64,
+    /// An `Ended` record written because the run finished while the
+    /// episode was open.
+    pub at_finish: bool,
 }

@@ -45,6 +45,7 @@ mod inspect;
 mod recorder;
 pub mod scene;
 pub mod topics;
+pub mod viewer;
 
 pub use inspect::{ChannelSummary, Inspection, inspect, inspect_bytes};
 pub use recorder::{Recorder, RecorderOptions};

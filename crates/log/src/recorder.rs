@@ -45,14 +45,69 @@ impl Default for RecorderOptions {
     }
 }
 
-/// Points per path segment entity before a new one is started (each scene
-/// update re-sends only the current segment).
-const PATH_SEGMENT_POINTS: usize = 50;
+/// Simulated seconds between `/scene/path` messages (each re-sends the
+/// whole thinned path).
+pub const PATH_INTERVAL: f64 = 0.25;
+/// Most points a path message holds: beyond it the kept points are
+/// thinned to every other one and the spacing doubles.
+pub const PATH_MAX_POINTS: usize = 512;
+
+/// The true path as drawn: points at least `spacing` apart (the first
+/// `world_radius / 250`), thinned so that at most [`PATH_MAX_POINTS`] are
+/// kept; the latest position is always drawn as the last point.
+#[derive(Debug, Clone)]
+struct PathTrace {
+    kept: Vec<Point>,
+    spacing: f64,
+    latest: Option<Point>,
+}
+
+impl PathTrace {
+    fn new(world_radius: f64) -> Self {
+        PathTrace {
+            kept: Vec::new(),
+            spacing: world_radius / 250.0,
+            latest: None,
+        }
+    }
+
+    fn push(&mut self, p: Point) {
+        self.latest = Some(p);
+        let far = |a: &Point| {
+            let d2: f64 = a.iter().zip(&p).map(|(x, y)| (x - y) * (x - y)).sum();
+            d2 >= self.spacing * self.spacing
+        };
+        if self.kept.last().is_none_or(far) {
+            self.kept.push(p);
+            if self.kept.len() > PATH_MAX_POINTS {
+                let mut index = 0;
+                self.kept.retain(|_| {
+                    index += 1;
+                    index % 2 == 1
+                });
+                self.spacing *= 2.0;
+            }
+        }
+    }
+
+    fn points(&self) -> Vec<Point> {
+        let mut points = self.kept.clone();
+        if let Some(latest) = self.latest
+            && points.last() != Some(&latest)
+        {
+            points.push(latest);
+        }
+        points
+    }
+}
 
 /// Channel ids of one recording.
 #[derive(Debug, Clone, Copy)]
 struct Channels {
-    scene: u16,
+    scene_static: u16,
+    scene_beliefs: u16,
+    scene_robot: u16,
+    scene_path: u16,
     transforms: u16,
     metrics: u16,
     contacts: u16,
@@ -87,11 +142,11 @@ pub struct Recorder {
     options: RecorderOptions,
     sequence: u32,
     last_scene: Option<f64>,
+    last_path: Option<f64>,
     last_flush: f64,
-    path_segment: usize,
-    path_points: Vec<Point>,
+    trace: PathTrace,
     /// Believed obstacles as last drawn (redrawn only when they change).
-    drawn_beliefs: Vec<crate::frame::ObstacleFrame>,
+    drawn_beliefs: Option<Vec<crate::frame::ObstacleFrame>>,
     buffer: Vec<u8>,
     messages: u64,
 }
@@ -181,9 +236,21 @@ impl Recorder {
                 .compression(Some(mcap::Compression::Lz4))
                 .create(BufWriter::new(file))?;
             let channels = Channels {
-                scene: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
+                scene_static: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
                     &mut writer,
-                    topics::SCENE,
+                    topics::SCENE_STATIC,
+                )?,
+                scene_beliefs: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
+                    &mut writer,
+                    topics::SCENE_BELIEFS,
+                )?,
+                scene_robot: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
+                    &mut writer,
+                    topics::SCENE_ROBOT,
+                )?,
+                scene_path: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
+                    &mut writer,
+                    topics::SCENE_PATH,
                 )?,
                 transforms: add_foxglove_channel::<foxglove::messages::FrameTransforms>(
                     &mut writer,
@@ -233,6 +300,7 @@ impl Recorder {
                 media_type: "application/toml".to_string(),
                 data: std::borrow::Cow::Owned(run.scenario_text.clone().into_bytes()),
             })?;
+            let trace = PathTrace::new(run.world_radius);
             Ok(Recorder {
                 path: path.to_path_buf(),
                 writer: Some(writer),
@@ -241,10 +309,10 @@ impl Recorder {
                 options,
                 sequence: 0,
                 last_scene: None,
+                last_path: None,
+                trace,
                 last_flush: 0.0,
-                path_segment: 0,
-                path_points: Vec::new(),
-                drawn_beliefs: Vec::new(),
+                drawn_beliefs: None,
                 buffer: Vec::with_capacity(4096),
                 messages: 0,
             })
@@ -252,7 +320,7 @@ impl Recorder {
         match result {
             Ok(mut recorder) => {
                 let update = scene::static_scene(&recorder.run);
-                recorder.write_encoded(recorder.channels.scene, 0.0, &update)?;
+                recorder.write_encoded(recorder.channels.scene_static, 0.0, &update)?;
                 Ok(recorder)
             }
             Err(source) => {
@@ -362,44 +430,48 @@ impl Recorder {
         if let Some(poses) = scene::observation_poses(time, &frame.observations, false) {
             self.write_encoded(self.channels.observations_obstacles, time, &poses)?;
         }
-        self.path_points.push(frame.robot_true);
+        self.trace.push(frame.robot_true);
         let scene_due = self
             .last_scene
             .is_none_or(|last| time - last >= self.options.scene_interval);
-        if scene_due || self.path_points.len() >= PATH_SEGMENT_POINTS {
-            let beliefs_changed = self.drawn_beliefs.len() != frame.obstacles.len()
-                || self
-                    .drawn_beliefs
-                    .iter()
-                    .zip(&frame.obstacles)
-                    .any(|(a, b)| {
-                        a.belief_mean != b.belief_mean
-                            || a.belief_std != b.belief_std
-                            || a.delta_region_radius != b.delta_region_radius
-                    });
-            let update = scene::dynamic_scene(
-                &self.run,
-                frame,
-                beliefs_changed,
-                self.path_segment,
-                &self.path_points,
-            );
-            if beliefs_changed {
-                self.drawn_beliefs.clone_from(&frame.obstacles);
-            }
-            self.write_encoded(self.channels.scene, time, &update)?;
-            self.last_scene = Some(time);
-            if self.path_points.len() >= PATH_SEGMENT_POINTS {
-                // Close this segment; the next starts where it ended.
-                let last = *self.path_points.last().unwrap_or(&frame.robot_true);
-                self.path_points.clear();
-                self.path_points.push(last);
-                self.path_segment += 1;
-            }
+        if scene_due {
+            self.write_scene(frame, false)?;
         }
         if time - self.last_flush >= self.options.flush_interval {
             self.flush()?;
             self.last_flush = time;
+        }
+        Ok(())
+    }
+
+    /// The scene topics at `frame`: the robot; the beliefs if they changed
+    /// since last drawn (or `force`); the path every [`PATH_INTERVAL`] (or
+    /// `force`). Each message is its topic's whole state.
+    fn write_scene(&mut self, frame: &StepFrame, force: bool) -> Result<(), LogError> {
+        let time = frame.time;
+        let update = scene::robot_scene(&self.run, frame);
+        self.write_encoded(self.channels.scene_robot, time, &update)?;
+        self.last_scene = Some(time);
+        let beliefs_changed = self.drawn_beliefs.as_ref().is_none_or(|drawn| {
+            drawn.len() != frame.obstacles.len()
+                || drawn.iter().zip(&frame.obstacles).any(|(a, b)| {
+                    a.belief_mean != b.belief_mean
+                        || a.belief_std != b.belief_std
+                        || a.delta_region_radius != b.delta_region_radius
+                })
+        });
+        if beliefs_changed || force {
+            let update = scene::belief_scene(&self.run, frame);
+            self.write_encoded(self.channels.scene_beliefs, time, &update)?;
+            self.drawn_beliefs = Some(frame.obstacles.clone());
+        }
+        let path_due = self
+            .last_path
+            .is_none_or(|last| time - last >= PATH_INTERVAL);
+        if path_due || force {
+            let update = scene::path_scene(time, &self.trace.points());
+            self.write_encoded(self.channels.scene_path, time, &update)?;
+            self.last_path = Some(time);
         }
         Ok(())
     }
@@ -433,9 +505,7 @@ impl Recorder {
         outcome: &serde_json::Value,
     ) -> Result<PathBuf, LogError> {
         if let Some(frame) = last_frame {
-            let update =
-                scene::dynamic_scene(&self.run, frame, true, self.path_segment, &self.path_points);
-            self.write_encoded(self.channels.scene, frame.time, &update)?;
+            self.write_scene(frame, true)?;
         }
         let mut metadata = BTreeMap::new();
         if let Some(object) = outcome.as_object() {

@@ -134,7 +134,8 @@ fn circle(centre: Point, radius: f64, thickness: f64, stroke: Color) -> LinePrim
     }
 }
 
-/// Entities that never change: world boundary, target, true obstacles.
+/// Entities that never change: world boundary, target, true obstacles
+/// (written once, at t = 0, on [`crate::topics::SCENE_STATIC`]).
 pub fn static_scene(run: &RunInfo) -> SceneUpdate {
     let mut boundary = entity(0.0, "world-boundary".to_string());
     boundary
@@ -169,18 +170,41 @@ pub fn static_scene(run: &RunInfo) -> SceneUpdate {
     }
 }
 
-/// Entities that move: robot (true and believed), believed obstacles with
-/// their Δ-boundary (only if `with_beliefs`: entities persist in viewers
-/// until replaced, so unchanged beliefs need not be re-sent), and the path
-/// segment `path_points` as entity `path-{path_segment}` (the path is split
-/// into segments so that an update never re-sends the whole path).
-pub fn dynamic_scene(
-    run: &RunInfo,
-    frame: &StepFrame,
-    with_beliefs: bool,
-    path_segment: usize,
-    path_points: &[Point],
-) -> SceneUpdate {
+/// The believed obstacles with their Δ-boundaries, all of them: each
+/// message on [`crate::topics::SCENE_BELIEFS`] is the whole belief state,
+/// so the latest one before any time is complete (a viewer's backfill after
+/// a seek delivers only that one).
+pub fn belief_scene(run: &RunInfo, frame: &StepFrame) -> SceneUpdate {
+    let dimension = run.dimension;
+    let mut entities = Vec::with_capacity(frame.obstacles.len());
+    for (index, (obstacle, info)) in frame.obstacles.iter().zip(&run.obstacles).enumerate() {
+        let mut believed = entity(frame.time, format!("obstacle-{index}-belief"));
+        add_ball(
+            &mut believed,
+            dimension,
+            obstacle.belief_mean,
+            info.radius,
+            BELIEF_OBSTACLE,
+        );
+        if let Some(radius) = obstacle.delta_region_radius {
+            believed
+                .lines
+                .push(circle(obstacle.belief_mean, radius, 0.25, DELTA_REGION));
+            if dimension >= 3 {
+                add_ball(&mut believed, 3, obstacle.belief_mean, radius, DELTA_SHELL);
+            }
+        }
+        entities.push(believed);
+    }
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities,
+    }
+}
+
+/// The robot, true and believed (with its 1σ ring): the whole robot state
+/// of [`crate::topics::SCENE_ROBOT`].
+pub fn robot_scene(run: &RunInfo, frame: &StepFrame) -> SceneUpdate {
     let dimension = run.dimension;
     let mut robot_true = entity(frame.time, "robot-true".to_string());
     add_ball(
@@ -204,54 +228,36 @@ pub fn dynamic_scene(
         0.1,
         ROBOT_BELIEF,
     ));
-    let mut entities = vec![robot_true, robot_belief];
-    let beliefs = if with_beliefs {
-        frame.obstacles.as_slice()
-    } else {
-        &[]
-    };
-    for (index, (obstacle, info)) in beliefs.iter().zip(&run.obstacles).enumerate() {
-        let mut believed = entity(frame.time, format!("obstacle-{index}-belief"));
-        add_ball(
-            &mut believed,
-            dimension,
-            obstacle.belief_mean,
-            info.radius,
-            BELIEF_OBSTACLE,
-        );
-        if let Some(radius) = obstacle.delta_region_radius {
-            believed
-                .lines
-                .push(circle(obstacle.belief_mean, radius, 0.25, DELTA_REGION));
-            if dimension >= 3 {
-                add_ball(&mut believed, 3, obstacle.belief_mean, radius, DELTA_SHELL);
-            }
-        }
-        entities.push(believed);
-    }
-    if path_points.len() >= 2 {
-        let mut path = entity(frame.time, format!("path-{path_segment}"));
-        path.lines.push(LinePrimitive {
-            r#type: line_primitive::Type::LineStrip as i32,
-            pose: Some(pose([0.0; 3])),
-            thickness: 0.2,
-            scale_invariant: false,
-            points: path_points
-                .iter()
-                .map(|p| Point3 {
-                    x: p[0],
-                    y: p[1],
-                    z: p[2],
-                })
-                .collect(),
-            color: Some(PATH),
-            ..Default::default()
-        });
-        entities.push(path);
-    }
     SceneUpdate {
         deletions: Vec::new(),
-        entities,
+        entities: vec![robot_true, robot_belief],
+    }
+}
+
+/// The true path so far as one entity `path` (the whole path in every
+/// message of [`crate::topics::SCENE_PATH`]; `points` is already thinned
+/// to a bounded count by the recorder).
+pub fn path_scene(time: f64, points: &[Point]) -> SceneUpdate {
+    let mut path = entity(time, "path".to_string());
+    path.lines.push(LinePrimitive {
+        r#type: line_primitive::Type::LineStrip as i32,
+        pose: Some(pose([0.0; 3])),
+        thickness: 0.2,
+        scale_invariant: false,
+        points: points
+            .iter()
+            .map(|p| Point3 {
+                x: p[0],
+                y: p[1],
+                z: p[2],
+            })
+            .collect(),
+        color: Some(PATH),
+        ..Default::default()
+    });
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![path],
     }
 }
 
@@ -306,9 +312,9 @@ pub fn truth_pose(frame: &StepFrame) -> PoseInFrame {
 
 /// A human-readable log line for a contact event (warning when it begins).
 pub fn contact_log(event: &ContactEvent) -> Log {
-    let with = match event.obstacle {
-        Some(index) => format!("obstacle {index}"),
-        None => "the world boundary".to_string(),
+    let with = match usize::try_from(event.obstacle) {
+        Ok(index) => format!("obstacle {index}"),
+        Err(_) => "the world boundary".to_string(),
     };
     let (level, message) = match event.phase {
         ContactPhase::Began => (
@@ -321,8 +327,16 @@ pub fn contact_log(event: &ContactEvent) -> Log {
         ContactPhase::Ended => (
             log::Level::Info,
             format!(
-                "contact episode {} with {with} ended at t = {:.3} s (largest depth {:.4})",
-                event.episode, event.time, event.depth
+                "contact episode {} with {with} {} at t = {:.3} s (began at {:.3} s, largest depth {:.4})",
+                event.episode,
+                if event.at_finish {
+                    "still open when the run ended"
+                } else {
+                    "ended"
+                },
+                event.time,
+                event.start_time,
+                event.depth
             ),
         ),
     };

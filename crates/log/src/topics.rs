@@ -1,8 +1,27 @@
 //! Topic, schema and metadata names of a PNF recording — the contract with
 //! viewers, the layout file and the Python interop check.
 
-/// 3-D scene (`foxglove.SceneUpdate`).
-pub const SCENE: &str = "/scene";
+//! The 3-D scene is split by how often its parts change, and **every
+//! message on a scene topic is the whole state of that topic's entities**:
+//! a viewer that seeks clears its 3-D panel and re-delivers only the latest
+//! message of each topic before the new time (Foxglove's and Lichtblick's
+//! backfill), and that message alone restores the topic's part of the
+//! scene, so the scene after a seek is the scene of forward playback.
+
+/// The static scene (`foxglove.SceneUpdate`): world boundary, target, true
+/// obstacles; one message at t = 0.
+pub const SCENE_STATIC: &str = "/scene/static";
+/// The believed obstacles and their Δ-boundaries (`foxglove.SceneUpdate`),
+/// all of them in every message; written when a belief changes.
+pub const SCENE_BELIEFS: &str = "/scene/beliefs";
+/// The robot, true and believed (`foxglove.SceneUpdate`), every scene
+/// interval.
+pub const SCENE_ROBOT: &str = "/scene/robot";
+/// The true path so far, one entity re-sent whole (thinned to a bounded
+/// number of points) every path interval (`foxglove.SceneUpdate`).
+pub const SCENE_PATH: &str = "/scene/path";
+/// Every scene topic, in the order channels are created.
+pub const SCENES: [&str; 4] = [SCENE_STATIC, SCENE_BELIEFS, SCENE_ROBOT, SCENE_PATH];
 /// Robot frames (`foxglove.FrameTransforms`).
 pub const TRANSFORMS: &str = "/tf";
 /// Per-step numbers for plots (JSON, schema [`METRICS_SCHEMA`]).
@@ -28,8 +47,11 @@ pub const RUN_METADATA: &str = "run";
 pub const OUTCOME_METADATA: &str = "outcome";
 
 /// Every topic with its schema name, in the order channels are created.
-pub const ALL: [(&str, &str); 8] = [
-    (SCENE, "foxglove.SceneUpdate"),
+pub const ALL: [(&str, &str); 11] = [
+    (SCENE_STATIC, "foxglove.SceneUpdate"),
+    (SCENE_BELIEFS, "foxglove.SceneUpdate"),
+    (SCENE_ROBOT, "foxglove.SceneUpdate"),
+    (SCENE_PATH, "foxglove.SceneUpdate"),
     (TRANSFORMS, "foxglove.FrameTransforms"),
     (METRICS, METRICS_SCHEMA),
     (CONTACTS, CONTACTS_SCHEMA),
@@ -63,10 +85,12 @@ pub const CONTACTS_JSON_SCHEMA: &str = r#"{
   "type": "object",
   "properties": {
     "time": {"type": "number"},
-    "obstacle": {"type": ["integer", "null"], "description": "obstacle index, null for the world boundary"},
+    "obstacle": {"type": "integer", "description": "obstacle index; -1 for the world boundary"},
     "phase": {"type": "string", "enum": ["began", "ended"]},
-    "depth": {"type": "number", "description": "penetration depth (largest over the episode when ended)"},
-    "episode": {"type": "integer", "description": "episode number for this obstacle, from 1"}
+    "depth": {"type": "number", "description": "penetration depth (when ended: the largest over this episode)"},
+    "episode": {"type": "integer", "description": "episode number for this obstacle, from 1"},
+    "start_time": {"type": "number", "description": "when this episode began, s"},
+    "at_finish": {"type": "boolean", "description": "an ended record written because the run finished while the episode was still open"}
   },
-  "required": ["time", "obstacle", "phase", "depth", "episode"]
+  "required": ["time", "obstacle", "phase", "depth", "episode", "start_time", "at_finish"]
 }"#;
