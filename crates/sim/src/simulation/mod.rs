@@ -79,6 +79,52 @@ pub struct Simulation<const N: usize> {
     start_overlap: bool,
 }
 
+/// What every run of one controller in a study shares, computed once:
+/// the controller configuration, the prior belief, the verdict of the
+/// admissibility gate (an error is returned by every run, as a run would
+/// find it) and optionally a [`FieldCache`]. The gate and the prior belief
+/// depend only on the scenario, the controller kind, `k` and the threshold,
+/// never on the seed.
+#[derive(Debug, Clone)]
+pub(crate) struct Prepared<const N: usize> {
+    config: ControllerConfig<N>,
+    belief: Belief<N>,
+    gate: Result<(), SimError>,
+    cache: Option<FieldCache<N>>,
+}
+
+impl<const N: usize> Prepared<N> {
+    /// Resolve the configuration and judge admissibility for `kind` with
+    /// exponent `k` and `threshold` (no cache).
+    pub(crate) fn new(
+        scenario: &TypedScenario<'_, N>,
+        kind: ControllerKind,
+        k: f64,
+        threshold: pnf_core::threshold::Threshold,
+    ) -> Self {
+        let mut config = scenario.controller_config(kind, k);
+        config.threshold = threshold;
+        // Admissibility is judged on the belief the controller will act on
+        // (the planning belief of crate::risk::planning: for a Kalman-
+        // localised robot its mid-run variance, not the prior; for static
+        // beliefs the prior itself), the same belief risk predictions use.
+        let gate_belief = crate::risk::planning::planning_belief(scenario);
+        let gate = setup::check_admissible(scenario, &config, &gate_belief);
+        Prepared {
+            config,
+            belief: scenario.prior_belief(),
+            gate,
+            cache: None,
+        }
+    }
+
+    /// Share built fields between the runs through `cache`.
+    pub(crate) fn with_field_cache(mut self, cache: FieldCache<N>) -> Self {
+        self.cache = Some(cache);
+        self
+    }
+}
+
 impl<const N: usize> std::fmt::Debug for Simulation<N> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Simulation")
@@ -161,16 +207,25 @@ impl<const N: usize> Simulation<N> {
         k: f64,
         threshold: pnf_core::threshold::Threshold,
     ) -> Result<Self, SimError> {
-        let mut config = scenario.controller_config(kind, k);
-        config.threshold = threshold;
-        let belief = scenario.prior_belief();
-        // Admissibility is judged on the belief the controller will act on
-        // (the planning belief of crate::risk::planning: for a Kalman-
-        // localised robot its mid-run variance, not the prior; for static
-        // beliefs the prior itself), the same belief risk predictions use.
-        let gate = crate::risk::planning::planning_belief(scenario);
-        setup::check_admissible(scenario, &config, &gate)?;
-        let mut controller = Controller::new(config);
+        Self::prepared(scenario, seed, &Prepared::new(scenario, kind, k, threshold))
+    }
+
+    /// A run of `scenario` with `seed` from what [`Prepared`] computed once
+    /// for every run of one controller: the same run as
+    /// [`Simulation::with_threshold`] (and, with a cache, as
+    /// [`Simulation::with_field_cache`] on it), without repeating the
+    /// admissibility gate or the prior field build.
+    pub(crate) fn prepared(
+        scenario: &TypedScenario<'_, N>,
+        seed: u64,
+        prepared: &Prepared<N>,
+    ) -> Result<Self, SimError> {
+        prepared.gate.clone()?;
+        let belief = prepared.belief.clone();
+        let mut controller = Controller::new(prepared.config.clone());
+        if let Some(cache) = &prepared.cache {
+            controller = controller.with_cache(cache.clone());
+        }
         let (_, sample) = controller.command(&belief)?;
         let (true_start, true_obstacles) = setup::draw_truth(scenario, &belief, seed);
         let dt = scenario.simulation().time_step;

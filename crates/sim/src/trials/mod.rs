@@ -64,7 +64,7 @@ use rayon::prelude::*;
 use crate::controller::FieldCache;
 use crate::rng::splitmix64;
 use crate::scenario::{ControllerKind, Scenario, ScenarioVisitor, TypedScenario};
-use crate::simulation::{Simulation, resolve_k};
+use crate::simulation::{Prepared, Simulation, resolve_k};
 
 pub use error::TrialsError;
 pub use shard::Shard;
@@ -225,14 +225,12 @@ impl ScenarioVisitor for RunItems<'_> {
             items,
             hooks,
         } = self;
-        let caches: Vec<(ControllerKind, FieldCache<N>)> = options
-            .controllers
-            .iter()
-            .map(|c| (*c, FieldCache::new()))
-            .collect();
         // Each controller's per-instant level (a path-risk budget is searched
-        // here, once) and the predicted path risk at that level.
+        // here, once), the predicted path risk at that level, and what its
+        // runs share: configuration, admissibility verdict and field cache
+        // (none of them depends on the seed).
         let mut levels = Vec::with_capacity(options.controllers.len());
+        let mut prepared = Vec::with_capacity(options.controllers.len());
         for &controller in &options.controllers {
             let threshold = scenario
                 .resolve_threshold(controller, k)
@@ -248,6 +246,11 @@ impl ScenarioVisitor for RunItems<'_> {
                 threshold,
                 prediction.as_ref(),
             ));
+            let mut shared = Prepared::new(&scenario, controller, k, threshold);
+            if options.field_cache {
+                shared = shared.with_field_cache(FieldCache::new());
+            }
+            prepared.push((controller, shared));
         }
         let rows = items
             .par_iter()
@@ -265,23 +268,15 @@ impl ScenarioVisitor for RunItems<'_> {
                     controller: controller.as_str().to_string(),
                     source: Box::new(source),
                 };
-                let threshold = levels
-                    .iter()
-                    .find(|level| level.controller == controller)
-                    .map(ControllerLevel::threshold)
-                    .unwrap_or_else(|| {
-                        crate::controller::threshold_of(scenario.controller().threshold)
-                    });
-                let mut simulation =
-                    Simulation::with_threshold(&scenario, seed, controller, k, threshold)
-                        .map_err(wrap)?;
-                if let Some((_, cache)) = caches
+                let shared = prepared
                     .iter()
                     .find(|(c, _)| *c == controller)
-                    .filter(|_| options.field_cache)
-                {
-                    simulation = simulation.with_field_cache(cache.clone());
-                }
+                    .map(|(_, shared)| shared)
+                    .ok_or_else(|| TrialsError::InvalidOption {
+                        name: "controllers",
+                        message: format!("`{}` was not prepared", controller.as_str()),
+                    })?;
+                let mut simulation = Simulation::prepared(&scenario, seed, shared).map_err(wrap)?;
                 let outcome = simulation.run(&mut crate::NoObserver).map_err(wrap)?;
                 let row = TrialRow::from_outcome(index, &outcome);
                 if let Some(progress) = hooks.progress {
