@@ -40,8 +40,8 @@ macro_rules! rapier_adapter {
                 self.world.bodies[self.robot].translation()
             }
 
-            /// rapier's counters of the last step (timings are zero unless
-            /// rapier's `profiler` feature is on).
+            /// The rapier world (its statistics counters are disabled, see
+            /// [`PhysicsAdapter::new`](crate::physics::PhysicsAdapter::new)).
             pub fn world(&self) -> &PhysicsWorld {
                 &self.world
             }
@@ -52,6 +52,11 @@ macro_rules! rapier_adapter {
                 let mut world = PhysicsWorld::default();
                 world.gravity = Vector::ZERO;
                 world.integration_parameters.dt = setup.time_step as f32;
+                // rapier's statistics counters (on by default) only count
+                // (contacts, constraints) and time; nothing here reads
+                // them, and summing the solver contacts every step was
+                // ≈ 6 % of a trial (BENCHMARKS.md, "Trial throughput").
+                world.physics_pipeline.counters.disable();
 
                 let mut obstacle_colliders = Vec::with_capacity(setup.obstacles.len());
                 let mut obstacle_shapes = Vec::with_capacity(setup.obstacles.len());
