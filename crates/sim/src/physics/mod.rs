@@ -14,7 +14,8 @@
 //! `ActiveCollisionTypes::KINEMATIC_FIXED` (so a kinematic robot sees the
 //! fixed obstacles) and `ActiveEvents::COLLISION_EVENTS`; rapier's collision
 //! events are kept ([`PhysicsAdapter::engine_events`]) to cross-check the
-//! contact monitor. rapier computes in `f32`.
+//! contact monitor. rapier computes in `f32`. rapier's statistics counters
+//! are disabled (nothing reads them; they cost ≈ 6 % of a trial).
 
 #[macro_use]
 mod template;
