@@ -34,3 +34,4 @@ mod regression;
 mod risk;
 mod run;
 mod trials;
+mod viewer;

@@ -14,7 +14,10 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 EXPECTED_CHANNELS = {
-    "/scene": "foxglove.SceneUpdate",
+    "/scene/static": "foxglove.SceneUpdate",
+    "/scene/beliefs": "foxglove.SceneUpdate",
+    "/scene/robot": "foxglove.SceneUpdate",
+    "/scene/path": "foxglove.SceneUpdate",
     "/tf": "foxglove.FrameTransforms",
     "/metrics": "pnf.StepMetrics",
     "/contacts": "pnf.ContactEvent",
@@ -64,7 +67,7 @@ def check(path):
                 raise AssertionError(f"unexpected encoding {channel.message_encoding}")
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
             last_time = max(last_time, message.log_time)
-        if counts.get("/metrics", 0) == 0 or counts.get("/scene", 0) == 0:
+        if counts.get("/metrics", 0) == 0 or counts.get("/scene/static", 0) != 1 or counts.get("/scene/robot", 0) == 0:
             raise AssertionError(f"no metrics or scene messages: {counts}")
     total = sum(counts.values())
     return f"{total} messages decoded, sim time {last_time / 1e9:.3f} s, seed {metadata['run']['seed']}"

@@ -50,6 +50,11 @@ pub mod viewer;
 pub use inspect::{ChannelSummary, Inspection, inspect, inspect_bytes};
 pub use recorder::{Recorder, RecorderOptions};
 
+/// The bounds the recorder keeps on the scene topics.
+pub mod recorder_limits {
+    pub use crate::recorder::{PATH_INTERVAL, PATH_MAX_POINTS};
+}
+
 use std::path::PathBuf;
 use thiserror::Error;
 

@@ -123,3 +123,45 @@ fn apply(scene: &mut PanelScene, topic: &str, update: &SceneUpdate) {
         scene.insert((topic.to_string(), entity.id.clone()), entity.clone());
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn update(ids: &[&str]) -> SceneUpdate {
+        SceneUpdate {
+            deletions: Vec::new(),
+            entities: ids
+                .iter()
+                .map(|id| SceneEntity {
+                    id: (*id).to_string(),
+                    ..Default::default()
+                })
+                .collect(),
+        }
+    }
+
+    // Guards the model itself: a log that sends a static entity once on the
+    // topic that later carries only moving ones (the old single `/scene`)
+    // loses it after a seek, and the model says so; on a topic of its own
+    // it survives.
+    #[test]
+    fn the_model_detects_a_scene_lost_on_seek() {
+        let shared = SceneTimeline {
+            messages: vec![
+                (0, "/scene".into(), update(&["target"])),
+                (10, "/scene".into(), update(&["robot"])),
+            ],
+        };
+        assert_eq!(shared.forward(10).len(), 2);
+        assert_eq!(shared.after_seek(10).len(), 1);
+        let split = SceneTimeline {
+            messages: vec![
+                (0, "/scene/static".into(), update(&["target"])),
+                (10, "/scene/robot".into(), update(&["robot"])),
+            ],
+        };
+        assert_eq!(split.forward(10), split.after_seek(10));
+        assert_eq!(split.after_seek(5).len(), 1);
+    }
+}

@@ -49,7 +49,9 @@ fn frame(step: usize) -> StepFrame {
         robot_std: 4.0,
         obstacles: vec![
             ObstacleFrame {
-                belief_mean: [10.5, 1.0, 0.0],
+                // The belief moves once (a fix at step 500), so the belief
+                // topic has more than one state.
+                belief_mean: [if step >= 500 { 11.5 } else { 10.5 }, 1.0, 0.0],
                 belief_std: 6.0,
                 delta_region_radius: Some(9.0),
                 collision_probability: 0.01 * time,
@@ -93,25 +95,30 @@ fn write_synthetic(path: &std::path::Path, options: RecorderOptions) -> usize {
         if step == 300 {
             let event = ContactEvent {
                 time: 3.0,
-                obstacle: Some(0),
+                obstacle: 0,
                 phase: ContactPhase::Began,
                 depth: 0.01,
                 episode: 1,
+                start_time: 3.0,
+                at_finish: false,
             };
             recorder.record_contact(&event).expect("contact");
         }
         if step == 320 {
             let event = ContactEvent {
                 time: 3.2,
-                obstacle: Some(0),
+                obstacle: 0,
                 phase: ContactPhase::Ended,
                 depth: 0.2,
                 episode: 1,
+                start_time: 3.0,
+                at_finish: false,
             };
             recorder.record_contact(&event).expect("contact");
         }
     }
-    let written = recorder.message_count() as usize + 1; // + the final scene
+    // + the final scene: robot, beliefs and path, each its topic's state.
+    let written = recorder.message_count() as usize + 3;
     recorder
         .finish(
             Some(&frame(STEPS - 1)),
@@ -282,4 +289,101 @@ fn existing_file_is_not_overwritten() {
         .expect("finish");
     assert!(pnf_log::inspect(&path).expect("inspect").has_outcome());
     std::fs::remove_dir_all(&dir).expect("cleanup");
+}
+
+/// Guards the seek-proof scene (the viewer model of `pnf_log::viewer`):
+/// after a seek to any of 41 times spread over the run (and to the end)
+/// the panel holds exactly the entities forward playback holds — the same
+/// ids on the same topics with the same content — and that includes the
+/// static entities sent once at t = 0, the moved belief and the whole path.
+#[test]
+fn scene_survives_a_seek() {
+    let dir = temp_dir("seek");
+    let path = dir.join("run.mcap");
+    write_synthetic(&path, RecorderOptions::default());
+    let bytes = std::fs::read(&path).expect("read");
+    let timeline = pnf_log::viewer::SceneTimeline::from_mcap(&path, &bytes).expect("scene");
+    let end = timeline.end_time();
+    for i in 0..=40u64 {
+        let time = end * i / 40;
+        let forward = timeline.forward(time);
+        let seek = timeline.after_seek(time);
+        assert_eq!(
+            forward.keys().collect::<Vec<_>>(),
+            seek.keys().collect::<Vec<_>>(),
+            "entities at {time} ns"
+        );
+        assert!(forward == seek, "entity content differs at {time} ns");
+    }
+    let last = timeline.after_seek(end);
+    let ids: Vec<&str> = last.keys().map(|(_, id)| id.as_str()).collect();
+    for id in [
+        "world-boundary",
+        "target",
+        "obstacle-0-true",
+        "obstacle-1-true",
+        "obstacle-0-belief",
+        "obstacle-1-belief",
+        "robot-true",
+        "robot-belief",
+        "path",
+    ] {
+        assert!(
+            ids.contains(&id),
+            "{id} missing after a seek to the end: {ids:?}"
+        );
+    }
+    // The whole path: its last point is the final true position (to f64
+    // rounding of the protobuf double), its first the start.
+    let path_entity = &last[&(topics::SCENE_PATH.to_string(), "path".to_string())];
+    let points = &path_entity.lines[0].points;
+    let final_time = (STEPS - 1) as f64 * 0.01;
+    let tail = points.last().expect("points");
+    assert!((tail.x - final_time).abs() < 1e-12 && (tail.y - 0.5 * final_time).abs() < 1e-12);
+    assert_eq!((points[0].x, points[0].y), (0.0, 0.0));
+    assert!(points.len() <= pnf_log::recorder_limits::PATH_MAX_POINTS + 1);
+}
+
+/// Guards the JSON channels against the viewers' JSON-schema parsers
+/// (Lichtblick's and the last open-source Foxglove Studio's reject a
+/// `type` array with "Unsupported type"): every schema node uses only
+/// `title`, `type` (one string of object/array/number/integer/string/
+/// boolean), `properties`, `items`, `required`, `enum` and `description`.
+#[test]
+fn json_schemas_use_only_constructs_viewers_parse() {
+    fn walk(node: &serde_json::Value, at: &str) {
+        let object = node
+            .as_object()
+            .unwrap_or_else(|| panic!("{at}: not an object"));
+        for (key, value) in object {
+            match key.as_str() {
+                "title" | "description" => assert!(value.is_string(), "{at}.{key}"),
+                "type" => {
+                    let word = value
+                        .as_str()
+                        .unwrap_or_else(|| panic!("{at}.type must be one string, got {value}"));
+                    assert!(
+                        ["object", "array", "number", "integer", "string", "boolean"]
+                            .contains(&word),
+                        "{at}.type = {word}"
+                    );
+                }
+                "properties" => {
+                    for (name, child) in value.as_object().expect("properties") {
+                        walk(child, &format!("{at}.{name}"));
+                    }
+                }
+                "items" => walk(value, &format!("{at}[]")),
+                "required" | "enum" => assert!(value.is_array(), "{at}.{key}"),
+                other => panic!("{at}: construct `{other}` is not accepted"),
+            }
+        }
+    }
+    for (name, text) in [
+        (topics::METRICS_SCHEMA, topics::METRICS_JSON_SCHEMA),
+        (topics::CONTACTS_SCHEMA, topics::CONTACTS_JSON_SCHEMA),
+    ] {
+        let schema: serde_json::Value = serde_json::from_str(text).expect("schema parses");
+        walk(&schema, name);
+    }
 }

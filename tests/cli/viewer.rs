@@ -1,0 +1,131 @@
+//! Logs as a viewer meets them (`pnf_log::viewer`: forward playback
+//! against a seek with latest-per-topic backfill), on real runs of bundled
+//! scenarios and on trial failures recorded by `pnf trials`, and the
+//! contact records a viewer's timeline shows.
+
+use crate::harness::{TempDir, pnf, scenario, stderr, utf8};
+use pnf_log::viewer::SceneTimeline;
+use std::path::Path;
+
+/// Asserts that a seek to each of 25 times over the log (and to its end)
+/// leaves the panel as forward playback does, and that the static scene
+/// is there after every seek.
+fn assert_seek_proof(path: &Path) {
+    let bytes = std::fs::read(path).expect("log");
+    let timeline = SceneTimeline::from_mcap(path, &bytes).expect("scene decodes");
+    assert!(!timeline.is_empty(), "{}: no scene", path.display());
+    let end = timeline.end_time();
+    for i in 0..=24u64 {
+        let time = end * i / 24;
+        let forward = timeline.forward(time);
+        let seek = timeline.after_seek(time);
+        assert!(
+            forward == seek,
+            "{}: at {time} ns forward holds {:?}, a seek {:?}",
+            path.display(),
+            forward.keys().collect::<Vec<_>>(),
+            seek.keys().collect::<Vec<_>>()
+        );
+        assert!(
+            seek.keys().any(|(_, id)| id == "world-boundary"),
+            "{}: static scene lost at {time} ns",
+            path.display()
+        );
+    }
+}
+
+// Guards the seek-proof scene on real runs: 2-D and 3-D, static beliefs,
+// a Kalman robot, obstacle sensors (beliefs that change), a run that
+// drives through an obstacle.
+#[test]
+fn bundled_logs_survive_a_seek() {
+    let dir = TempDir::new("seek");
+    for name in [
+        "paper-fig3a.toml",
+        "sphere-pair.toml",
+        "paper-table1.toml",
+        "planar-dynamic-kalman.toml",
+        "sphere-cluster-kalman.toml",
+        "blind-spot.toml",
+    ] {
+        let log = dir.join(format!("{name}.mcap"));
+        let output = pnf(&["run", &scenario(name), "--log", utf8(&log)]);
+        assert!(log.exists(), "{name}: no log; {}", stderr(&output));
+        assert_seek_proof(&log);
+    }
+}
+
+// Guards recorded trial failures the same way, and their contact records:
+// every episode that begins also ends (an episode still open when the run
+// ends gets an `ended` record at the last time with `at_finish = true`),
+// the ended record carries its episode's start time, and its depth is at
+// least the depth at which it began (the episode's own largest depth).
+#[test]
+fn recorded_failures_survive_a_seek_and_close_their_episodes() {
+    let dir = TempDir::new("failures");
+    let output = pnf(&[
+        "trials",
+        &scenario("paper-table1.toml"),
+        "--trials",
+        "30",
+        "--controllers",
+        "pnf",
+        "--record",
+        "failures",
+        "--record-dir",
+        utf8(dir.path()),
+        "--quiet",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let logs: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("record dir")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    assert!(
+        !logs.is_empty(),
+        "30 trials at c = 0.9 fail ~20 %: none recorded"
+    );
+    for log in &logs {
+        assert_seek_proof(log);
+        let bytes = std::fs::read(log).expect("log");
+        let mut open = std::collections::BTreeMap::<(i64, u64), f64>::new();
+        let mut records = 0;
+        for message in mcap::MessageStream::new(&bytes).expect("mcap") {
+            let message = message.expect("message");
+            if message.channel.topic != pnf_log::topics::CONTACTS {
+                continue;
+            }
+            records += 1;
+            let event: serde_json::Value = serde_json::from_slice(&message.data).expect("json");
+            let key = (
+                event["obstacle"].as_i64().expect("integer obstacle"),
+                event["episode"].as_u64().expect("episode"),
+            );
+            let depth = event["depth"].as_f64().expect("depth");
+            match event["phase"].as_str() {
+                Some("began") => {
+                    assert_eq!(event["at_finish"], false);
+                    open.insert(key, depth);
+                }
+                Some("ended") => {
+                    let began = open.remove(&key).expect("ended without began");
+                    assert!(depth >= began, "{event}");
+                    let start = event["start_time"].as_f64().expect("start");
+                    assert!(start <= event["time"].as_f64().expect("time"), "{event}");
+                }
+                other => panic!("phase {other:?}"),
+            }
+        }
+        assert!(
+            records > 0,
+            "{}: a failure without contact records",
+            log.display()
+        );
+        assert!(
+            open.is_empty(),
+            "{}: episodes never closed: {open:?}",
+            log.display()
+        );
+    }
+}
