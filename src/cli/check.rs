@@ -86,21 +86,21 @@ impl Check {
         match scenario.controller().k {
             KChoice::Value(k) => {
                 let levels = scenario.resolve_levels(ControllerKind::Pnf, k)?;
-                let belief = pnf_sim::risk::planning::planning_belief(&scenario);
+                let belief = pnf_sim::risk::planning::planning_belief(scenario);
                 let scene = scenario
                     .controller_config(ControllerKind::Pnf, k)
                     .with_levels(&levels)
                     .scene(&belief);
                 let report = check_convergence(&scene, &start, &CheckOptions::default())?;
-                describe(&scenario, k, None, &report)
+                describe(scenario, k, None, &report)
             }
             // `k = "auto"`: the search a run uses; the report at the k it
             // certified (at k = 1, where it starts, when none is certified).
             KChoice::Auto => {
-                let search = pnf_sim::simulation::search_k_typed(&scenario)?;
+                let search = pnf_sim::simulation::search_k_typed(scenario)?;
                 let k = search.k.unwrap_or(pnf_core::convergence::K_SEARCH_START);
                 let tried: Vec<f64> = search.trials.iter().map(|t| t.k).collect();
-                describe(&scenario, k, Some(&tried), &search.report)
+                describe(scenario, k, Some(&tried), &search.report)
             }
         }
     }

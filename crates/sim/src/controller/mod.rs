@@ -283,7 +283,7 @@ fn recovery_through<const N: usize>(
 ) -> Result<Option<Command<N>>, SimError> {
     let sum: SVector<f64, N> = away.iter().sum();
     let norm = sum.norm();
-    if !(norm > 0.0) {
+    if norm.is_nan() || norm <= 0.0 {
         return Ok(None);
     }
     let normal = sum / norm;
