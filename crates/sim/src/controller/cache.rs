@@ -126,7 +126,7 @@ pub struct FieldCache<const N: usize> {
 #[derive(Debug, Default)]
 struct CacheInner<const N: usize> {
     config: Option<ControllerConfig<N>>,
-    fields: std::collections::HashMap<Vec<u64>, Field<N>>,
+    fields: std::collections::HashMap<Vec<u64>, std::sync::Arc<Field<N>>>,
     hits: u64,
     misses: u64,
 }
@@ -158,7 +158,8 @@ impl<const N: usize> FieldCache<N> {
         self.len() == 0
     }
 
-    pub(super) fn get(&self, key: &[u64]) -> Option<Field<N>> {
+    /// The stored field for `key` (shared, not copied).
+    pub(super) fn get(&self, key: &[u64]) -> Option<std::sync::Arc<Field<N>>> {
         let mut inner = self.inner.lock().ok()?;
         let found = inner.fields.get(key).cloned();
         if found.is_some() {
@@ -169,11 +170,11 @@ impl<const N: usize> FieldCache<N> {
         found
     }
 
-    pub(super) fn insert(&self, key: Vec<u64>, field: &Field<N>) {
+    pub(super) fn insert(&self, key: Vec<u64>, field: &std::sync::Arc<Field<N>>) {
         if let Ok(mut inner) = self.inner.lock()
             && inner.fields.len() < FIELD_CACHE_CAPACITY
         {
-            inner.fields.insert(key, field.clone());
+            inner.fields.insert(key, std::sync::Arc::clone(field));
         }
     }
 

@@ -120,7 +120,7 @@ pub enum CommandMode {
 #[derive(Debug, Clone)]
 pub struct Controller<const N: usize> {
     config: ControllerConfig<N>,
-    field: Option<(FieldKey<N>, Field<N>)>,
+    field: Option<(FieldKey<N>, std::sync::Arc<Field<N>>)>,
     rebuilds: u64,
     cache: Option<FieldCache<N>>,
 }
@@ -161,7 +161,7 @@ impl<const N: usize> Controller<N> {
         &mut self,
         belief: &Belief<N>,
     ) -> Result<(Command<N>, FieldSample<N>), SimError> {
-        let field = match &mut self.field {
+        let field: &Field<N> = match &mut self.field {
             Some((key, field)) if key.matches(belief) => field,
             slot => {
                 let key = FieldKey::of(belief);
@@ -174,13 +174,13 @@ impl<const N: usize> Controller<N> {
                     Some(field) => field,
                     None => {
                         let scene = self.config.scene(belief);
-                        let field = match self.config.kind {
+                        let field = std::sync::Arc::new(match self.config.kind {
                             ControllerKind::Pnf => Field::Pnf(PnfField::new(&scene)?),
                             ControllerKind::Nf => Field::Nf(NfField::with_inflation(
                                 &scene,
                                 self.config.nf_inflation,
                             )?),
-                        };
+                        });
                         self.rebuilds += 1;
                         if let (Some(cache), Some(bits)) = (&self.cache, bits) {
                             cache.insert(bits, &field);

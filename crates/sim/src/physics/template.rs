@@ -57,6 +57,15 @@ macro_rules! rapier_adapter {
                 // them, and summing the solver contacts every step was
                 // ≈ 6 % of a trial (BENCHMARKS.md, "Trial throughput").
                 world.physics_pipeline.counters.disable();
+                if setup.kind == $crate::scenario::PhysicsKind::Kinematic {
+                    // No dynamic body: the solver has nothing to solve, and
+                    // the velocity-based kinematic robot is integrated once
+                    // per step whatever the substep count, so one substep
+                    // gives the same trajectory (every golden digest is
+                    // unchanged) for a fraction of the pipeline's set-up
+                    // (BENCHMARKS.md, "Trial throughput").
+                    world.integration_parameters.num_solver_iterations = 1;
+                }
 
                 let mut obstacle_colliders = Vec::with_capacity(setup.obstacles.len());
                 let mut obstacle_shapes = Vec::with_capacity(setup.obstacles.len());
