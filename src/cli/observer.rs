@@ -184,6 +184,7 @@ impl<const N: usize> LogObserver<N> {
                     belief_mean: point(&belief.mean),
                     belief_std: belief.variance.sqrt(),
                     delta_region_radius: self.regions.radii().get(index).copied().flatten(),
+                    level: self.regions.levels().get(index).copied().flatten(),
                     collision_probability: snapshot
                         .field
                         .collision_probabilities

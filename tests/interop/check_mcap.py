@@ -27,7 +27,7 @@ EXPECTED_CHANNELS = {
     "/truth/robot": "foxglove.PoseInFrame",
 }
 METRICS_KEYS = {"time", "phi", "gradient_norm", "collision_probability",
-                "max_collision_probability", "threshold", "speed",
+                "max_collision_probability", "threshold", "levels", "speed",
                 "distance_to_target", "clearance"}
 
 

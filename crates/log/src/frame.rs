@@ -80,11 +80,18 @@ pub struct ObstacleFrame {
     pub belief_mean: Point,
     /// Belief standard deviation (per axis).
     pub belief_std: f64,
-    /// Radius of the Δ-region around the believed centre (the set where the
-    /// believed collision probability exceeds the threshold); `None` if empty.
+    /// Radius of the controller's free-set boundary around the believed
+    /// centre (the PNF's Δ-region, where the believed collision probability
+    /// exceeds the obstacle's level; the NF's inflated disc); `None` if
+    /// empty.
     pub delta_region_radius: Option<f64>,
     /// Believed per-instant collision probability at the robot's belief.
     pub collision_probability: f64,
+    /// The obstacle's own level: the per-instant probability on the
+    /// controller's free-set boundary around it (Δ or the p-level of a
+    /// confidence for the PNF; the probability at the inflated disc's edge
+    /// for the NF); `None` if there is no boundary.
+    pub level: Option<f64>,
 }
 
 /// Which body an observation is of.

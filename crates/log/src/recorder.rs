@@ -126,6 +126,7 @@ struct StepMetrics<'a> {
     collision_probability: Vec<f64>,
     max_collision_probability: f64,
     threshold: f64,
+    levels: Vec<f64>,
     speed: f64,
     distance_to_target: f64,
     clearance: f64,
@@ -412,6 +413,11 @@ impl Recorder {
             max_collision_probability: collision_probability.iter().copied().fold(0.0, f64::max),
             collision_probability,
             threshold: frame.threshold,
+            levels: frame
+                .obstacles
+                .iter()
+                .map(|o| o.level.unwrap_or(1.0))
+                .collect(),
             speed: frame.speed,
             distance_to_target: frame.distance_to_target,
             clearance: frame.clearance,

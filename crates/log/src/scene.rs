@@ -187,9 +187,15 @@ pub fn belief_scene(run: &RunInfo, frame: &StepFrame) -> SceneUpdate {
             BELIEF_OBSTACLE,
         );
         if let Some(radius) = obstacle.delta_region_radius {
+            // Drawn just above the discs (2-D), where it is not hidden
+            // inside an opaque true obstacle seen from the top.
+            let mut ring_centre = obstacle.belief_mean;
+            if dimension < 3 {
+                ring_centre[2] += 2.0 * DISC_THICKNESS;
+            }
             believed
                 .lines
-                .push(circle(obstacle.belief_mean, radius, 0.25, DELTA_REGION));
+                .push(circle(ring_centre, radius, 0.25, DELTA_REGION));
             if dimension >= 3 {
                 add_ball(&mut believed, 3, obstacle.belief_mean, radius, DELTA_SHELL);
             }

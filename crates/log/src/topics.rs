@@ -71,12 +71,13 @@ pub const METRICS_JSON_SCHEMA: &str = r#"{
     "gradient_norm": {"type": "number", "description": "|grad phi|"},
     "collision_probability": {"type": "array", "items": {"type": "number"}, "description": "believed per-instant collision probability per obstacle"},
     "max_collision_probability": {"type": "number"},
-    "threshold": {"type": "number", "description": "permitted collision probability"},
+    "threshold": {"type": "number", "description": "the file's threshold value (Δ, or c in confidence mode)"},
+    "levels": {"type": "array", "items": {"type": "number"}, "description": "each obstacle's own level: the per-instant collision probability on the controller's boundary around it (PNF: Δ or the p-level of c; NF: at the inflated disc's edge); 1 where there is none. Plot collision_probability[i] against levels[i]"},
     "speed": {"type": "number", "description": "commanded speed"},
     "distance_to_target": {"type": "number", "description": "true distance to target"},
     "clearance": {"type": "number", "description": "true clearance (negative while penetrating)"}
   },
-  "required": ["time", "phi", "gradient_norm", "collision_probability", "max_collision_probability", "threshold", "speed", "distance_to_target", "clearance"]
+  "required": ["time", "phi", "gradient_norm", "collision_probability", "max_collision_probability", "threshold", "levels", "speed", "distance_to_target", "clearance"]
 }"#;
 
 /// JSON Schema of the [`CONTACTS`] messages.

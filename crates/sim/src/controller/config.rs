@@ -8,6 +8,7 @@ use pnf_core::threshold::{Threshold, level_radius};
 
 use crate::belief::Belief;
 use crate::scenario::{ControllerKind, ThresholdSpec, TypedScenario};
+use pnf_core::probability::collision_probability;
 
 /// Everything the controller needs besides the belief: geometry, target,
 /// threshold, exponent and speed limits. Contains no truth.
@@ -151,11 +152,18 @@ impl ControllerLevels {
     }
 }
 
-/// The Δ-region radii of a changing belief, recomputed only for obstacles
-/// whose combined variance changed (a root solve each).
+/// The free-set boundaries of a changing belief, per obstacle: the radius
+/// around the believed mean where the controller's free set ends and the
+/// per-instant collision probability there (the obstacle's own level).
+/// For the PNF that is the Δ-region (`p_i = ℓ_i`: Δ, or the p-level of a
+/// confidence c), recomputed only for obstacles whose combined variance
+/// changed (a root solve each); for the NF it is the inflated disc
+/// `R_i + z_i s_i` (rebuilt when any variance changes: the uniform margin
+/// depends on all of them) and the probability at its edge.
 #[derive(Debug, Clone, Default)]
 pub struct DeltaRegions {
     radii: Vec<Option<f64>>,
+    levels: Vec<Option<f64>>,
     variances: Vec<f64>,
 }
 
@@ -165,7 +173,7 @@ impl DeltaRegions {
         Self::default()
     }
 
-    /// The radii for `belief` under `config` (scenario order).
+    /// The boundary radii for `belief` under `config` (scenario order).
     pub fn update<const N: usize>(
         &mut self,
         config: &ControllerConfig<N>,
@@ -174,14 +182,50 @@ impl DeltaRegions {
         let count = belief.obstacles.len();
         if self.radii.len() != count {
             self.radii = vec![None; count];
+            self.levels = vec![None; count];
             self.variances = vec![f64::NAN; count];
         }
+        let changed: Vec<bool> = belief
+            .obstacles
+            .iter()
+            .zip(&self.variances)
+            .map(|(o, v)| (belief.robot.variance + o.variance).to_bits() != v.to_bits())
+            .collect();
+        if !changed.iter().any(|&c| c) {
+            return &self.radii;
+        }
+        let nf = match config.kind {
+            ControllerKind::Nf => {
+                pnf_core::field::NfField::with_inflation(&config.scene(belief), config.nf_inflation)
+                    .ok()
+                    .map(|field| field.inflated_radii())
+            }
+            ControllerKind::Pnf => None,
+        };
         for (index, obstacle) in belief.obstacles.iter().enumerate() {
             let variance = belief.robot.variance + obstacle.variance;
-            if variance.to_bits() != self.variances[index].to_bits() {
-                self.variances[index] = variance;
-                self.radii[index] = config.delta_region_radius(index, variance);
+            let combined =
+                config.robot_radius + config.obstacle_radii.get(index).copied().unwrap_or(0.0);
+            match &nf {
+                Some(radii) => {
+                    let radius = radii.get(index).copied();
+                    self.radii[index] = radius;
+                    self.levels[index] = radius.and_then(|r| {
+                        collision_probability(N as u32, r, combined, variance)
+                            .ok()
+                            .map(|p| p.probability)
+                    });
+                }
+                None if changed[index] => {
+                    self.radii[index] = config.delta_region_radius(index, variance);
+                    self.levels[index] = config
+                        .obstacle_threshold(index)
+                        .obstacle_level(N as u32, combined, variance)
+                        .ok();
+                }
+                None => {}
             }
+            self.variances[index] = variance;
         }
         &self.radii
     }
@@ -189,6 +233,12 @@ impl DeltaRegions {
     /// The radii last computed.
     pub fn radii(&self) -> &[Option<f64>] {
         &self.radii
+    }
+
+    /// Each obstacle's own level last computed: the per-instant collision
+    /// probability on its boundary (`None` where there is none).
+    pub fn levels(&self) -> &[Option<f64>] {
+        &self.levels
     }
 }
 
