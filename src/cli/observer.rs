@@ -175,6 +175,9 @@ impl<const N: usize> LogObserver<N> {
             robot_true: point(&truth.robot_position),
             robot_belief: point(&snapshot.belief.robot.mean),
             robot_std: snapshot.belief.robot.variance.sqrt(),
+            velocity: point(&snapshot.command.velocity),
+            descent: point(&snapshot.field.descent_direction()),
+            touching: snapshot.contacts.iter().map(|c| c.touching).collect(),
             obstacles: snapshot
                 .belief
                 .obstacles

@@ -53,6 +53,33 @@ fn bundled_logs_survive_a_seek() {
         assert!(log.exists(), "{name}: no log; {}", stderr(&output));
         assert_seek_proof(&log);
     }
+    // blind-spot drives the true robot through true obstacle 0: at every
+    // change of the contact highlight the panel (after a seek, equal to
+    // forward playback) shows `contact-0` exactly while the robot's true
+    // ball is drawn in the contact colour, and neither at the end.
+    let log = dir.join("blind-spot.toml.mcap");
+    let bytes = std::fs::read(&log).expect("log");
+    let timeline = SceneTimeline::from_mcap(&log, &bytes).expect("scene");
+    let changes = timeline.times_of(pnf_log::topics::SCENE_CONTACTS);
+    let mut highlighted = 0;
+    for time in &changes {
+        let seek = timeline.after_seek(*time);
+        assert!(seek == timeline.forward(*time), "at {time} ns");
+        let lit = seek.keys().any(|(_, id)| id == "contact-0");
+        highlighted += usize::from(lit);
+    }
+    assert!(
+        highlighted > 0,
+        "no contact highlight in {} changes",
+        changes.len()
+    );
+    let end = timeline.after_seek(timeline.end_time());
+    let still = end.keys().any(|(_, id)| id.starts_with("contact-"));
+    let outcome = pnf(&["run", &scenario("blind-spot.toml"), "--no-log", "--json"]);
+    let touching_at_end = crate::harness::json_of(&outcome)["obstacle_contacts"][0]["touching"]
+        .as_bool()
+        .expect("touching");
+    assert_eq!(still, touching_at_end);
 }
 
 // Guards recorded trial failures the same way, and their contact records:

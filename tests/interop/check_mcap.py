@@ -18,6 +18,7 @@ EXPECTED_CHANNELS = {
     "/scene/beliefs": "foxglove.SceneUpdate",
     "/scene/robot": "foxglove.SceneUpdate",
     "/scene/path": "foxglove.SceneUpdate",
+    "/scene/contacts": "foxglove.SceneUpdate",
     "/tf": "foxglove.FrameTransforms",
     "/metrics": "pnf.StepMetrics",
     "/contacts": "pnf.ContactEvent",

@@ -54,6 +54,13 @@ pub struct StepFrame {
     pub robot_belief: Point,
     /// Robot belief standard deviation (per axis).
     pub robot_std: f64,
+    /// Commanded velocity.
+    pub velocity: Point,
+    /// Unit direction of `−∇φ` at the believed position (zero where there
+    /// is none).
+    pub descent: Point,
+    /// Per obstacle: whether the true robot touches the true obstacle now.
+    pub touching: Vec<bool>,
     /// Per obstacle, in scenario order.
     pub obstacles: Vec<ObstacleFrame>,
     /// The collision-probability threshold the obstacle terms are bounded by.

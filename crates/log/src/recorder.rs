@@ -108,6 +108,7 @@ struct Channels {
     scene_beliefs: u16,
     scene_robot: u16,
     scene_path: u16,
+    scene_contacts: u16,
     transforms: u16,
     metrics: u16,
     contacts: u16,
@@ -148,6 +149,8 @@ pub struct Recorder {
     trace: PathTrace,
     /// Believed obstacles as last drawn (redrawn only when they change).
     drawn_beliefs: Option<Vec<crate::frame::ObstacleFrame>>,
+    /// The contact set as last drawn.
+    drawn_contacts: Option<Vec<bool>>,
     buffer: Vec<u8>,
     messages: u64,
 }
@@ -253,6 +256,10 @@ impl Recorder {
                     &mut writer,
                     topics::SCENE_PATH,
                 )?,
+                scene_contacts: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
+                    &mut writer,
+                    topics::SCENE_CONTACTS,
+                )?,
                 transforms: add_foxglove_channel::<foxglove::messages::FrameTransforms>(
                     &mut writer,
                     topics::TRANSFORMS,
@@ -314,6 +321,7 @@ impl Recorder {
                 trace,
                 last_flush: 0.0,
                 drawn_beliefs: None,
+                drawn_contacts: None,
                 buffer: Vec::with_capacity(4096),
                 messages: 0,
             })
@@ -443,6 +451,13 @@ impl Recorder {
         if scene_due {
             self.write_scene(frame, false)?;
         }
+        // The contact highlight follows every change, not the scene
+        // interval (a one-step touch is shown too).
+        if self.drawn_contacts.as_ref() != Some(&frame.touching) {
+            let update = scene::contact_scene(&self.run, frame);
+            self.write_encoded(self.channels.scene_contacts, time, &update)?;
+            self.drawn_contacts = Some(frame.touching.clone());
+        }
         if time - self.last_flush >= self.options.flush_interval {
             self.flush()?;
             self.last_flush = time;
@@ -478,6 +493,11 @@ impl Recorder {
             let update = scene::path_scene(time, &self.trace.points());
             self.write_encoded(self.channels.scene_path, time, &update)?;
             self.last_path = Some(time);
+        }
+        if force {
+            let update = scene::contact_scene(&self.run, frame);
+            self.write_encoded(self.channels.scene_contacts, time, &update)?;
+            self.drawn_contacts = Some(frame.touching.clone());
         }
         Ok(())
     }

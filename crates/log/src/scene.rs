@@ -5,9 +5,10 @@
 
 use crate::frame::{ContactEvent, ContactPhase, Observation, Observed, Point, RunInfo, StepFrame};
 use foxglove::messages::{
-    Color, CylinderPrimitive, FrameTransform, FrameTransforms, LinePrimitive, Log, Point3, Pose,
-    PoseInFrame, PosesInFrame, Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp,
-    Vector3, line_primitive, log,
+    ArrowPrimitive, Color, CylinderPrimitive, FrameTransform, FrameTransforms, KeyValuePair,
+    LinePrimitive, Log, Point3, Pose, PoseInFrame, PosesInFrame, Quaternion, SceneEntity,
+    SceneEntityDeletion, SceneUpdate, SpherePrimitive, Timestamp, Vector3, line_primitive, log,
+    scene_entity_deletion,
 };
 
 /// The fixed frame every entity is expressed in.
@@ -70,6 +71,99 @@ const ROBOT_BELIEF: Color = color(0.3, 0.7, 1.0, 0.35);
 const TARGET: Color = color(0.1, 0.75, 0.2, 1.0);
 const BOUNDARY: Color = color(0.0, 0.0, 0.0, 1.0);
 const PATH: Color = color(0.1, 0.35, 0.9, 1.0);
+
+const SIGMA: [Color; 3] = [
+    color(0.55, 0.2, 0.75, 0.9),
+    color(0.55, 0.2, 0.75, 0.6),
+    color(0.55, 0.2, 0.75, 0.35),
+];
+const SIGMA_SHELL: [Color; 3] = [
+    color(0.55, 0.2, 0.75, 0.16),
+    color(0.55, 0.2, 0.75, 0.09),
+    color(0.55, 0.2, 0.75, 0.05),
+];
+const CONTACT: Color = color(0.95, 0.05, 0.05, 1.0);
+const CONTACT_SHELL: Color = color(0.95, 0.05, 0.05, 0.35);
+const VELOCITY: Color = color(0.1, 0.6, 0.1, 1.0);
+const DESCENT: Color = color(0.45, 0.45, 0.45, 1.0);
+
+/// `key = value` metadata, shown when an entity is clicked.
+fn metadata(pairs: &[(&str, String)]) -> Vec<KeyValuePair> {
+    pairs
+        .iter()
+        .map(|(key, value)| KeyValuePair {
+            key: (*key).to_string(),
+            value: value.clone(),
+        })
+        .collect()
+}
+
+/// The 1σ, 2σ and 3σ shapes of a centre belief `N(centre, std² I)`:
+/// circles of radius kσ just above the discs (2-D) or translucent spheres
+/// (3-D), the darkest at 1σ.
+fn add_sigma_shapes(target: &mut SceneEntity, dimension: u32, centre: Point, std: f64) {
+    if !(std.is_finite() && std > 0.0) {
+        return;
+    }
+    for (k, (stroke, shell)) in SIGMA.iter().zip(SIGMA_SHELL).enumerate() {
+        let radius = (k + 1) as f64 * std;
+        if dimension >= 3 {
+            add_ball(target, 3, centre, radius, shell);
+        } else {
+            let mut lifted = centre;
+            lifted[2] += 3.0 * DISC_THICKNESS;
+            target.lines.push(circle(lifted, radius, 0.08, *stroke));
+        }
+    }
+}
+
+/// The rotation taking +x to the unit vector `d` (identity for zero `d`).
+fn rotation_to(d: Point) -> Quaternion {
+    let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    if !(norm.is_finite() && norm > 0.0) {
+        return Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        };
+    }
+    let (x, y, z) = (d[0] / norm, d[1] / norm, d[2] / norm);
+    // q = (1 + x·d, x × d) normalised, with x × d = (0, −z, y).
+    let (w, axis) = (1.0 + x, [0.0, -z, y]);
+    let length = (w * w + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+    if length < 1e-12 {
+        // d = −x: half a turn about z.
+        return Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 1.0,
+            w: 0.0,
+        };
+    }
+    Quaternion {
+        x: 0.0,
+        y: axis[1] / length,
+        z: axis[2] / length,
+        w: w / length,
+    }
+}
+
+/// An arrow from `tail` along `direction` of `length`.
+fn arrow(tail: Point, direction: Point, length: f64, width: f64, fill: Color) -> ArrowPrimitive {
+    let head = (0.3 * length).min(3.0 * width);
+    ArrowPrimitive {
+        pose: Some(Pose {
+            position: Some(vector(tail)),
+            orientation: Some(rotation_to(direction)),
+        }),
+        shaft_length: (length - head).max(0.0),
+        shaft_diameter: width,
+        head_length: head,
+        head_diameter: 2.0 * width,
+        color: Some(fill),
+    }
+}
 
 /// An empty entity with the common fields set.
 fn entity(time: f64, id: String) -> SceneEntity {
@@ -162,6 +256,14 @@ pub fn static_scene(run: &RunInfo) -> SceneUpdate {
             obstacle.radius,
             TRUE_OBSTACLE,
         );
+        true_obstacle.metadata = metadata(&[
+            ("obstacle", index.to_string()),
+            (
+                "body",
+                "true obstacle (hidden from the controller)".to_string(),
+            ),
+            ("radius", format!("{}", obstacle.radius)),
+        ]);
         entities.push(true_obstacle);
     }
     SceneUpdate {
@@ -186,6 +288,40 @@ pub fn belief_scene(run: &RunInfo, frame: &StepFrame) -> SceneUpdate {
             info.radius,
             BELIEF_OBSTACLE,
         );
+        add_sigma_shapes(
+            &mut believed,
+            dimension,
+            obstacle.belief_mean,
+            obstacle.belief_std,
+        );
+        believed.metadata = metadata(&[
+            ("obstacle", index.to_string()),
+            ("radius", format!("{}", info.radius)),
+            ("belief std", format!("{:.6}", obstacle.belief_std)),
+            (
+                "belief mean",
+                format!(
+                    "[{:.4}, {:.4}, {:.4}]",
+                    obstacle.belief_mean[0], obstacle.belief_mean[1], obstacle.belief_mean[2]
+                ),
+            ),
+            (
+                "level (p on the boundary)",
+                obstacle
+                    .level
+                    .map_or("none".to_string(), |l| format!("{l:.6}")),
+            ),
+            (
+                "boundary radius",
+                obstacle
+                    .delta_region_radius
+                    .map_or("none".to_string(), |r| format!("{r:.4}")),
+            ),
+            (
+                "p at this update",
+                format!("{:.6}", obstacle.collision_probability),
+            ),
+        ]);
         if let Some(radius) = obstacle.delta_region_radius {
             // Drawn just above the discs (2-D), where it is not hidden
             // inside an opaque true obstacle seen from the top.
@@ -212,14 +348,37 @@ pub fn belief_scene(run: &RunInfo, frame: &StepFrame) -> SceneUpdate {
 /// of [`crate::topics::SCENE_ROBOT`].
 pub fn robot_scene(run: &RunInfo, frame: &StepFrame) -> SceneUpdate {
     let dimension = run.dimension;
+    let touching: Vec<String> = frame
+        .touching
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| **t)
+        .map(|(i, _)| i.to_string())
+        .collect();
     let mut robot_true = entity(frame.time, "robot-true".to_string());
     add_ball(
         &mut robot_true,
         dimension,
         frame.robot_true,
         run.robot_radius,
-        ROBOT_TRUE,
+        if touching.is_empty() {
+            ROBOT_TRUE
+        } else {
+            CONTACT
+        },
     );
+    robot_true.metadata = metadata(&[
+        ("body", "robot (true)".to_string()),
+        (
+            "touching obstacles",
+            if touching.is_empty() {
+                "none".to_string()
+            } else {
+                touching.join(", ")
+            },
+        ),
+        ("clearance", format!("{:.4}", frame.clearance)),
+    ]);
     let mut robot_belief = entity(frame.time, "robot-belief".to_string());
     add_ball(
         &mut robot_belief,
@@ -228,15 +387,82 @@ pub fn robot_scene(run: &RunInfo, frame: &StepFrame) -> SceneUpdate {
         run.robot_radius,
         ROBOT_BELIEF,
     );
-    robot_belief.lines.push(circle(
+    add_sigma_shapes(
+        &mut robot_belief,
+        dimension,
         frame.robot_belief,
-        run.robot_radius + frame.robot_std,
-        0.1,
-        ROBOT_BELIEF,
-    ));
+        frame.robot_std,
+    );
+    let speed =
+        (frame.velocity[0].powi(2) + frame.velocity[1].powi(2) + frame.velocity[2].powi(2)).sqrt();
+    let mut lifted = frame.robot_belief;
+    if dimension < 3 {
+        lifted[2] += 4.0 * DISC_THICKNESS;
+    }
+    if speed > 0.0 {
+        // One second of the commanded velocity.
+        robot_belief
+            .arrows
+            .push(arrow(lifted, frame.velocity, speed, 0.15, VELOCITY));
+    }
+    if frame.descent.iter().any(|x| *x != 0.0) {
+        robot_belief.arrows.push(arrow(
+            lifted,
+            frame.descent,
+            2.0 * run.robot_radius,
+            0.08,
+            DESCENT,
+        ));
+    }
+    robot_belief.metadata = metadata(&[
+        ("body", "robot (belief)".to_string()),
+        ("belief std", format!("{:.6}", frame.robot_std)),
+        ("phi", format!("{:.6}", frame.phi)),
+        ("speed", format!("{speed:.4}")),
+        (
+            "arrows",
+            "green: commanded velocity (1 s of it); grey: −∇φ direction".to_string(),
+        ),
+    ]);
     SceneUpdate {
         deletions: Vec::new(),
         entities: vec![robot_true, robot_belief],
+    }
+}
+
+/// The true obstacles the true robot touches now, highlighted (a red shell
+/// around each): the whole contact state of [`crate::topics::SCENE_CONTACTS`]
+/// — every message first deletes the topic's entities, so an empty message
+/// clears the highlight after a seek too.
+pub fn contact_scene(run: &RunInfo, frame: &StepFrame) -> SceneUpdate {
+    let mut entities = Vec::new();
+    for (index, (touching, info)) in frame.touching.iter().zip(&run.obstacles).enumerate() {
+        if !touching {
+            continue;
+        }
+        let mut highlight = entity(frame.time, format!("contact-{index}"));
+        let mut centre = info.true_position;
+        if run.dimension < 3 {
+            centre[2] += DISC_THICKNESS;
+            highlight
+                .lines
+                .push(circle(centre, info.radius + 0.15, 0.35, CONTACT));
+        } else {
+            add_ball(&mut highlight, 3, centre, info.radius * 1.05, CONTACT_SHELL);
+        }
+        highlight.metadata = metadata(&[
+            ("contact with obstacle", index.to_string()),
+            ("clearance", format!("{:.4}", frame.clearance)),
+        ]);
+        entities.push(highlight);
+    }
+    SceneUpdate {
+        deletions: vec![SceneEntityDeletion {
+            timestamp: Some(timestamp(frame.time)),
+            r#type: scene_entity_deletion::Type::All as i32,
+            id: String::new(),
+        }],
+        entities,
     }
 }
 

@@ -20,8 +20,18 @@ pub const SCENE_ROBOT: &str = "/scene/robot";
 /// The true path so far, one entity re-sent whole (thinned to a bounded
 /// number of points) every path interval (`foxglove.SceneUpdate`).
 pub const SCENE_PATH: &str = "/scene/path";
+/// The true obstacles the true robot touches now, highlighted
+/// (`foxglove.SceneUpdate`; each message deletes the topic's entities and
+/// adds the current ones); written when the contact set changes.
+pub const SCENE_CONTACTS: &str = "/scene/contacts";
 /// Every scene topic, in the order channels are created.
-pub const SCENES: [&str; 4] = [SCENE_STATIC, SCENE_BELIEFS, SCENE_ROBOT, SCENE_PATH];
+pub const SCENES: [&str; 5] = [
+    SCENE_STATIC,
+    SCENE_BELIEFS,
+    SCENE_ROBOT,
+    SCENE_PATH,
+    SCENE_CONTACTS,
+];
 /// Robot frames (`foxglove.FrameTransforms`).
 pub const TRANSFORMS: &str = "/tf";
 /// Per-step numbers for plots (JSON, schema [`METRICS_SCHEMA`]).
@@ -47,11 +57,12 @@ pub const RUN_METADATA: &str = "run";
 pub const OUTCOME_METADATA: &str = "outcome";
 
 /// Every topic with its schema name, in the order channels are created.
-pub const ALL: [(&str, &str); 11] = [
+pub const ALL: [(&str, &str); 12] = [
     (SCENE_STATIC, "foxglove.SceneUpdate"),
     (SCENE_BELIEFS, "foxglove.SceneUpdate"),
     (SCENE_ROBOT, "foxglove.SceneUpdate"),
     (SCENE_PATH, "foxglove.SceneUpdate"),
+    (SCENE_CONTACTS, "foxglove.SceneUpdate"),
     (TRANSFORMS, "foxglove.FrameTransforms"),
     (METRICS, METRICS_SCHEMA),
     (CONTACTS, CONTACTS_SCHEMA),

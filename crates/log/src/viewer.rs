@@ -69,6 +69,15 @@ impl SceneTimeline {
         self.messages.last().map_or(0, |(time, _, _)| *time)
     }
 
+    /// The log times of the messages on `topic`, in order.
+    pub fn times_of(&self, topic: &str) -> Vec<u64> {
+        self.messages
+            .iter()
+            .filter(|(_, t, _)| t == topic)
+            .map(|(time, _, _)| *time)
+            .collect()
+    }
+
     /// Scene messages in the log.
     pub fn len(&self) -> usize {
         self.messages.len()

@@ -47,6 +47,11 @@ fn frame(step: usize) -> StepFrame {
         robot_true: [time, 0.5 * time, 0.0],
         robot_belief: [time + 0.1, 0.5 * time, 0.0],
         robot_std: 4.0,
+        velocity: [1.0, 0.5, 0.0],
+        descent: [0.894_427_191, 0.447_213_595, 0.0],
+        // Touching obstacle 0 between steps 300 and 320 (the contact
+        // events below).
+        touching: vec![(300..320).contains(&step), false],
         obstacles: vec![
             ObstacleFrame {
                 // The belief moves once (a fix at step 500), so the belief
@@ -119,8 +124,9 @@ fn write_synthetic(path: &std::path::Path, options: RecorderOptions) -> usize {
             recorder.record_contact(&event).expect("contact");
         }
     }
-    // + the final scene: robot, beliefs and path, each its topic's state.
-    let written = recorder.message_count() as usize + 3;
+    // + the final scene: robot, beliefs, path and contacts, each its
+    // topic's state.
+    let written = recorder.message_count() as usize + 4;
     recorder
         .finish(
             Some(&frame(STEPS - 1)),
@@ -154,7 +160,14 @@ fn every_message_decodes_with_independent_readers() {
         match schema.as_str() {
             "foxglove.SceneUpdate" => {
                 let update = SceneUpdate::decode(data).expect("scene");
-                assert!(!update.entities.is_empty());
+                // Every scene message carries its topic's state; only the
+                // contact highlight may be empty (no contact now), and
+                // then it says so by deleting the topic's entities.
+                if message.channel.topic == topics::SCENE_CONTACTS {
+                    assert_eq!(update.deletions.len(), 1);
+                } else {
+                    assert!(!update.entities.is_empty(), "{}", message.channel.topic);
+                }
             }
             "foxglove.FrameTransforms" => {
                 assert_eq!(
