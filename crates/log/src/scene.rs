@@ -112,7 +112,9 @@ fn add_sigma_shapes(target: &mut SceneEntity, dimension: u32, centre: Point, std
         } else {
             let mut lifted = centre;
             lifted[2] += 3.0 * DISC_THICKNESS;
-            target.lines.push(circle(lifted, radius, 0.08, *stroke));
+            target
+                .lines
+                .push(circle_with(lifted, radius, 0.08, *stroke, SIGMA_SEGMENTS));
         }
     }
 }
@@ -206,10 +208,25 @@ fn add_ball(target: &mut SceneEntity, dimension: u32, centre: Point, radius: f64
 
 /// A circle of `radius` around `centre` in the z = const plane.
 fn circle(centre: Point, radius: f64, thickness: f64, stroke: Color) -> LinePrimitive {
-    const SEGMENTS: usize = 64;
-    let points = (0..SEGMENTS)
+    circle_with(centre, radius, thickness, stroke, 64)
+}
+
+/// Segments of a σ circle: they are redrawn with the robot every scene
+/// interval, so they are coarser than the boundary rings (24 segments
+/// deviate from the circle by 0.9 % of its radius).
+const SIGMA_SEGMENTS: usize = 24;
+
+/// [`circle`] with `segments` straight pieces.
+fn circle_with(
+    centre: Point,
+    radius: f64,
+    thickness: f64,
+    stroke: Color,
+    segments: usize,
+) -> LinePrimitive {
+    let points = (0..segments)
         .map(|i| {
-            let angle = std::f64::consts::TAU * i as f64 / SEGMENTS as f64;
+            let angle = std::f64::consts::TAU * i as f64 / segments as f64;
             Point3 {
                 x: centre[0] + radius * angle.cos(),
                 y: centre[1] + radius * angle.sin(),
