@@ -4,6 +4,7 @@
 mod check;
 mod frontier;
 mod inspect;
+mod layout;
 mod observer;
 mod plot;
 mod probability;
@@ -200,6 +201,17 @@ enum RawCommand {
         #[arg(long)]
         json: bool,
     },
+    /// A Foxglove/Lichtblick layout for a scenario or a log: one plot per
+    /// obstacle of its believed collision probability against its own
+    /// level, the 3-D panel framed on the world, contact timeline and log.
+    Layout {
+        /// A scenario file (`.toml`) or a log (`.mcap`, read through the
+        /// scenario it carries).
+        input: std::path::PathBuf,
+        /// Where to write the layout JSON.
+        #[arg(short, long)]
+        output: std::path::PathBuf,
+    },
 }
 
 /// A validated command, ready to run.
@@ -212,6 +224,10 @@ enum Command {
     Inspect {
         file: std::path::PathBuf,
         json: bool,
+    },
+    Layout {
+        input: std::path::PathBuf,
+        output: std::path::PathBuf,
     },
     Plot(plot::PlotArgs),
     Check {
@@ -269,6 +285,7 @@ impl Command {
                 update_golden,
             }),
             RawCommand::Inspect { file, json } => Command::Inspect { file, json },
+            RawCommand::Layout { input, output } => Command::Layout { input, output },
             RawCommand::Check { scenario, json } => Command::Check { scenario, json },
             RawCommand::Frontier {
                 scenario,
@@ -381,6 +398,10 @@ pub fn run() -> Result<Status> {
         }
         Command::Inspect { file, json } => {
             inspect::run(&file, json, std::io::stdout().lock())?;
+            Ok(Status::Success)
+        }
+        Command::Layout { input, output } => {
+            layout::run(&input, &output)?;
             Ok(Status::Success)
         }
         Command::Frontier(args) => frontier::run(&args, interrupted),

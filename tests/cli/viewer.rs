@@ -156,3 +156,38 @@ fn recorded_failures_survive_a_seek_and_close_their_episodes() {
         );
     }
 }
+
+// Guards the generated layouts: `docs/foxglove-layout.json` is what
+// `pnf layout` writes for the bundled Fig. 3 scenes (three obstacles,
+// world radius 45), so it cannot drift from the code; a layout made from
+// a log (through its attached scenario) has one probability plot per
+// obstacle — six for sphere-risk.
+#[test]
+fn layouts_are_generated_for_the_scene() {
+    let dir = TempDir::new("layout");
+    let made = dir.join("fig3a.json");
+    let output = pnf(&["layout", &scenario("paper-fig3a.toml"), "-o", utf8(&made)]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let read = |path: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(path).expect("layout")).expect("json")
+    };
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/foxglove-layout.json");
+    assert_eq!(
+        read(&made),
+        read(&committed),
+        "regenerate with `pnf layout scenarios/paper-fig3a.toml -o docs/foxglove-layout.json`"
+    );
+    let log = dir.join("sphere-risk.mcap");
+    pnf(&["run", &scenario("sphere-risk.toml"), "--log", utf8(&log)]);
+    let from_log = dir.join("sphere-risk.json");
+    let output = pnf(&["layout", utf8(&log), "-o", utf8(&from_log)]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let layout = read(&from_log);
+    let plots = layout["configById"]
+        .as_object()
+        .expect("config")
+        .keys()
+        .filter(|k| k.starts_with("Plot!pnfprob"))
+        .count();
+    assert_eq!(plots, 6);
+}

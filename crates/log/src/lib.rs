@@ -43,6 +43,7 @@
 
 pub mod frame;
 mod inspect;
+pub mod layout;
 mod recorder;
 pub mod scene;
 pub mod topics;
@@ -95,6 +96,14 @@ pub enum LogError {
     Encode {
         /// The cause.
         message: String,
+    },
+    /// A log does not carry a readable scenario file.
+    #[error("{}: no scenario in the log: {reason}", path.display())]
+    NoScenario {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
     },
     /// The recorder was used after `finish`.
     #[error("{}: recording already finished", path.display())]
