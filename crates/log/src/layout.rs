@@ -206,39 +206,6 @@ pub fn foxglove_layout(obstacles: usize, world_radius: f64) -> Value {
     })
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    // Guards the adaptive part: one probability plot per obstacle, each
-    // plotting p_i against levels[i], every panel titled with the key the
-    // apps read, and every panel id of configById placed in the layout tree.
-    #[test]
-    fn one_plot_per_obstacle_and_every_panel_placed() {
-        for obstacles in [0usize, 1, 6] {
-            let layout = foxglove_layout(obstacles, 30.0);
-            let config = layout["configById"].as_object().expect("config");
-            let probability_plots: Vec<_> = config
-                .keys()
-                .filter(|k| k.starts_with("Plot!pnfprob"))
-                .collect();
-            assert_eq!(probability_plots.len(), obstacles);
-            for index in 0..obstacles {
-                let paths = config[&format!("Plot!pnfprob{index}")]["paths"].to_string();
-                assert!(paths.contains(&format!("collision_probability[{index}]")));
-                assert!(paths.contains(&format!("levels[{index}]")));
-            }
-            for (id, panel) in config {
-                assert!(panel["foxglovePanelTitle"].is_string(), "{id} untitled");
-                assert!(
-                    layout["layout"].to_string().contains(&format!("\"{id}\"")),
-                    "{id} not placed"
-                );
-            }
-        }
-    }
-}
-
 /// The scenario file a log carries as an attachment: its name and text.
 /// Fails if the file cannot be read, is not a finished MCAP file, or has
 /// no `.toml` attachment.
@@ -275,4 +242,37 @@ pub fn attached_scenario(path: &std::path::Path) -> Result<(String, String), cra
         path: path.to_path_buf(),
         reason: "no .toml attachment".to_string(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Guards the adaptive part: one probability plot per obstacle, each
+    // plotting p_i against levels[i], every panel titled with the key the
+    // apps read, and every panel id of configById placed in the layout tree.
+    #[test]
+    fn one_plot_per_obstacle_and_every_panel_placed() {
+        for obstacles in [0usize, 1, 6] {
+            let layout = foxglove_layout(obstacles, 30.0);
+            let config = layout["configById"].as_object().expect("config");
+            let probability_plots: Vec<_> = config
+                .keys()
+                .filter(|k| k.starts_with("Plot!pnfprob"))
+                .collect();
+            assert_eq!(probability_plots.len(), obstacles);
+            for index in 0..obstacles {
+                let paths = config[&format!("Plot!pnfprob{index}")]["paths"].to_string();
+                assert!(paths.contains(&format!("collision_probability[{index}]")));
+                assert!(paths.contains(&format!("levels[{index}]")));
+            }
+            for (id, panel) in config {
+                assert!(panel["foxglovePanelTitle"].is_string(), "{id} untitled");
+                assert!(
+                    layout["layout"].to_string().contains(&format!("\"{id}\"")),
+                    "{id} not placed"
+                );
+            }
+        }
+    }
 }
