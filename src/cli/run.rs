@@ -176,6 +176,10 @@ fn drive<const N: usize>(
             Err(error) => break Err(error),
         }
     };
+    // Episodes still open (the run ended, was interrupted or failed while
+    // touching) get their `ended` record at the last time, as in recorded
+    // trials.
+    observer.close_episodes(&simulation.contacts().close_open_episodes(simulation.time()));
     let outcome = simulation.outcome();
     if let Some(outcome) = &outcome {
         observer.on_finish(outcome);

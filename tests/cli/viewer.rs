@@ -191,3 +191,74 @@ fn layouts_are_generated_for_the_scene() {
         .count();
     assert_eq!(plots, 6);
 }
+
+/// A dynamic robot that the controller drives into a true obstacle it does
+/// not believe in (the belief lies far off the path): it pushes against
+/// it until the stall detector ends the run, still touching.
+const PUSHED: &str = r#"
+dimension = 2
+world_radius = 45.0
+target = [20.0, 0.0]
+[robot]
+radius = 1.0
+mean = [-20.0, 0.0]
+std = 0.1
+speed_limit = 5.0
+[[obstacles]]
+radius = 2.0
+mean = [0.0, 30.0]
+std = 0.1
+[controller]
+k = 4
+max_collision_probability = 0.1
+[simulation]
+physics = "dynamic"
+time_step = 0.02
+time_limit = 12.0
+[truth]
+mode = "given"
+robot = [-20.0, 0.0]
+obstacles = [[0.0, 0.3]]
+"#;
+
+// Guards the episode still open when the run ends: its `ended` record is
+// written at the run's last time with `at_finish = true`, carries the time
+// the episode began and a depth at least the one it began with, and the
+// outcome agrees that the robot is still touching.
+#[test]
+fn an_episode_open_at_the_end_is_closed_at_finish() {
+    let dir = TempDir::new("open-episode");
+    let file = dir.join("pushed.toml");
+    std::fs::write(&file, PUSHED).expect("scenario");
+    let log = dir.join("pushed.mcap");
+    let output = pnf(&["run", utf8(&file), "--log", utf8(&log), "--json"]);
+    let outcome = crate::harness::json_of(&output);
+    assert_eq!(
+        outcome["obstacle_contacts"][0]["touching"], true,
+        "{outcome}"
+    );
+    let end = outcome["time"].as_f64().expect("time");
+    let bytes = std::fs::read(&log).expect("log");
+    let mut records = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).expect("mcap") {
+        let message = message.expect("message");
+        if message.channel.topic == pnf_log::topics::CONTACTS {
+            records.push(serde_json::from_slice::<serde_json::Value>(&message.data).expect("json"));
+        }
+    }
+    assert_eq!(records.len(), 2, "{records:?}");
+    let (began, ended) = (&records[0], &records[1]);
+    assert_eq!(began["phase"], "began");
+    assert_eq!(ended["phase"], "ended");
+    assert_eq!(ended["at_finish"], true);
+    assert_eq!(ended["start_time"], began["time"]);
+    assert!(
+        (ended["time"].as_f64().expect("time") - end).abs() < 1e-9,
+        "{ended} vs {end}"
+    );
+    assert!(
+        ended["depth"].as_f64() >= began["depth"].as_f64(),
+        "{records:?}"
+    );
+    assert_eq!(ended["obstacle"], 0);
+}
