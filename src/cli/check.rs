@@ -14,6 +14,7 @@ use anyhow::Result;
 use pnf_core::convergence::{
     CheckOptions, ConvergenceReport, CriticalKind, Verdict, check_convergence,
 };
+use pnf_sim::controller::ControllerLevels;
 use pnf_sim::scenario::KChoice;
 use pnf_sim::{ControllerKind, Scenario, ScenarioVisitor, TypedScenario};
 use serde_json::json;
@@ -24,10 +25,10 @@ use std::path::Path;
 /// (or inadmissible).
 pub fn run(path: &Path, json: bool, mut out: impl Write) -> Result<bool> {
     let scenario = Scenario::from_file(path)?;
-    let mut report = scenario.visit(Check)?;
+    let (mut report, risk) = scenario.visit(Check)?;
     let guaranteed = report.verdict == Verdict::Guaranteed;
     let kind = scenario.controller().kind;
-    match &report.risk {
+    match &risk {
         Ok(prediction) => {
             report
                 .lines
@@ -52,36 +53,53 @@ pub fn run(path: &Path, json: bool, mut out: impl Write) -> Result<bool> {
     Ok(guaranteed)
 }
 
-/// The check's verdict, its JSON form, its text lines and the path-risk
-/// prediction for the file's controller (or why there is none).
+/// The check's verdict, its JSON form and its text lines.
 struct Report {
     verdict: Verdict,
     json: serde_json::Value,
     lines: Vec<String>,
-    risk: std::result::Result<pnf_sim::risk::RiskPrediction, String>,
 }
+
+/// The path-risk prediction for the file's controller, or why there is
+/// none.
+type RiskFigures = std::result::Result<pnf_sim::risk::RiskPrediction, String>;
 
 /// The check at the scenario's dimension.
 struct Check;
 
 impl ScenarioVisitor for Check {
-    type Output = Result<Report>;
-    fn visit<const N: usize>(self, scenario: TypedScenario<'_, N>) -> Result<Report> {
-        let mut report = self.verdict(&scenario)?;
+    type Output = Result<(Report, RiskFigures)>;
+    fn visit<const N: usize>(self, scenario: TypedScenario<'_, N>) -> Self::Output {
+        let (report, k, pnf_levels) = self.verdict(&scenario)?;
         let kind = scenario.controller().kind;
-        report.risk = match pnf_sim::simulation::resolve_k_typed(&scenario)
-            .and_then(|k| pnf_sim::risk::levels_and_prediction(&scenario, kind, k))
-        {
-            Ok((_, Some(prediction))) => Ok(prediction),
-            Ok((_, None)) => Err("no plan could be made at the file's threshold".to_string()),
+        // The k and, for the PNF, the levels the verdict already resolved
+        // (a k search or a path-risk budget search is not run twice).
+        let prediction = match (k, kind, pnf_levels) {
+            (Some(k), ControllerKind::Pnf, Some(levels)) => {
+                pnf_sim::risk::predict(&scenario, kind, k, &levels).map(Some)
+            }
+            (Some(k), _, _) => {
+                pnf_sim::risk::levels_and_prediction(&scenario, kind, k).map(|(_, p)| p)
+            }
+            // No certified k: the run's own error says why.
+            (None, _, _) => pnf_sim::simulation::resolve_k_typed(&scenario).map(|_| None),
+        };
+        let risk = match prediction {
+            Ok(Some(prediction)) => Ok(prediction),
+            Ok(None) => Err("no plan could be made at the file's threshold".to_string()),
             Err(error) => Err(error.to_string()),
         };
-        Ok(report)
+        Ok((report, risk))
     }
 }
 
 impl Check {
-    fn verdict<const N: usize>(&self, scenario: &TypedScenario<'_, N>) -> Result<Report> {
+    /// The report, the k a run uses (`None` if `k = "auto"` certifies
+    /// none) and, for a numeric k, the PNF levels it judged.
+    fn verdict<const N: usize>(
+        &self,
+        scenario: &TypedScenario<'_, N>,
+    ) -> Result<(Report, Option<f64>, Option<ControllerLevels>)> {
         let start = scenario.robot_mean();
         match scenario.controller().k {
             KChoice::Value(k) => {
@@ -92,7 +110,7 @@ impl Check {
                     .with_levels(&levels)
                     .scene(&belief);
                 let report = check_convergence(&scene, &start, &CheckOptions::default())?;
-                describe(scenario, k, None, &report)
+                Ok((describe(scenario, k, None, &report)?, Some(k), Some(levels)))
             }
             // `k = "auto"`: the search a run uses; the report at the k it
             // certified (at k = 1, where it starts, when none is certified).
@@ -100,7 +118,8 @@ impl Check {
                 let search = pnf_sim::simulation::search_k_typed(scenario)?;
                 let k = search.k.unwrap_or(pnf_core::convergence::K_SEARCH_START);
                 let tried: Vec<f64> = search.trials.iter().map(|t| t.k).collect();
-                describe(scenario, k, Some(&tried), &search.report)
+                let report = describe(scenario, k, Some(&tried), &search.report)?;
+                Ok((report, search.k, None))
             }
         }
     }
@@ -198,6 +217,5 @@ fn describe<const N: usize>(
         verdict,
         json: value,
         lines,
-        risk: Err("not computed".to_string()),
     })
 }

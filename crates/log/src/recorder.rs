@@ -454,9 +454,7 @@ impl Recorder {
         // The contact highlight follows every change, not the scene
         // interval (a one-step touch is shown too).
         if self.drawn_contacts.as_ref() != Some(&frame.touching) {
-            let update = scene::contact_scene(&self.run, frame);
-            self.write_encoded(self.channels.scene_contacts, time, &update)?;
-            self.drawn_contacts = Some(frame.touching.clone());
+            self.write_contacts(frame)?;
         }
         if time - self.last_flush >= self.options.flush_interval {
             self.flush()?;
@@ -495,10 +493,16 @@ impl Recorder {
             self.last_path = Some(time);
         }
         if force {
-            let update = scene::contact_scene(&self.run, frame);
-            self.write_encoded(self.channels.scene_contacts, time, &update)?;
-            self.drawn_contacts = Some(frame.touching.clone());
+            self.write_contacts(frame)?;
         }
+        Ok(())
+    }
+
+    /// The contact highlight at `frame` (the whole state of its topic).
+    fn write_contacts(&mut self, frame: &StepFrame) -> Result<(), LogError> {
+        let update = scene::contact_scene(&self.run, frame);
+        self.write_encoded(self.channels.scene_contacts, frame.time, &update)?;
+        self.drawn_contacts = Some(frame.touching.clone());
         Ok(())
     }
 
