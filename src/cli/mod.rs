@@ -5,6 +5,7 @@ mod check;
 mod frontier;
 mod inspect;
 mod layout;
+pub(crate) mod numbers;
 mod observer;
 mod plot;
 mod probability;
@@ -13,7 +14,7 @@ mod risk;
 mod run;
 mod trials;
 
-use anyhow::Result;
+use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
@@ -76,6 +77,22 @@ enum RawCommand {
         /// Overwrite an existing log file.
         #[arg(long)]
         force: bool,
+        /// Serve the run live over the Foxglove WebSocket protocol while it
+        /// plays at real time (or `--rate`); waits for a viewer to
+        /// subscribe before starting. The log is still written.
+        #[arg(long, conflicts_with = "no_log")]
+        live: bool,
+        /// Port of the live view on 127.0.0.1 (default 8765; 0 picks a free
+        /// port, printed on stderr).
+        #[arg(long, requires = "live")]
+        live_port: Option<u16>,
+        /// Simulated seconds per wall second in the live view (default 1).
+        #[arg(long, requires = "live")]
+        rate: Option<f64>,
+        /// Refuse to start a run whose estimated log is larger than this
+        /// (bytes, or with a K/M/G suffix; default 4G).
+        #[arg(long)]
+        max_log_size: Option<String>,
     },
     /// Monte-Carlo trials of a scenario (every controller on the same
     /// seeds), summarised like the paper's Table 1; `pnf trials merge`
@@ -253,8 +270,33 @@ impl Command {
                 log,
                 no_log,
                 force,
+                live,
+                live_port,
+                rate,
+                max_log_size,
             } => {
                 let controller = parse_controller(controller.as_deref())?;
+                let live = if live {
+                    let rate = rate.unwrap_or(1.0);
+                    if !(rate.is_finite() && rate > 0.0) {
+                        bail!(
+                            "--rate: must be a positive number of simulated seconds per wall second, got {}",
+                            numbers::readable(rate)
+                        );
+                    }
+                    Some(pnf_log::LiveOptions {
+                        port: live_port.unwrap_or(8765),
+                        rate,
+                        ..pnf_log::LiveOptions::default()
+                    })
+                } else {
+                    None
+                };
+                let max_log_size = match max_log_size {
+                    Some(text) => run::parse_size(&text)
+                        .with_context(|| format!("--max-log-size: {text:?}"))?,
+                    None => run::DEFAULT_MAX_LOG_SIZE,
+                };
                 let log = match (log, no_log) {
                     (_, true) => run::LogTarget::Disabled,
                     (Some(path), false) => run::LogTarget::Path(path),
@@ -267,6 +309,8 @@ impl Command {
                     json,
                     log,
                     force,
+                    live,
+                    max_log_size,
                 })
             }
             RawCommand::Trials { action, args } => {

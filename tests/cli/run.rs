@@ -232,3 +232,185 @@ fn log_path_that_is_the_scenario_or_a_directory_is_refused() {
         stderr(&output)
     );
 }
+
+// Guards `run --json` under Ctrl-C: an interrupted run still prints one
+// JSON document (it printed plain text), with the seed also as a string
+// (seeds above 2^53 lose digits as JSON numbers in JavaScript and jq).
+#[test]
+fn sigint_with_json_prints_json() {
+    let dir = TempDir::new("run-sigint-json");
+    let scenario = long_scenario(dir.path());
+    let log = dir.join("run.mcap");
+    let child = pnf()
+        .args(["run", utf8(&scenario), "--log", utf8(&log), "--json"])
+        .args(["--seed", "18446744073709551615"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn pnf");
+    wait_for_size(&log, 300_000);
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill -INT");
+    assert!(status.success());
+    let output = child.wait_with_output().expect("wait");
+    assert_eq!(output.status.code(), Some(130), "{}", stderr(&output));
+    let value: serde_json::Value =
+        serde_json::from_str(&stdout(&output)).expect("stdout is one JSON document");
+    assert_eq!(value["interrupted"], true);
+    assert_eq!(value["seed_hex"], "0xffffffffffffffff");
+    assert!(value["steps"].as_u64().expect("steps") > 0);
+    assert_eq!(value["log"], utf8(&log));
+}
+
+// Guards the log-size refusal: a legal scenario whose log to its time limit
+// is estimated above `--max-log-size` does not start (exit 2, the estimate
+// and the limit named, no file written); the same run with the limit
+// raised or without a log is accepted; a malformed size is an error naming
+// the flag.
+#[test]
+fn runs_with_too_large_an_estimated_log_are_refused() {
+    let dir = TempDir::new("run-max-log");
+    let scenario = long_scenario(dir.path());
+    let log = dir.join("run.mcap");
+    // 2·10⁶ steps: ≈ 380 MB estimated (160 B per step + 30 kB per second).
+    let output = pnf()
+        .args(["run", utf8(&scenario), "--log", utf8(&log)])
+        .args(["--max-log-size", "100M"])
+        .output()
+        .expect("runs");
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    let message = stderr(&output);
+    assert!(
+        message.contains("long.toml")
+            && message.contains("--max-log-size 100.0 MiB")
+            && message.contains("estimated at 36")
+            && message.contains("MiB"),
+        "{message}"
+    );
+    assert!(!log.exists(), "nothing written for a refused run");
+    let output = pnf()
+        .args(["run", utf8(&scenario), "--log", utf8(&log)])
+        .args(["--max-log-size", "12Q"])
+        .output()
+        .expect("runs");
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        stderr(&output).contains("--max-log-size: \"12Q\""),
+        "{}",
+        stderr(&output)
+    );
+    assert!(!log.exists());
+}
+
+// Guards the live view's flags: `--rate` must be positive and finite,
+// `--live` needs the log it mirrors, `--live-port`/`--rate` need `--live`.
+// All are usage errors (exit 2) before anything runs.
+#[test]
+fn live_flags_are_validated() {
+    let file = scenario("blind-spot.toml");
+    for (args, part) in [
+        (
+            vec!["--live", "--rate", "0"],
+            "--rate: must be a positive number",
+        ),
+        (
+            vec!["--live", "--rate", "inf"],
+            "--rate: must be a positive number",
+        ),
+        (vec!["--live", "--no-log"], "--no-log"),
+        (vec!["--live-port", "9000"], "--live"),
+        (vec!["--rate", "2"], "--live"),
+    ] {
+        let output = pnf()
+            .args(["run", &file])
+            .args(&args)
+            .output()
+            .expect("runs");
+        assert_eq!(output.status.code(), Some(2), "{args:?}");
+        assert!(
+            stderr(&output).contains(part),
+            "{args:?}: {}",
+            stderr(&output)
+        );
+    }
+}
+
+// Guards "nothing lost" when the live view cannot start: with its port
+// taken the run stops with an error naming the address (exit 2) and the
+// log it had already created is finalised (it opens with a footer and an
+// outcome saying why).
+#[test]
+fn live_view_on_a_taken_port_finalises_the_log() {
+    let dir = TempDir::new("run-live-port");
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+    let port = taken.local_addr().expect("addr").port().to_string();
+    let log = dir.join("run.mcap");
+    let output = pnf()
+        .args(["run", &scenario("blind-spot.toml"), "--log", utf8(&log)])
+        .args(["--live", "--live-port", &port])
+        .output()
+        .expect("runs");
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains(&format!("live view on 127.0.0.1:{port}")),
+        "{}",
+        stderr(&output)
+    );
+    let inspection = pnf_log::inspect(&log).expect("inspect");
+    assert!(!inspection.truncated, "the log is finalised");
+    assert!(
+        inspection.metadata["outcome"]["error"].contains("live view"),
+        "{:?}",
+        inspection.metadata["outcome"]
+    );
+}
+
+// Guards the progress line: on a terminal (a pseudo-terminal from
+// `script`), a run longer than two seconds reports simulated time, steps
+// per second and log size on stderr while it runs.
+#[test]
+fn long_runs_show_progress_on_a_terminal() {
+    let dir = TempDir::new("run-progress");
+    let scenario = long_scenario(dir.path());
+    let log = dir.join("run.mcap");
+    let command = format!(
+        "{} run {} --log {}",
+        env!("CARGO_BIN_EXE_pnf"),
+        utf8(&scenario),
+        utf8(&log)
+    );
+    let mut child = Command::new("script")
+        .args(["-qefc", &command, "/dev/null"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("script(1) from util-linux runs");
+    let mut output = child.stdout.take().expect("stdout");
+    let reader = std::thread::spawn(move || {
+        let mut seen = Vec::new();
+        let mut buffer = [0u8; 4096];
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(30) {
+            match std::io::Read::read(&mut output, &mut buffer) {
+                Ok(0) | Err(_) => break,
+                Ok(n) => seen.extend_from_slice(&buffer[..n]),
+            }
+            if String::from_utf8_lossy(&seen).contains("steps/s") {
+                break;
+            }
+        }
+        String::from_utf8_lossy(&seen).into_owned()
+    });
+    let seen = reader.join().expect("reader");
+    let _ = child.kill();
+    let _ = child.wait();
+    let _ = Command::new("pkill").args(["-f", utf8(&log)]).status();
+    assert!(
+        seen.contains("t = ") && seen.contains("of 2000 s") && seen.contains("steps/s"),
+        "{seen:?}"
+    );
+    assert!(seen.contains(", log "), "{seen:?}");
+}

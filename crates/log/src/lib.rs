@@ -14,7 +14,8 @@
 //!
 //! Message types and schemas come from the `foxglove` crate; bytes go
 //! through `mcap::Writer`. [`inspect`] reads a file back (also a truncated
-//! one). The simulator's types never appear here: callers fill the plain
+//! one). [`live`] serves the same messages over the Foxglove WebSocket
+//! protocol while a run plays. The simulator's types never appear here: callers fill the plain
 //! structures of [`frame`].
 //!
 //! ```
@@ -44,12 +45,14 @@
 pub mod frame;
 mod inspect;
 pub mod layout;
+pub mod live;
 mod recorder;
 pub mod scene;
 pub mod topics;
 pub mod viewer;
 
 pub use inspect::{ChannelSummary, Inspection, inspect, inspect_bytes};
+pub use live::{LiveOptions, LiveServer};
 pub use recorder::{Recorder, RecorderOptions};
 
 /// The bounds the recorder keeps on the scene topics.
@@ -104,6 +107,14 @@ pub enum LogError {
         path: PathBuf,
         /// Why.
         reason: String,
+    },
+    /// The live view's server could not start or make a channel.
+    #[error("live view on {address}: {message}")]
+    Live {
+        /// The address asked for (`host:port`).
+        address: String,
+        /// The cause.
+        message: String,
     },
     /// The recorder was used after `finish`.
     #[error("{}: recording already finished", path.display())]

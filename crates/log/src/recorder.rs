@@ -153,6 +153,9 @@ pub struct Recorder {
     drawn_contacts: Option<Vec<bool>>,
     buffer: Vec<u8>,
     messages: u64,
+    specs: Vec<ChannelSpec>,
+    /// Live channels by MCAP channel id (empty without a live view).
+    live: Vec<Option<crate::live::LiveChannel>>,
 }
 
 impl std::fmt::Debug for Recorder {
@@ -164,31 +167,56 @@ impl std::fmt::Debug for Recorder {
     }
 }
 
+/// What a channel is, kept so that a live view can open the same channel.
+#[derive(Debug, Clone)]
+struct ChannelSpec {
+    id: u16,
+    topic: String,
+    message_encoding: String,
+    schema: Option<(String, String, Vec<u8>)>,
+}
+
 fn add_foxglove_channel<T: Encode>(
     writer: &mut mcap::Writer<BufWriter<File>>,
+    specs: &mut Vec<ChannelSpec>,
     topic: &str,
 ) -> Result<u16, mcap::McapError> {
     let schema = T::get_schema().map(|s| (s.name, s.encoding, s.data.into_owned()));
-    let schema_id = match schema {
-        Some((name, encoding, data)) => writer.add_schema(&name, &encoding, &data)?,
+    let schema_id = match &schema {
+        Some((name, encoding, data)) => writer.add_schema(name, encoding, data)?,
         None => 0,
     };
-    writer.add_channel(
-        schema_id,
-        topic,
-        &T::get_message_encoding(),
-        &BTreeMap::new(),
-    )
+    let encoding = T::get_message_encoding();
+    let id = writer.add_channel(schema_id, topic, &encoding, &BTreeMap::new())?;
+    specs.push(ChannelSpec {
+        id,
+        topic: topic.to_string(),
+        message_encoding: encoding,
+        schema,
+    });
+    Ok(id)
 }
 
 fn add_json_channel(
     writer: &mut mcap::Writer<BufWriter<File>>,
+    specs: &mut Vec<ChannelSpec>,
     topic: &str,
     schema_name: &str,
     schema: &str,
 ) -> Result<u16, mcap::McapError> {
     let schema_id = writer.add_schema(schema_name, "jsonschema", schema.as_bytes())?;
-    writer.add_channel(schema_id, topic, "json", &BTreeMap::new())
+    let id = writer.add_channel(schema_id, topic, "json", &BTreeMap::new())?;
+    specs.push(ChannelSpec {
+        id,
+        topic: topic.to_string(),
+        message_encoding: "json".to_string(),
+        schema: Some((
+            schema_name.to_string(),
+            "jsonschema".to_string(),
+            schema.as_bytes().to_vec(),
+        )),
+    });
+    Ok(id)
 }
 
 impl Recorder {
@@ -239,54 +267,70 @@ impl Recorder {
                 // reader supports it.
                 .compression(Some(mcap::Compression::Lz4))
                 .create(BufWriter::new(file))?;
+            let mut specs = Vec::new();
             let channels = Channels {
                 scene_static: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
                     &mut writer,
+                    &mut specs,
                     topics::SCENE_STATIC,
                 )?,
                 scene_beliefs: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
                     &mut writer,
+                    &mut specs,
                     topics::SCENE_BELIEFS,
                 )?,
                 scene_robot: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
                     &mut writer,
+                    &mut specs,
                     topics::SCENE_ROBOT,
                 )?,
                 scene_path: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
                     &mut writer,
+                    &mut specs,
                     topics::SCENE_PATH,
                 )?,
                 scene_contacts: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
                     &mut writer,
+                    &mut specs,
                     topics::SCENE_CONTACTS,
                 )?,
                 transforms: add_foxglove_channel::<foxglove::messages::FrameTransforms>(
                     &mut writer,
+                    &mut specs,
                     topics::TRANSFORMS,
                 )?,
                 metrics: add_json_channel(
                     &mut writer,
+                    &mut specs,
                     topics::METRICS,
                     topics::METRICS_SCHEMA,
                     topics::METRICS_JSON_SCHEMA,
                 )?,
                 contacts: add_json_channel(
                     &mut writer,
+                    &mut specs,
                     topics::CONTACTS,
                     topics::CONTACTS_SCHEMA,
                     topics::CONTACTS_JSON_SCHEMA,
                 )?,
-                log: add_foxglove_channel::<foxglove::messages::Log>(&mut writer, topics::LOG)?,
+                log: add_foxglove_channel::<foxglove::messages::Log>(
+                    &mut writer,
+                    &mut specs,
+                    topics::LOG,
+                )?,
                 observations_robot: add_foxglove_channel::<foxglove::messages::PosesInFrame>(
                     &mut writer,
+                    &mut specs,
                     topics::OBSERVATIONS_ROBOT,
                 )?,
                 observations_obstacles: add_foxglove_channel::<foxglove::messages::PosesInFrame>(
                     &mut writer,
+                    &mut specs,
                     topics::OBSERVATIONS_OBSTACLES,
                 )?,
                 truth_robot: add_foxglove_channel::<foxglove::messages::PoseInFrame>(
                     &mut writer,
+                    &mut specs,
                     topics::TRUTH_ROBOT,
                 )?,
             };
@@ -324,6 +368,8 @@ impl Recorder {
                 drawn_contacts: None,
                 buffer: Vec::with_capacity(4096),
                 messages: 0,
+                specs,
+                live: Vec::new(),
             })
         })();
         match result {
@@ -337,6 +383,36 @@ impl Recorder {
                 Err(mcap_error(source))
             }
         }
+    }
+
+    /// Sends every message written from now on also to `server`, on
+    /// channels of the same topics, schemas and encodings; the static
+    /// scene (written at creation) is sent again so that the live view
+    /// starts complete. Call it right after [`Recorder::create`].
+    pub fn attach_live(&mut self, server: &crate::live::LiveServer) -> Result<(), LogError> {
+        let mut live = Vec::new();
+        for spec in &self.specs {
+            let schema = spec.schema.as_ref().map(|(name, encoding, data)| {
+                foxglove::Schema::new(name.clone(), encoding.clone(), data.clone())
+            });
+            let channel = server.channel(&spec.topic, &spec.message_encoding, schema)?;
+            let slot = usize::from(spec.id);
+            if live.len() <= slot {
+                live.resize_with(slot + 1, || None);
+            }
+            live[slot] = Some(channel);
+        }
+        self.live = live;
+        if let Some(Some(channel)) = self.live.get(usize::from(self.channels.scene_static)) {
+            let mut buffer = Vec::new();
+            scene::static_scene(&self.run)
+                .encode(&mut buffer)
+                .map_err(|e| LogError::Encode {
+                    message: e.to_string(),
+                })?;
+            channel.log(&buffer, 0);
+        }
+        Ok(())
     }
 
     /// The file being written.
@@ -358,6 +434,9 @@ impl Recorder {
         };
         self.sequence = self.sequence.wrapping_add(1);
         self.messages += 1;
+        if let Some(Some(live)) = self.live.get(usize::from(channel)) {
+            live.log(data, header.log_time);
+        }
         // The path is cloned only on the error path, not per message.
         let Some(writer) = self.writer.as_mut() else {
             return Err(LogError::Finished {

@@ -32,6 +32,10 @@ pub const SCENES: [&str; 5] = [
     SCENE_PATH,
     SCENE_CONTACTS,
 ];
+/// The scene topics a live view latches: whole-state messages not re-sent
+/// every step, kept and sent to a viewer when it subscribes
+/// ([`crate::live`]). The robot is re-sent every scene interval anyway.
+pub const LATCHED: [&str; 4] = [SCENE_STATIC, SCENE_BELIEFS, SCENE_PATH, SCENE_CONTACTS];
 /// Robot frames (`foxglove.FrameTransforms`).
 pub const TRANSFORMS: &str = "/tf";
 /// Per-step numbers for plots (JSON, schema [`METRICS_SCHEMA`]).
