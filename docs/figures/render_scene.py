@@ -69,6 +69,9 @@ def draw(panel, out, title):
                 xs.append(xs[0])
                 ys.append(ys[0])
             axes.plot(xs, ys, color=rgba(line.color), linewidth=max(0.6, 4 * line.thickness))
+        for text in entity.texts:
+            axes.text(text.pose.position.x, text.pose.position.y, text.text,
+                      color=rgba(text.color), fontsize=7, ha="center", va="bottom")
         for arrow in entity.arrows:
             q = arrow.pose.orientation
             # The +x axis rotated by q, projected on x-y.

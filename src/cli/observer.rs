@@ -67,6 +67,14 @@ pub fn run_info<const N: usize>(
 /// solve per obstacle; beliefs change slowly).
 const REGION_INTERVAL: f64 = 0.05;
 
+/// Simulated seconds between recomputations of the drawn plan (a planner
+/// run on the current belief).
+const PLAN_INTERVAL: f64 = 0.5;
+/// Most planner steps for the drawn plan.
+const PLAN_MAX_STEPS: usize = 20_000;
+/// Most points of the drawn plan (evenly thinned).
+const PLAN_MAX_POINTS: usize = 400;
+
 /// Records every step into an optional [`Recorder`]; remembers the first
 /// recording error instead of stopping the simulation.
 pub struct LogObserver<const N: usize> {
@@ -79,6 +87,8 @@ pub struct LogObserver<const N: usize> {
     last_frame: Option<StepFrame>,
     /// When the open (or last) contact episode of each obstacle began.
     episode_starts: Vec<f64>,
+    /// When the drawn plan was last computed.
+    plan_time: Option<f64>,
 }
 
 impl<const N: usize> LogObserver<N> {
@@ -94,6 +104,7 @@ impl<const N: usize> LogObserver<N> {
             regions_time: None,
             last_frame: None,
             episode_starts: Vec::new(),
+            plan_time: None,
         }
     }
 
@@ -159,8 +170,39 @@ impl<const N: usize> LogObserver<N> {
         }
     }
 
+    /// The plan on the current belief when one is due (first step, then
+    /// every [`PLAN_INTERVAL`]), thinned to [`PLAN_MAX_POINTS`]; an empty
+    /// plan where the planner cannot start (the belief outside the free
+    /// set).
+    fn plan_if_due(&mut self, snapshot: &Snapshot<'_, N>) -> Option<Vec<Point>> {
+        let due = self
+            .plan_time
+            .is_none_or(|t| snapshot.time - t >= PLAN_INTERVAL);
+        if !due {
+            return None;
+        }
+        self.plan_time = Some(snapshot.time);
+        let points =
+            match pnf_sim::risk::plan_on_belief(&self.config, snapshot.belief, PLAN_MAX_STEPS) {
+                Ok(path) => path.points,
+                Err(_) => Vec::new(),
+            };
+        let stride = points.len().div_ceil(PLAN_MAX_POINTS).max(1);
+        let mut drawn: Vec<Point> = points.iter().step_by(stride).map(point).collect();
+        if let Some(last) = points.last()
+            && (points.len() - 1) % stride != 0
+        {
+            drawn.push(point(last));
+        }
+        Some(drawn)
+    }
+
     fn record(&mut self, snapshot: &Snapshot<'_, N>) -> Result<(), LogError> {
         self.update_regions(snapshot);
+        if self.recorder.is_none() {
+            return Ok(());
+        }
+        let plan = self.plan_if_due(snapshot);
         let Some(recorder) = self.recorder.as_mut() else {
             return Ok(());
         };
@@ -217,6 +259,7 @@ impl<const N: usize> LogObserver<N> {
                     position: point(&o.position),
                 })
                 .collect(),
+            plan,
         };
         recorder.record_step(&frame)?;
         self.record_transitions(snapshot.contact_transitions)?;

@@ -262,3 +262,120 @@ fn an_episode_open_at_the_end_is_closed_at_finish() {
     );
     assert_eq!(ended["obstacle"], 0);
 }
+
+/// A kinematic robot whose straight way to the target lies along the top
+/// of a large true obstacle (0) that it does not believe in (the belief is
+/// far away): it touches it, leaves it to pass over a believed obstacle (1,
+/// whose truth is far away), and touches it again at the target, so the run
+/// ends inside its second episode with obstacle 0.
+const TWO_EPISODES: &str = r#"
+dimension = 2
+world_radius = 110.0
+target = [6.0, 0.0]
+target_tolerance = 0.3
+[robot]
+radius = 1.0
+mean = [-20.0, 0.0]
+std = 0.05
+speed_limit = 4.0
+[[obstacles]]
+radius = 40.5
+mean = [40.0, 45.0]
+std = 0.05
+[[obstacles]]
+radius = 1.5
+mean = [-1.0, -1.0]
+std = 0.05
+[controller]
+k = 4
+max_collision_probability = 0.01
+[simulation]
+time_step = 0.02
+time_limit = 30.0
+[truth]
+mode = "given"
+robot = [-20.0, 0.0]
+obstacles = [[0.0, -40.0], [0.0, 60.0]]
+"#;
+
+// Guards per-episode contact records on one obstacle: two episodes with
+// obstacle 0, the second still open when the run ends. Each `ended` record
+// carries its own episode's start time and largest depth — checked against
+// the log's own `/metrics` clearance over that episode's time span (f32
+// physics: 1e-5) — so the second episode's depth is not the first's larger
+// one; the closed episode says `at_finish = false`, the open one is closed
+// at the run's last time with `at_finish = true`; and the scene survives a
+// seek.
+#[test]
+fn two_episodes_on_one_obstacle_the_last_open_at_the_end() {
+    let dir = TempDir::new("two-episodes");
+    let file = dir.join("two.toml");
+    std::fs::write(&file, TWO_EPISODES).expect("scenario");
+    let log = dir.join("two.mcap");
+    let output = pnf(&["run", utf8(&file), "--log", utf8(&log), "--json"]);
+    let outcome = crate::harness::json_of(&output);
+    assert_eq!(outcome["reached"], true, "{outcome}");
+    let end = outcome["time"].as_f64().expect("time");
+    let bytes = std::fs::read(&log).expect("log");
+    let mut records = Vec::new();
+    let mut clearance = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).expect("mcap") {
+        let message = message.expect("message");
+        if message.channel.topic == pnf_log::topics::CONTACTS {
+            records.push(serde_json::from_slice::<serde_json::Value>(&message.data).expect("json"));
+        } else if message.channel.topic == pnf_log::topics::METRICS {
+            let metrics: serde_json::Value = serde_json::from_slice(&message.data).expect("json");
+            clearance.push((
+                metrics["time"].as_f64().expect("time"),
+                metrics["clearance"].as_f64().expect("clearance"),
+            ));
+        }
+    }
+    let phases: Vec<(&str, u64, i64, bool)> = records
+        .iter()
+        .map(|r| {
+            (
+                r["phase"].as_str().expect("phase"),
+                r["episode"].as_u64().expect("episode"),
+                r["obstacle"].as_i64().expect("obstacle"),
+                r["at_finish"].as_bool().expect("at_finish"),
+            )
+        })
+        .collect();
+    assert_eq!(
+        phases,
+        [
+            ("began", 1, 0, false),
+            ("ended", 1, 0, false),
+            ("began", 2, 0, false),
+            ("ended", 2, 0, true),
+        ],
+        "{records:?}"
+    );
+    let time = |r: &serde_json::Value| r["time"].as_f64().expect("time");
+    let depth = |r: &serde_json::Value| r["depth"].as_f64().expect("depth");
+    assert!(
+        (time(&records[3]) - end).abs() < 1e-9,
+        "closed at the last time"
+    );
+    for (began, ended) in [(&records[0], &records[1]), (&records[2], &records[3])] {
+        assert_eq!(ended["start_time"], began["time"]);
+        // The episode's own largest depth: minus the smallest clearance
+        // logged while it lasted.
+        let deepest = clearance
+            .iter()
+            .filter(|(t, _)| *t >= time(began) - 1e-9 && *t <= time(ended) + 1e-9)
+            .map(|(_, c)| -c)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            (depth(ended) - deepest).abs() < 1e-5,
+            "episode depth {} vs clearance {deepest}",
+            depth(ended)
+        );
+    }
+    assert!(
+        depth(&records[3]) < depth(&records[1]) - 0.1,
+        "the second episode is shallower and reports its own depth: {records:?}"
+    );
+    assert_seek_proof(&log);
+}

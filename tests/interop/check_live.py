@@ -20,7 +20,7 @@ file the same run wrote:
 * the latched scene topics reached the client (the static scene is sent
   at subscription, not only at t = 0).
 
-Across all scenarios every one of the log's 12 channels must have been
+Across all scenarios every one of the log's 14 channels must have been
 decoded live at least once (pick scenarios with contacts and with
 observations). Everything is bounded in time (TIMEOUT per scenario).
 
@@ -43,7 +43,7 @@ from mcap_protobuf.decoder import DecoderFactory
 
 RATE = "25"
 TIMEOUT = 120.0
-ALL_CHANNELS = 12
+ALL_CHANNELS = 14
 
 
 def file_summary(path):

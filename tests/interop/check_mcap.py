@@ -19,6 +19,8 @@ EXPECTED_CHANNELS = {
     "/scene/robot": "foxglove.SceneUpdate",
     "/scene/path": "foxglove.SceneUpdate",
     "/scene/contacts": "foxglove.SceneUpdate",
+    "/scene/plan": "foxglove.SceneUpdate",
+    "/scene/observations": "foxglove.SceneUpdate",
     "/tf": "foxglove.FrameTransforms",
     "/metrics": "pnf.StepMetrics",
     "/contacts": "pnf.ContactEvent",

@@ -78,6 +78,10 @@ pub struct StepFrame {
     pub clearance: f64,
     /// Observations made during this step (may be empty).
     pub observations: Vec<Observation>,
+    /// A plan recomputed at this step (the planner on the current belief,
+    /// from the believed robot position); `None` when the last plan still
+    /// stands.
+    pub plan: Option<Vec<Point>>,
 }
 
 /// One obstacle's belief at a step.

@@ -3,8 +3,11 @@
 //! the 3-D panel is framed on the world.
 //!
 //! Panels: the 3-D panel on every scene topic (camera from the top at a
-//! distance of 2.6 world radii; observations as arrows coloured through
-//! the `gradient` key the pose-array layer reads; the true pose as axes);
+//! distance of 2.6 world radii; the planned path and the labelled latest
+//! observations are scene topics too; the raw observation pose arrays are
+//! listed but hidden — a pose has no body label and its arrow only points
+//! along +x — coloured through the `gradient` key the pose-array layer
+//! reads; the true pose as axes);
 //! a plot of φ and |∇φ|; one plot per obstacle of its believed per-instant
 //! collision probability against its own level (`/metrics.levels[i]`); a
 //! plot of clearance, distance to target and speed; a State Transitions
@@ -67,7 +70,7 @@ pub fn foxglove_layout(obstacles: usize, world_radius: f64) -> Value {
     ] {
         scene_topics.insert(
             topic.to_string(),
-            json!({ "visible": true, "type": "arrow", "gradient": [colour, colour] }),
+            json!({ "visible": false, "type": "arrow", "gradient": [colour, colour] }),
         );
     }
     scene_topics.insert(

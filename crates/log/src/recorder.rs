@@ -109,6 +109,8 @@ struct Channels {
     scene_robot: u16,
     scene_path: u16,
     scene_contacts: u16,
+    scene_plan: u16,
+    scene_observations: u16,
     transforms: u16,
     metrics: u16,
     contacts: u16,
@@ -151,6 +153,10 @@ pub struct Recorder {
     drawn_beliefs: Option<Vec<crate::frame::ObstacleFrame>>,
     /// The contact set as last drawn.
     drawn_contacts: Option<Vec<bool>>,
+    /// The plan as last drawn.
+    plan: Vec<Point>,
+    /// The latest observation of each body: (body, time, position).
+    observed: Vec<(crate::frame::Observed, f64, Point)>,
     buffer: Vec<u8>,
     messages: u64,
     specs: Vec<ChannelSpec>,
@@ -294,6 +300,16 @@ impl Recorder {
                     &mut specs,
                     topics::SCENE_CONTACTS,
                 )?,
+                scene_plan: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
+                    &mut writer,
+                    &mut specs,
+                    topics::SCENE_PLAN,
+                )?,
+                scene_observations: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
+                    &mut writer,
+                    &mut specs,
+                    topics::SCENE_OBSERVATIONS,
+                )?,
                 transforms: add_foxglove_channel::<foxglove::messages::FrameTransforms>(
                     &mut writer,
                     &mut specs,
@@ -366,6 +382,8 @@ impl Recorder {
                 last_flush: 0.0,
                 drawn_beliefs: None,
                 drawn_contacts: None,
+                plan: Vec::new(),
+                observed: Vec::new(),
                 buffer: Vec::with_capacity(4096),
                 messages: 0,
                 specs,
@@ -523,6 +541,22 @@ impl Recorder {
         if let Some(poses) = scene::observation_poses(time, &frame.observations, false) {
             self.write_encoded(self.channels.observations_obstacles, time, &poses)?;
         }
+        if !frame.observations.is_empty() {
+            for observation in &frame.observations {
+                let entry = (observation.body, time, observation.position);
+                match self.observed.iter_mut().find(|o| o.0 == observation.body) {
+                    Some(slot) => *slot = entry,
+                    None => self.observed.push(entry),
+                }
+            }
+            let update = scene::observation_scene(&self.run, frame, &self.observed);
+            self.write_encoded(self.channels.scene_observations, time, &update)?;
+        }
+        if let Some(plan) = &frame.plan {
+            self.plan.clone_from(plan);
+            let update = scene::plan_scene(time, &self.plan, self.run.dimension);
+            self.write_encoded(self.channels.scene_plan, time, &update)?;
+        }
         self.trace.push(frame.robot_true);
         let scene_due = self
             .last_scene
@@ -573,6 +607,12 @@ impl Recorder {
         }
         if force {
             self.write_contacts(frame)?;
+            let update = scene::plan_scene(time, &self.plan, self.run.dimension);
+            self.write_encoded(self.channels.scene_plan, time, &update)?;
+            if !self.observed.is_empty() {
+                let update = scene::observation_scene(&self.run, frame, &self.observed);
+                self.write_encoded(self.channels.scene_observations, time, &update)?;
+            }
         }
         Ok(())
     }

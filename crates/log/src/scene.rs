@@ -510,6 +510,144 @@ pub fn path_scene(time: f64, points: &[Point]) -> SceneUpdate {
     }
 }
 
+const PLAN: Color = color(0.1, 0.75, 0.2, 0.9);
+const OBSERVATION_ROBOT: Color = color(0.3, 0.7, 1.0, 1.0);
+const OBSERVATION_OBSTACLE: Color = color(1.0, 0.55, 0.1, 1.0);
+
+/// The planned path as one dashed-looking thin line entity `plan` (the
+/// whole plan in every message of [`crate::topics::SCENE_PLAN`]); an empty
+/// `points` clears it.
+pub fn plan_scene(time: f64, points: &[Point], dimension: u32) -> SceneUpdate {
+    let mut plan = entity(time, "plan".to_string());
+    let lift = if dimension >= 3 {
+        0.0
+    } else {
+        2.0 * DISC_THICKNESS
+    };
+    plan.lines.push(LinePrimitive {
+        r#type: line_primitive::Type::LineStrip as i32,
+        pose: Some(pose([0.0; 3])),
+        thickness: 0.12,
+        scale_invariant: false,
+        points: points
+            .iter()
+            .map(|p| Point3 {
+                x: p[0],
+                y: p[1],
+                z: p[2] + lift,
+            })
+            .collect(),
+        color: Some(PLAN),
+        ..Default::default()
+    });
+    plan.metadata = metadata(&[
+        ("planned path", "planner on the current belief".to_string()),
+        ("points", points.len().to_string()),
+    ]);
+    SceneUpdate {
+        deletions: vec![SceneEntityDeletion {
+            timestamp: Some(timestamp(time)),
+            r#type: scene_entity_deletion::Type::All as i32,
+            id: String::new(),
+        }],
+        entities: vec![plan],
+    }
+}
+
+/// The latest observation of each body: a small marker at the measured
+/// position, labelled by the body, joined by a line to that body's believed
+/// centre in `frame` (whole state of [`crate::topics::SCENE_OBSERVATIONS`]).
+/// `latest` holds `(body, time observed, position)`.
+pub fn observation_scene(
+    run: &RunInfo,
+    frame: &StepFrame,
+    latest: &[(Observed, f64, Point)],
+) -> SceneUpdate {
+    let mut entities = Vec::with_capacity(latest.len());
+    let marker = (run.world_radius / 150.0).max(1e-3);
+    for (body, observed_at, position) in latest {
+        let (id, label, believed, fill) = match body {
+            Observed::Robot => (
+                "observation-robot".to_string(),
+                "robot".to_string(),
+                Some(frame.robot_belief),
+                OBSERVATION_ROBOT,
+            ),
+            Observed::Obstacle(index) => (
+                format!("observation-{index}"),
+                format!("obstacle {index}"),
+                frame.obstacles.get(*index).map(|o| o.belief_mean),
+                OBSERVATION_OBSTACLE,
+            ),
+        };
+        let mut entry = entity(frame.time, id);
+        let mut at = *position;
+        if run.dimension < 3 {
+            at[2] += 3.0 * DISC_THICKNESS;
+        }
+        entry.spheres.push(SpherePrimitive {
+            pose: Some(pose(at)),
+            size: Some(Vector3 {
+                x: 2.0 * marker,
+                y: 2.0 * marker,
+                z: 2.0 * marker,
+            }),
+            color: Some(fill),
+        });
+        if let Some(mut centre) = believed {
+            if run.dimension < 3 {
+                centre[2] = at[2];
+            }
+            entry.lines.push(LinePrimitive {
+                r#type: line_primitive::Type::LineList as i32,
+                pose: Some(pose([0.0; 3])),
+                thickness: 0.05,
+                scale_invariant: false,
+                points: [at, centre]
+                    .iter()
+                    .map(|p| Point3 {
+                        x: p[0],
+                        y: p[1],
+                        z: p[2],
+                    })
+                    .collect(),
+                color: Some(fill),
+                ..Default::default()
+            });
+        }
+        let mut text_at = at;
+        text_at[1] += 2.0 * marker;
+        entry.texts.push(foxglove::messages::TextPrimitive {
+            pose: Some(pose(text_at)),
+            billboard: true,
+            font_size: 12.0,
+            scale_invariant: true,
+            color: Some(fill),
+            text: format!("obs {label}"),
+        });
+        entry.metadata = metadata(&[
+            ("observation of", label),
+            ("observed at t", format!("{observed_at:.3}")),
+            (
+                "measured position",
+                format!(
+                    "[{:.3}, {:.3}, {:.3}]",
+                    position[0], position[1], position[2]
+                ),
+            ),
+        ]);
+        entities.push(entry);
+    }
+    SceneUpdate {
+        deletions: vec![SceneEntityDeletion {
+            timestamp: Some(timestamp(frame.time)),
+            r#type: scene_entity_deletion::Type::All as i32,
+            id: String::new(),
+        }],
+        entities,
+    }
+}
+
 /// `world → robot_true` and `world → robot_belief`.
 pub fn robot_transforms(frame: &StepFrame) -> FrameTransforms {
     let transform = |child: &str, p: Point| FrameTransform {

@@ -24,18 +24,37 @@ pub const SCENE_PATH: &str = "/scene/path";
 /// (`foxglove.SceneUpdate`; each message deletes the topic's entities and
 /// adds the current ones); written when the contact set changes.
 pub const SCENE_CONTACTS: &str = "/scene/contacts";
+/// The planned path: the planner's gradient flow on the current belief from
+/// the believed robot position to the target, one line entity
+/// (`foxglove.SceneUpdate`); written when the plan is recomputed (at most
+/// every 0.5 simulated seconds, when the belief has changed).
+pub const SCENE_PLAN: &str = "/scene/plan";
+/// The latest observation of every body observed so far, each a small
+/// marker labelled with the body it observed and joined by a line to that
+/// body's believed centre (`foxglove.SceneUpdate`); written when
+/// observations arrive.
+pub const SCENE_OBSERVATIONS: &str = "/scene/observations";
 /// Every scene topic, in the order channels are created.
-pub const SCENES: [&str; 5] = [
+pub const SCENES: [&str; 7] = [
     SCENE_STATIC,
     SCENE_BELIEFS,
     SCENE_ROBOT,
     SCENE_PATH,
     SCENE_CONTACTS,
+    SCENE_PLAN,
+    SCENE_OBSERVATIONS,
 ];
 /// The scene topics a live view latches: whole-state messages not re-sent
 /// every step, kept and sent to a viewer when it subscribes
 /// ([`crate::live`]). The robot is re-sent every scene interval anyway.
-pub const LATCHED: [&str; 4] = [SCENE_STATIC, SCENE_BELIEFS, SCENE_PATH, SCENE_CONTACTS];
+pub const LATCHED: [&str; 6] = [
+    SCENE_STATIC,
+    SCENE_BELIEFS,
+    SCENE_PATH,
+    SCENE_CONTACTS,
+    SCENE_PLAN,
+    SCENE_OBSERVATIONS,
+];
 /// Robot frames (`foxglove.FrameTransforms`).
 pub const TRANSFORMS: &str = "/tf";
 /// Per-step numbers for plots (JSON, schema [`METRICS_SCHEMA`]).
@@ -61,12 +80,14 @@ pub const RUN_METADATA: &str = "run";
 pub const OUTCOME_METADATA: &str = "outcome";
 
 /// Every topic with its schema name, in the order channels are created.
-pub const ALL: [(&str, &str); 12] = [
+pub const ALL: [(&str, &str); 14] = [
     (SCENE_STATIC, "foxglove.SceneUpdate"),
     (SCENE_BELIEFS, "foxglove.SceneUpdate"),
     (SCENE_ROBOT, "foxglove.SceneUpdate"),
     (SCENE_PATH, "foxglove.SceneUpdate"),
     (SCENE_CONTACTS, "foxglove.SceneUpdate"),
+    (SCENE_PLAN, "foxglove.SceneUpdate"),
+    (SCENE_OBSERVATIONS, "foxglove.SceneUpdate"),
     (TRANSFORMS, "foxglove.FrameTransforms"),
     (METRICS, METRICS_SCHEMA),
     (CONTACTS, CONTACTS_SCHEMA),

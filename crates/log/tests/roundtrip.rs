@@ -90,6 +90,8 @@ fn frame(step: usize) -> StepFrame {
         } else {
             Vec::new()
         },
+        // A plan every 50 steps, from the believed robot to the target.
+        plan: (step % 50 == 0).then(|| vec![[time + 0.1, 0.5 * time, 0.0], [30.0, 0.0, 0.0]]),
     }
 }
 
@@ -124,9 +126,9 @@ fn write_synthetic(path: &std::path::Path, options: RecorderOptions) -> usize {
             recorder.record_contact(&event).expect("contact");
         }
     }
-    // + the final scene: robot, beliefs, path and contacts, each its
-    // topic's state.
-    let written = recorder.message_count() as usize + 4;
+    // + the final scene: robot, beliefs, path, contacts, plan and
+    // observations, each its topic's state.
+    let written = recorder.message_count() as usize + 6;
     recorder
         .finish(
             Some(&frame(STEPS - 1)),
@@ -204,6 +206,10 @@ fn every_message_decodes_with_independent_readers() {
     assert_eq!(per_topic[topics::CONTACTS], 2);
     assert_eq!(per_topic[topics::LOG], 2);
     assert_eq!(per_topic[topics::OBSERVATIONS_ROBOT], STEPS / 10);
+    // One observation scene per step with observations, one plan per
+    // recomputed plan, each + the final one.
+    assert_eq!(per_topic[topics::SCENE_OBSERVATIONS], STEPS / 10 + 1);
+    assert_eq!(per_topic[topics::SCENE_PLAN], STEPS / 50 + 1);
     // Log time is simulation time: the last step is at 9.99 s.
     assert_eq!(max_time, 9_990_000_000);
 

@@ -114,6 +114,38 @@ pub(crate) fn planning_path<const N: usize>(
     Ok(planned?)
 }
 
+/// The controller's plan on `belief`: the gradient flow of its own field
+/// (PNF, or the NF with its inflation) from the believed robot position to
+/// the target, at most `max_steps` steps of `world_radius / 500` (capped at
+/// a tenth of the robot radius). This is the "planned path" a viewer draws;
+/// it ends early at a critical point or the step limit.
+///
+/// Fails when the field cannot be built on `belief` (e.g. an invalid scene).
+pub fn plan_on_belief<const N: usize>(
+    config: &crate::controller::ControllerConfig<N>,
+    belief: &crate::belief::Belief<N>,
+    max_steps: usize,
+) -> Result<Path<N>, SimError> {
+    let scene = config.scene(belief);
+    let step = (scene.world_radius / 500.0).min(0.1 * scene.robot.radius.max(1e-3));
+    let options = PlannerOptions {
+        step,
+        goal_tolerance: step,
+        max_steps,
+        ..PlannerOptions::default()
+    };
+    let start = belief.robot.mean;
+    let planned = match config.kind {
+        ControllerKind::Pnf => plan(&PnfField::new(&scene)?, &start, &options),
+        ControllerKind::Nf => plan(
+            &NfField::with_inflation(&scene, config.nf_inflation)?,
+            &start,
+            &options,
+        ),
+    };
+    Ok(planned?)
+}
+
 /// The levels a study of `kind` with exponent `k` runs with, and the
 /// prediction at them: for a path-risk budget the search's own (an error
 /// if no level meets the budget), otherwise a prediction at the file's
