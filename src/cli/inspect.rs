@@ -25,6 +25,12 @@ fn write_text(path: &Path, inspection: &Inspection, output: &mut impl Write) -> 
             output,
             "status:    TRUNCATED ({why}); showing what could be read"
         )?;
+    } else if !inspection.summary {
+        writeln!(
+            output,
+            "status:    UNFINISHED (the recorder was stopped without finishing, e.g. killed: \
+             the file ends at its last flush, with no summary)"
+        )?;
     } else if inspection.has_outcome() {
         writeln!(output, "status:    complete")?;
     } else {
@@ -53,7 +59,7 @@ fn write_text(path: &Path, inspection: &Inspection, output: &mut impl Write) -> 
         writeln!(output, "metadata {name}:")?;
         for (key, value) in record {
             if key != "json" {
-                writeln!(output, "  {key} = {value}")?;
+                writeln!(output, "  {key}: {}", metadata_value(key, value))?;
             }
         }
     }
@@ -65,4 +71,48 @@ fn write_text(path: &Path, inspection: &Inspection, output: &mut impl Write) -> 
         writeln!(output, "  {event}")?;
     }
     Ok(())
+}
+
+/// A metadata value as shown: the run's `threshold` (recorded as the
+/// scenario field that set it, `threshold.confidence = 0.1`) by its name
+/// and symbol (`confidence c = 0.1`); anything else as recorded.
+fn metadata_value(key: &str, value: &str) -> String {
+    if key == "threshold"
+        && let Some((field, number)) = value.split_once(" = ")
+    {
+        let name = match field.trim_start_matches("threshold.") {
+            "confidence" => "confidence c",
+            "max_collision_probability" => "max collision probability Δ",
+            _ => return value.to_string(),
+        };
+        return format!("{name} = {number}");
+    }
+    value.to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::metadata_value;
+
+    // Guards the metadata lines: the threshold key is not repeated in its
+    // value (it used to print `threshold = threshold.confidence = 0.1`),
+    // both threshold modes are named, the number is kept digit for digit,
+    // and other values (and unknown threshold forms) are shown as recorded.
+    #[test]
+    fn threshold_metadata_reads_cleanly() {
+        assert_eq!(
+            metadata_value("threshold", "threshold.confidence = 0.1"),
+            "confidence c = 0.1"
+        );
+        assert_eq!(
+            metadata_value("threshold", "threshold.max_collision_probability = 0.005"),
+            "max collision probability Δ = 0.005"
+        );
+        assert_eq!(
+            metadata_value("threshold", "something else"),
+            "something else"
+        );
+        assert_eq!(metadata_value("seed", "7"), "7");
+        assert_eq!(metadata_value("termination", "\"reached\""), "\"reached\"");
+    }
 }

@@ -49,10 +49,10 @@ fn wait_for_size(path: &Path, bytes: u64) {
     }
 }
 
-// Guards "nothing lost" under SIGKILL: the file left behind is readable
-// with the mcap crate ignoring the missing end, every message in it
-// decodes, and it holds everything up to a flush at most 0.5 simulated
-// seconds before the last message.
+// Guards "nothing lost" under SIGKILL: the file left behind is a complete
+// MCAP file for the mcap crate's reader with default options (whole records
+// and the recorder's provisional end, no summary), every message in it
+// decodes, and `pnf_log::inspect` counts the same messages.
 #[test]
 fn sigkill_leaves_a_readable_log() {
     let dir = TempDir::new("run-kill");
@@ -68,12 +68,11 @@ fn sigkill_leaves_a_readable_log() {
     child.kill().expect("SIGKILL");
     child.wait().expect("reap");
     let bytes = std::fs::read(&log).expect("read log");
-    // The container, read by the mcap crate itself, tolerating the cut.
-    let options = enumset::EnumSet::only(mcap::read::Options::IgnoreEndMagic);
+    // The container, read by the mcap crate itself, with default options.
     let mut messages = 0u64;
     let mut last_time = 0u64;
-    for message in mcap::MessageStream::new_with_options(&bytes, options).expect("stream") {
-        let Ok(message) = message else { break }; // the cut-off last chunk
+    for message in mcap::MessageStream::new(&bytes).expect("stream") {
+        let message = message.expect("every record of a killed run's log is whole");
         if message.channel.topic == "/metrics" {
             let value: serde_json::Value =
                 serde_json::from_slice(&message.data).expect("metrics json");
@@ -84,7 +83,10 @@ fn sigkill_leaves_a_readable_log() {
     }
     assert!(messages > 1000, "only {messages} messages survived");
     let inspection = pnf_log::inspect_bytes(&log, &bytes).expect("inspect");
-    assert!(inspection.truncated, "a killed run has no footer");
+    assert!(
+        !inspection.truncated && !inspection.summary,
+        "a killed run ends at its last flush: provisional footer, no summary"
+    );
     assert!(!inspection.has_outcome());
     assert_eq!(
         inspection.messages, messages,

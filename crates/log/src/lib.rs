@@ -44,12 +44,13 @@
 pub mod frame;
 mod inspect;
 pub mod layout;
+mod record_file;
 mod recorder;
 pub mod scene;
 pub mod topics;
 pub mod viewer;
 
-pub use inspect::{ChannelSummary, Inspection, inspect, inspect_bytes};
+pub use inspect::{ChannelSummary, Inspection, inspect, inspect_bytes, inspect_reader};
 pub use recorder::{Recorder, RecorderOptions};
 
 /// The bounds the recorder keeps on the scene topics.

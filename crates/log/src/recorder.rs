@@ -1,23 +1,27 @@
 //! [`Recorder`]: writes one run to an MCAP file as it happens.
 //!
-//! Log time is simulation time. Chunks are closed and flushed to the
-//! operating system at least every [`RecorderOptions::flush_interval`]
-//! simulated seconds (and whenever a chunk reaches
-//! [`RecorderOptions::chunk_size`] bytes), so a process killed outright
-//! leaves a file whose every chunk but the last is readable. [`Recorder::finish`]
-//! writes the outcome and the summary; dropping an unfinished recorder still
+//! Log time is simulation time. Chunks are closed at
+//! [`RecorderOptions::chunk_size`] bytes, and at least every
+//! [`RecorderOptions::flush_interval`] simulated seconds the closed chunks
+//! go to the operating system — whole, and followed by a provisional end
+//! (see `record_file.rs`): between flushes nothing reaches the file, so a
+//! process killed outright leaves a complete MCAP file (without summary)
+//! holding everything up to its last flush, which standard readers open.
+//! [`Recorder::create`] flushes once, so the run metadata, the scenario and
+//! the static scene are on disk from the start. [`Recorder::finish`] writes
+//! the outcome and the summary; dropping an unfinished recorder still
 //! finalises the file (without an outcome record).
 
 use crate::LogError;
 use crate::frame::{ContactEvent, Point, RunInfo, StepFrame};
+use crate::record_file::RecordFile;
 use crate::scene;
 use crate::topics;
 use foxglove::Encode;
 use mcap::records::MessageHeader;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::fs::{File, OpenOptions};
-use std::io::BufWriter;
+use std::fs::OpenOptions;
 use std::path::{Path, PathBuf};
 
 /// How a recorder writes.
@@ -138,7 +142,7 @@ struct StepMetrics<'a> {
 /// An MCAP recording in progress.
 pub struct Recorder {
     path: PathBuf,
-    writer: Option<mcap::Writer<BufWriter<File>>>,
+    writer: Option<mcap::Writer<RecordFile>>,
     channels: Channels,
     run: RunInfo,
     options: RecorderOptions,
@@ -165,7 +169,7 @@ impl std::fmt::Debug for Recorder {
 }
 
 fn add_foxglove_channel<T: Encode>(
-    writer: &mut mcap::Writer<BufWriter<File>>,
+    writer: &mut mcap::Writer<RecordFile>,
     topic: &str,
 ) -> Result<u16, mcap::McapError> {
     let schema = T::get_schema().map(|s| (s.name, s.encoding, s.data.into_owned()));
@@ -182,7 +186,7 @@ fn add_foxglove_channel<T: Encode>(
 }
 
 fn add_json_channel(
-    writer: &mut mcap::Writer<BufWriter<File>>,
+    writer: &mut mcap::Writer<RecordFile>,
     topic: &str,
     schema_name: &str,
     schema: &str,
@@ -238,7 +242,7 @@ impl Recorder {
                 // (trials run many recorders in parallel), and every MCAP
                 // reader supports it.
                 .compression(Some(mcap::Compression::Lz4))
-                .create(BufWriter::new(file))?;
+                .create(RecordFile::new(file))?;
             let channels = Channels {
                 scene_static: add_foxglove_channel::<foxglove::messages::SceneUpdate>(
                     &mut writer,
@@ -330,6 +334,7 @@ impl Recorder {
             Ok(mut recorder) => {
                 let update = scene::static_scene(&recorder.run);
                 recorder.write_encoded(recorder.channels.scene_static, 0.0, &update)?;
+                recorder.flush()?;
                 Ok(recorder)
             }
             Err(source) => {
@@ -513,7 +518,9 @@ impl Recorder {
         self.write_encoded(self.channels.log, event.time, &scene::contact_log(event))
     }
 
-    /// Closes the current chunk and flushes it to the operating system.
+    /// Closes the current chunk and hands everything written since the last
+    /// flush to the operating system (whole records, then the provisional
+    /// end).
     pub fn flush(&mut self) -> Result<(), LogError> {
         let Some(writer) = self.writer.as_mut() else {
             return Err(LogError::Finished {
@@ -563,8 +570,10 @@ impl Recorder {
                 metadata,
             })
             .map_err(mcap_error)?;
+        // The summary, footer and magic reach the file at the writer's
+        // final flush, replacing the provisional end; errors surface here.
         writer.finish().map_err(mcap_error)?;
-        drop(writer); // flushes the BufWriter
+        drop(writer);
         Ok(path)
     }
 }

@@ -227,10 +227,10 @@ fn every_message_decodes_with_independent_readers() {
     std::fs::remove_dir_all(&dir).expect("cleanup");
 }
 
-/// Guards "nothing lost": a file cut short (as a killed process leaves it)
-/// is reported as truncated, and every chunk that was flushed before the cut
-/// is still read. With a flush every 0.5 simulated seconds, cutting the file
-/// at its DataEnd-less prefix keeps all messages up to the last flush.
+/// Guards "nothing lost": the file a killed process leaves (the bytes on
+/// disk, without finish) is complete up to its last flush and reported as
+/// such (footer, no summary); a copy cut short inside a chunk is reported
+/// as truncated, and every chunk before the cut is still read.
 #[test]
 fn truncated_file_keeps_flushed_chunks() {
     let dir = temp_dir("truncated");
@@ -248,7 +248,8 @@ fn truncated_file_keeps_flushed_chunks() {
     let on_disk = std::fs::read(&path).expect("read");
     std::mem::forget(recorder); // no Drop: nothing more is written
     let inspection = pnf_log::inspect_bytes(&path, &on_disk).expect("inspect");
-    assert!(inspection.truncated);
+    assert!(!inspection.truncated, "the provisional end is a footer");
+    assert!(!inspection.summary && inspection.read_error.is_none());
     assert!(!inspection.has_outcome());
     let metrics = inspection
         .channels
