@@ -91,6 +91,7 @@ fn run_log_then_inspect_json() {
         "attachments",
         "contacts",
         "truncated",
+        "summary",
         "read_error",
     ] {
         assert!(
@@ -99,6 +100,7 @@ fn run_log_then_inspect_json() {
         );
     }
     assert_eq!(value["truncated"], false);
+    assert_eq!(value["summary"], true);
     assert_eq!(value["read_error"], Value::Null);
     assert!(value["messages"].as_u64().expect("a count") > 100);
     let channels = value["channels"].as_array().expect("an array");

@@ -7,8 +7,9 @@
 //!   in its insta snapshot (`snapshots/`), one generated test per file.
 //! - [`regression`]: every `scenarios/*.toml` meets its `[expect]` under
 //!   `pnf regress FILE`, one generated test per file.
-//! - [`check`], [`errors`], [`json`], [`plot`], [`probability`], [`run`],
-//!   [`trials`]: the subcommands, their exit codes, outputs and logs.
+//! - [`check`], [`errors`], [`inspect`], [`json`], [`plot`],
+//!   [`probability`], [`run`], [`trials`]: the subcommands, their exit
+//!   codes, outputs and logs.
 //!
 //! Run one module with `cargo test --test cli broken::` (the filter is a
 //! substring of `module::test`).
@@ -27,6 +28,7 @@ mod harness;
 mod broken;
 mod check;
 mod errors;
+mod inspect;
 mod json;
 mod plot;
 mod probability;
