@@ -46,12 +46,13 @@ pub mod frame;
 mod inspect;
 pub mod layout;
 pub mod live;
+mod record_file;
 mod recorder;
 pub mod scene;
 pub mod topics;
 pub mod viewer;
 
-pub use inspect::{ChannelSummary, Inspection, inspect, inspect_bytes};
+pub use inspect::{ChannelSummary, Inspection, inspect, inspect_bytes, inspect_reader};
 pub use live::{LiveOptions, LiveServer};
 pub use recorder::{Recorder, RecorderOptions};
 
