@@ -64,6 +64,7 @@ fn frame(step: usize) -> StepFrame {
             body: Observed::Robot,
             position: [time, 0.29 * time, 0.0],
         }],
+        plan: None,
     }
 }
 
@@ -218,8 +219,9 @@ fn every_mid_run_copy_is_a_complete_file_up_to_the_last_flush() {
     let finished = std::fs::read(&path).expect("read");
     let read = read_strictly(&finished).expect("finished file");
     assert!(read.summary_start > 0, "a finished file has a summary");
-    // finish adds the forced final scene: robot, beliefs, path, contacts.
-    assert_eq!(read.messages, written + 4);
+    // finish adds the forced final scene: robot, beliefs, path, contacts,
+    // plan and observations.
+    assert_eq!(read.messages, written + 6);
     let summary = mcap::Summary::read(&finished)
         .expect("summary")
         .expect("present");
