@@ -178,13 +178,15 @@ fn regress_json_walks_folders_in_sorted_order() {
     );
 }
 
-// Guards `pnf trials --json`: the study keys, one row per trial ×
-// controller with the documented columns, and one summary per controller.
+// Guards `pnf trials --json`: exactly the study keys (no wall time unless
+// `--timings`, which puts it under `timings`; `wall_seconds` used to sit
+// at the top), one row per trial × controller with the documented
+// columns, and one summary per controller.
 #[test]
 fn trials_json_has_summary_and_rows() {
     let folder = TempDir::new("json-trials");
     let file = empty_world(folder.path(), "study.toml");
-    let output = pnf(&[
+    let args = [
         "trials",
         utf8(&file),
         "--trials",
@@ -193,25 +195,38 @@ fn trials_json_has_summary_and_rows() {
         "--quiet",
         "--jobs",
         "1",
-    ]);
+    ];
+    let output = pnf(&args);
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     let value = json_of(&output);
-    for key in [
-        "complete",
-        "controllers",
-        "fingerprint",
-        "k",
-        "recorded",
-        "rows",
-        "scenario",
-        "seed",
-        "shard",
-        "summary",
-        "trials",
-        "wall_seconds",
-    ] {
-        assert!(value.get(key).is_some(), "missing key {key} in trials JSON");
-    }
+    let keys: Vec<&str> = value
+        .as_object()
+        .expect("an object")
+        .keys()
+        .map(String::as_str)
+        .collect();
+    assert_eq!(
+        keys,
+        [
+            "complete",
+            "controllers",
+            "fingerprint",
+            "k",
+            "levels",
+            "recorded",
+            "rows",
+            "scenario",
+            "seed",
+            "seed_hex",
+            "shard",
+            "summary",
+            "threshold",
+            "trials",
+        ]
+    );
+    let timed = json_of(&pnf(&[&args[..], &["--timings"]].concat()));
+    assert!(timed["timings"]["wall_seconds"].as_f64().expect("seconds") > 0.0);
+    assert!(timed.get("wall_seconds").is_none());
     assert_eq!(value["complete"], true);
     assert_eq!(value["trials"], 3);
     assert_eq!(value["controllers"], serde_json::json!(["pnf", "nf"]));
@@ -231,6 +246,12 @@ fn trials_json_has_summary_and_rows() {
     ] {
         assert!(rows[0].get(key).is_some(), "trial row lacks {key}");
     }
+    // Every numeric seed has its exact hex string beside it.
+    for row in rows {
+        let seed = row["seed"].as_u64().expect("a seed");
+        assert_eq!(row["seed_hex"], format!("0x{seed:016x}"));
+    }
+    assert_eq!(value["seed_hex"], "0x0000000000000000");
     let summary = value["summary"].as_array().expect("an array");
     assert_eq!(summary.len(), 2);
     for entry in summary {

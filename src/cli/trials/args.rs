@@ -27,6 +27,9 @@ pub enum RawTrialsAction {
         /// marked INCOMPLETE; without this flag it exits 1).
         #[arg(long)]
         allow_incomplete: bool,
+        /// Add the merge's wall time to --json (under `timings`).
+        #[arg(long)]
+        timings: bool,
     },
 }
 
@@ -69,6 +72,10 @@ pub struct RawTrialsArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Add the wall time to --json (under `timings`; everything else in
+    /// the JSON is deterministic).
+    #[arg(long)]
+    timings: bool,
     /// Build every field afresh (for benchmarking the field cache; the
     /// results are identical).
     #[arg(long, hide = true)]
@@ -101,6 +108,7 @@ pub struct TrialsArgs {
     pub(super) shard: Option<Shard>,
     pub(super) plot: Option<PathBuf>,
     pub(super) quiet: bool,
+    pub(super) timings: bool,
     pub(super) field_cache: bool,
 }
 
@@ -119,6 +127,8 @@ pub enum TrialsCommand {
         csv: Option<PathBuf>,
         /// `--allow-incomplete`.
         allow_incomplete: bool,
+        /// `--timings`.
+        timings: bool,
     },
 }
 
@@ -130,6 +140,7 @@ impl TrialsCommand {
             json,
             csv,
             allow_incomplete,
+            timings,
         }) = action
         {
             return Ok(TrialsCommand::Merge {
@@ -137,6 +148,7 @@ impl TrialsCommand {
                 json,
                 csv,
                 allow_incomplete,
+                timings,
             });
         }
         let scenario = raw
@@ -191,6 +203,7 @@ impl TrialsCommand {
             shard,
             plot: raw.plot,
             quiet: raw.quiet,
+            timings: raw.timings,
             field_cache: !raw.no_field_cache,
         }))
     }

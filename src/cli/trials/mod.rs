@@ -9,31 +9,40 @@
 //! failed trial (≥ 1 real contact) with the MCAP recorder of `pnf run` and
 //! writes `<scenario>-<controller>-trial<index>-seed<seed>.mcap`.
 //!
-//! SIGINT stops starting new runs; the runs finished so far are summarised
-//! (marked incomplete) and the command exits 130.
+//! Rows stream to `--csv` and `--json` in study order as runs finish (a
+//! bounded reorder window, `pnf_sim::trials::stream_study`); summaries are
+//! accumulated in O(1) memory; `--record` re-runs a trial when its row is
+//! handed on. `merge` reads shard files in bounded memory too.
 //!
-//! Files: [`args`] (flags, raw → validated), [`record`] (`--record`
-//! re-runs), [`report`] (table, JSON, CSV, figure), [`progress`] (the bar).
+//! SIGINT stops starting new runs and new recordings (a log being written
+//! is finished; logs written so far stay complete); the runs finished so
+//! far are summarised (marked incomplete) and the command exits 130.
+//!
+//! Files: [`args`] (flags, raw → validated), [`output`] (the streamed CSV
+//! and JSON, `--record`), [`merge`] (reading shard files), [`record`]
+//! (`--record` re-runs), [`report`] (table, figure), [`progress`] (the bar).
 
 mod args;
+mod merge;
+mod output;
 mod progress;
 mod record;
 mod report;
 
 pub use args::{RawTrialsAction, RawTrialsArgs, Record, TrialsArgs, TrialsCommand};
+use output::{Output, Recording};
 use progress::Progress;
-use record::{record_trial, trial_log_name};
-use report::{plot, report};
+use report::{plot, print_table};
 
 use super::Status;
 use super::run::scenario_stem;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use pnf_sim::Scenario;
-use pnf_sim::trials::{Study, StudyHooks, StudyOptions, TrialRow, run_study};
+use pnf_sim::trials::{StudyEnd, StudyHooks, StudyOptions, TrialRow, stream_study};
 use std::io::IsTerminal;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
 
 /// Runs the command; see the module documentation.
 pub fn run(command: &TrialsCommand, interrupted: Arc<AtomicBool>) -> Result<Status> {
@@ -44,30 +53,42 @@ pub fn run(command: &TrialsCommand, interrupted: Arc<AtomicBool>) -> Result<Stat
             json,
             csv,
             allow_incomplete,
+            timings,
         } => {
-            let mut parts = Vec::with_capacity(files.len());
-            for file in files {
-                let text = std::fs::read_to_string(file)
-                    .with_context(|| format!("{}: cannot read", file.display()))?;
-                let study: Study = serde_json::from_str(&text).with_context(|| {
-                    format!("{}: not the --json output of pnf trials", file.display())
-                })?;
-                parts.push(study);
-            }
-            let study = Study::merge(parts)?;
-            report(&study, *json, csv.as_deref(), None)?;
-            if study.complete || *allow_incomplete {
+            let started = Instant::now();
+            let mut output = Output::open(*json, csv.as_deref(), false, None)?;
+            let (end, recorded) = merge::merge_files(files, &mut output)?;
+            output.recorded = recorded;
+            finish(&mut output, &end, *json, *timings, started.elapsed(), false)?;
+            if end.complete || *allow_incomplete {
                 Ok(Status::Success)
             } else {
                 eprintln!(
                     "error: the merged study is incomplete ({} of {} runs): a shard is missing or was interrupted (--allow-incomplete accepts it)",
-                    study.rows.len(),
-                    study.trials * study.controllers.len() as u64
+                    end.runs,
+                    end.info.runs()
                 );
                 Ok(Status::ExpectationFailed)
             }
         }
     }
+}
+
+/// Ends the streamed outputs: the JSON trailer or the text table.
+fn finish(
+    output: &mut Output<'_>,
+    end: &StudyEnd,
+    json: bool,
+    timings: bool,
+    elapsed: Duration,
+    wall_in_text: bool,
+) -> Result<()> {
+    let timings = timings.then(|| serde_json::json!({ "wall_seconds": elapsed.as_secs_f64() }));
+    output.finish(end, timings)?;
+    if !json {
+        print_table(end, wall_in_text.then_some(elapsed), &output.recorded)?;
+    }
+    Ok(())
 }
 
 fn run_trials(args: &TrialsArgs, interrupted: Arc<AtomicBool>) -> Result<Status> {
@@ -81,11 +102,12 @@ fn run_trials(args: &TrialsArgs, interrupted: Arc<AtomicBool>) -> Result<Status>
         jobs: args.jobs,
         shard: args.shard,
         field_cache: args.field_cache,
+        window: 0,
     };
-    let runs = (0..args.trials)
-        .filter(|i| args.shard.is_none_or(|s| s.contains(*i)))
-        .count() as u64
-        * args.controllers.len() as u64;
+    let runs = args
+        .shard
+        .map_or(args.trials, |s| s.trials_in(args.trials))
+        .saturating_mul(args.controllers.len() as u64);
     let show = !args.quiet && std::io::stderr().is_terminal();
     let bar = Progress::new(runs, show);
     let progress = |row: &TrialRow| bar.update(row);
@@ -93,34 +115,28 @@ fn run_trials(args: &TrialsArgs, interrupted: Arc<AtomicBool>) -> Result<Status>
         progress: Some(&progress),
         interrupted: Some(&interrupted),
     };
-    let started = Instant::now();
-    let study = run_study(&scenario, &options, &hooks)?;
-    bar.finish();
-    let elapsed = started.elapsed();
-
-    let mut recorded = Vec::new();
-    if args.record != Record::None {
-        for row in &study.rows {
-            if interrupted.load(Ordering::SeqCst) {
-                break;
-            }
-            if args.record == Record::All || row.failed() {
-                let path = args.record_dir.join(trial_log_name(&args.scenario, row));
-                record_trial(&scenario, &args.scenario, &text, row, study.k, &path)?;
-                recorded.push(path);
-            }
-        }
-    }
-    report(
-        &study,
+    let recording = (args.record != Record::None).then_some(Recording {
+        scenario: &scenario,
+        args,
+        text: &text,
+        interrupted: &interrupted,
+    });
+    let mut output = Output::open(
         args.json,
         args.csv.as_deref(),
-        Some((elapsed, &recorded)),
+        args.plot.is_some(),
+        recording,
     )?;
+    let started = Instant::now();
+    let end = stream_study(&scenario, &options, &hooks, &mut output)?;
+    bar.finish();
+    let elapsed = started.elapsed();
+    finish(&mut output, &end, args.json, args.timings, elapsed, true)?;
     if let Some(path) = &args.plot {
-        plot(&study, &scenario_stem(&args.scenario), path)?;
+        let lengths = output.lengths.take().unwrap_or_default();
+        plot(&end, lengths, &scenario_stem(&args.scenario), path)?;
     }
-    Ok(if study.complete {
+    Ok(if end.complete {
         Status::Success
     } else {
         Status::Interrupted

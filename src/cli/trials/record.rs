@@ -9,7 +9,7 @@ use pnf_sim::{Scenario, ScenarioVisitor, Simulation, TrajectoryDigest, TypedScen
 use std::path::Path;
 
 /// `<scenario>-<controller>-trial<index>-seed<seed>.mcap`.
-pub fn trial_log_name(scenario: &Path, row: &TrialRow) -> String {
+pub(super) fn trial_log_name(scenario: &Path, row: &TrialRow) -> String {
     format!(
         "{}-{}-trial{}-seed{}.mcap",
         scenario_stem(scenario),

@@ -1,66 +1,40 @@
-//! The study's report: the Table-1 layout, JSON, CSV and the figure.
+//! The study's report: the Table-1 layout and the figure (the CSV and
+//! JSON are streamed by [`super::output`]).
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use pnf_sim::ControllerKind;
-use pnf_sim::trials::{ControllerSummary, Stats, Study};
+use pnf_sim::trials::{ControllerSummary, Stats, StudyEnd};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
-/// Prints the summary (table or JSON) and writes the CSV.
-pub(super) fn report(
-    study: &Study,
-    json: bool,
-    csv: Option<&Path>,
-    run: Option<(Duration, &[PathBuf])>,
+/// Prints the text summary: the study line and the Table-1 table, then the
+/// recorded logs.
+pub(super) fn print_table(
+    end: &StudyEnd,
+    elapsed: Option<Duration>,
+    recorded: &[String],
 ) -> Result<()> {
-    let summaries = study.summaries()?;
-    if let Some(path) = csv {
-        write_csv(study, path)?;
-    }
+    let info = &end.info;
     let mut out = std::io::stdout().lock();
-    if json {
-        let mut value = serde_json::to_value(study)?;
-        if let Some(object) = value.as_object_mut() {
-            object.insert("summary".into(), serde_json::to_value(&summaries)?);
-            if let Some((elapsed, recorded)) = run {
-                object.insert("wall_seconds".into(), elapsed.as_secs_f64().into());
-                object.insert(
-                    "recorded".into(),
-                    serde_json::json!(
-                        recorded
-                            .iter()
-                            .map(|p| p.display().to_string())
-                            .collect::<Vec<_>>()
-                    ),
-                );
-            }
-        }
-        serde_json::to_writer_pretty(&mut out, &value)?;
-        writeln!(out)?;
-        return Ok(());
-    }
-    let runs = study.rows.len();
     write!(
         out,
         "{}: {} trials, seed {}, k = {}",
-        study.scenario, study.trials, study.seed, study.k
+        info.scenario, info.trials, info.seed, info.k
     )?;
-    if let Some(shard) = study.shard {
+    if let Some(shard) = info.shard {
         write!(out, ", shard {shard}")?;
     }
-    if !study.complete {
-        write!(out, " (INCOMPLETE: {runs} runs finished)")?;
+    if !end.complete {
+        write!(out, " (INCOMPLETE: {} runs finished)", end.runs)?;
     }
-    if let Some((elapsed, _)) = run {
+    if let Some(elapsed) = elapsed {
         write!(out, ", {:.2} s wall", elapsed.as_secs_f64())?;
     }
     writeln!(out)?;
-    write_table(&mut out, &study.threshold, &summaries)?;
-    if let Some((_, recorded)) = run {
-        for path in recorded {
-            writeln!(out, "log: {}", path.display())?;
-        }
+    write_table(&mut out, &info.threshold, &end.summaries)?;
+    for path in recorded {
+        writeln!(out, "log: {path}")?;
     }
     Ok(())
 }
@@ -146,55 +120,31 @@ fn write_table(
     Ok(())
 }
 
-/// The CSV columns, one row per run.
-pub const CSV_HEADER: &str = "index,seed,controller,reached,termination,time,steps,path_length,min_clearance,contacts,contact_time,max_penetration,max_collision_probability,digest";
-
-fn write_csv(study: &Study, path: &Path) -> Result<()> {
-    let mut text = String::from(CSV_HEADER);
-    text.push('\n');
-    for r in &study.rows {
-        text.push_str(&format!(
-            "{},{},{},{},{},{:?},{},{:?},{},{},{:?},{:?},{:?},{}\n",
-            r.index,
-            r.seed,
-            r.controller.as_str(),
-            r.reached,
-            r.termination.as_str(),
-            r.time,
-            r.steps,
-            r.path_length,
-            r.min_clearance.map_or(String::new(), |c| format!("{c:?}")),
-            r.contacts,
-            r.contact_time,
-            r.max_penetration,
-            r.max_collision_probability,
-            r.digest
-        ));
-    }
-    std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
-}
-
-pub(super) fn plot(study: &Study, title: &str, path: &Path) -> Result<()> {
-    let summaries = study.summaries()?;
-    let mut figure = pnf_plot::TrialsFigure::new(format!("{title}: {} trials", study.trials));
+pub(super) fn plot(
+    end: &StudyEnd,
+    lengths: Vec<(ControllerKind, Vec<f64>)>,
+    title: &str,
+    path: &Path,
+) -> Result<()> {
+    let mut figure = pnf_plot::TrialsFigure::new(format!("{title}: {} trials", end.info.trials));
     figure.failure_label = "failure rate (≥ 1 contact)".to_string();
-    for s in &summaries {
+    let mut lengths = lengths;
+    for s in &end.summaries {
         let color = match s.controller {
             ControllerKind::Pnf => pnf_plot::colour::PNF,
             ControllerKind::Nf => pnf_plot::colour::NF,
         };
-        let lengths = study
-            .rows
-            .iter()
-            .filter(|r| r.controller == s.controller)
-            .map(|r| r.path_length)
-            .collect();
+        let values = lengths
+            .iter_mut()
+            .find(|(c, _)| *c == s.controller)
+            .map(|(_, v)| std::mem::take(v))
+            .unwrap_or_default();
         figure.controllers.push(pnf_plot::ControllerTrials::new(
             s.controller.as_str().to_uppercase(),
             color,
             s.trials,
             s.failures,
-            lengths,
+            values,
         ));
     }
     let svg = pnf_plot::trials_figure(&figure)?;

@@ -38,6 +38,18 @@ pub enum TrialsError {
         /// Controller.
         controller: String,
     },
+    /// A part's rows are not in study order (trial index, then controller).
+    #[error(
+        "merge: part {part}: trial {index} ({controller}) is out of order (rows must be by trial index, then controller)"
+    )]
+    Unordered {
+        /// The position of the part (0-based).
+        part: usize,
+        /// Trial index of the row out of order.
+        index: u64,
+        /// Its controller.
+        controller: String,
+    },
     /// Nothing to merge.
     #[error("merge: no parts given")]
     Empty,

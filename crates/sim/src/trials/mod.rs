@@ -12,7 +12,7 @@
 //! then by the order of the controllers, whatever the number of threads;
 //! a run depends only on its scenario, seed and controller, so results are
 //! identical for any `jobs`. Runs of one controller share a
-//! [`FieldCache`], which returns fields identical to fresh builds.
+//! [`FieldCache`](crate::FieldCache), which returns fields identical to fresh builds.
 //!
 //! **Shards.** [`Shard`] `i/k` runs the trial indices `≡ i (mod k)`;
 //! [`Study::merge`] joins the shards of one study (same scenario, seed,
@@ -54,22 +54,23 @@
 mod error;
 mod merge;
 mod shard;
+mod stream;
 mod study;
 mod summary;
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
-use rayon::prelude::*;
-
-use crate::controller::FieldCache;
 use crate::rng::splitmix64;
-use crate::scenario::{ControllerKind, Scenario, ScenarioVisitor, TypedScenario};
-use crate::simulation::{Prepared, Simulation, resolve_k};
+use crate::scenario::{ControllerKind, Scenario};
 
 pub use error::TrialsError;
+pub use merge::{MergeSource, merge_streams};
 pub use shard::Shard;
-pub use study::{ControllerLevel, Study, TrialRow, scenario_fingerprint, threshold_label};
-pub use summary::{ControllerSummary, Stats};
+pub use stream::{StudyEnd, StudySink, stream_study};
+pub use study::{
+    ControllerLevel, Study, StudyInfo, TrialRow, scenario_fingerprint, threshold_label,
+};
+pub use summary::{ControllerSummary, Moments, Stats, SummaryBuilder};
 
 /// The 64-bit golden-ratio increment used to spread trial indices.
 pub const GOLDEN: u64 = pnf_core::hashing::SPLITMIX64_GAMMA;
@@ -94,10 +95,17 @@ pub struct StudyOptions {
     /// Run only this part of the trial indices.
     pub shard: Option<Shard>,
     /// Share built fields between the runs of a controller (default true;
-    /// false only to measure what the [`FieldCache`] saves — results are
+    /// false only to measure what the [`FieldCache`](crate::FieldCache) saves — results are
     /// identical either way).
     pub field_cache: bool,
+    /// Most runs claimed but not yet handed on in order (the reorder
+    /// window); 0 = [`DEFAULT_WINDOW_PER_JOB`] × jobs. Workers wait
+    /// rather than run further ahead of the oldest unfinished run.
+    pub window: usize,
 }
+
+/// The default reorder window per worker thread.
+pub const DEFAULT_WINDOW_PER_JOB: usize = 32;
 
 impl StudyOptions {
     /// `trials` trials with seed `seed` for `controllers`, all cores, no shard.
@@ -109,6 +117,7 @@ impl StudyOptions {
             jobs: 0,
             shard: None,
             field_cache: true,
+            window: 0,
         }
     }
 
@@ -123,6 +132,20 @@ impl StudyOptions {
             return Err(TrialsError::InvalidOption {
                 name: "controllers",
                 message: "at least one controller is needed".to_string(),
+            });
+        }
+        if self
+            .trials
+            .checked_mul(self.controllers.len() as u64)
+            .is_none()
+        {
+            return Err(TrialsError::InvalidOption {
+                name: "trials",
+                message: format!(
+                    "{} trials × {} controllers exceed 2^64 runs",
+                    self.trials,
+                    self.controllers.len()
+                ),
             });
         }
         for (i, c) in self.controllers.iter().enumerate() {
@@ -156,135 +179,26 @@ impl std::fmt::Debug for StudyHooks<'_> {
     }
 }
 
-/// Runs the study `options` of `scenario` on a local thread pool.
+/// Runs the study `options` of `scenario` on local worker threads and
+/// returns it with every row in memory ([`stream_study`] hands rows on
+/// instead, in bounded memory).
 pub fn run_study(
     scenario: &Scenario,
     options: &StudyOptions,
     hooks: &StudyHooks<'_>,
 ) -> Result<Study, TrialsError> {
-    options.validate()?;
-    let k = resolve_k(scenario).map_err(|source| TrialsError::Trial {
-        index: 0,
-        seed: options.seed,
-        controller: "k = auto".to_string(),
-        source: Box::new(source),
-    })?;
-    let jobs = if options.jobs == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        options.jobs
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .map_err(|e| TrialsError::ThreadPool(e.to_string()))?;
-    let items: Vec<(u64, ControllerKind)> = (0..options.trials)
-        .filter(|i| options.shard.is_none_or(|s| s.contains(*i)))
-        .flat_map(|i| options.controllers.iter().map(move |c| (i, *c)))
-        .collect();
-    let (results, levels) = pool.install(|| {
-        scenario.visit(RunItems {
-            options,
-            k,
-            items: &items,
-            hooks,
-        })
-    })?;
-    let complete = results.iter().all(Option::is_some);
-    Ok(Study {
-        scenario: scenario.file().to_string(),
-        fingerprint: scenario_fingerprint(scenario),
-        seed: options.seed,
-        trials: options.trials,
-        controllers: options.controllers.clone(),
-        shard: options.shard,
-        k,
-        threshold: threshold_label(scenario),
-        levels,
-        complete,
-        rows: results.into_iter().flatten().collect(),
-    })
-}
-
-/// Runs `items` (trial index, controller) of one study at the scenario's
-/// dimension.
-struct RunItems<'a> {
-    options: &'a StudyOptions,
-    k: f64,
-    items: &'a [(u64, ControllerKind)],
-    hooks: &'a StudyHooks<'a>,
-}
-
-impl ScenarioVisitor for RunItems<'_> {
-    type Output = Result<(Vec<Option<TrialRow>>, Vec<ControllerLevel>), TrialsError>;
-
-    fn visit<const N: usize>(self, scenario: TypedScenario<'_, N>) -> Self::Output {
-        let RunItems {
-            options,
-            k,
-            items,
-            hooks,
-        } = self;
-        // Each controller's per-instant level (a path-risk budget is searched
-        // here, once), the predicted path risk at that level, and what its
-        // runs share: configuration, admissibility verdict and field cache
-        // (none of them depends on the seed).
-        let mut levels = Vec::with_capacity(options.controllers.len());
-        let mut prepared = Vec::with_capacity(options.controllers.len());
-        for &controller in &options.controllers {
-            let (resolved, prediction) =
-                crate::risk::levels_and_prediction(&scenario, controller, k).map_err(|source| {
-                    TrialsError::Trial {
-                        index: 0,
-                        seed: options.seed,
-                        controller: controller.as_str().to_string(),
-                        source: Box::new(source),
-                    }
-                })?;
-            levels.push(ControllerLevel::new(
-                controller,
-                &resolved,
-                prediction.as_ref(),
-            ));
-            let mut shared = Prepared::new(&scenario, controller, k, &resolved);
-            if options.field_cache {
-                shared = shared.with_field_cache(FieldCache::new());
-            }
-            prepared.push((controller, shared));
+    struct Collect(Vec<TrialRow>);
+    impl StudySink for Collect {
+        type Error = TrialsError;
+        fn begin(&mut self, _: &StudyInfo) -> Result<(), TrialsError> {
+            Ok(())
         }
-        let rows = items
-            .par_iter()
-            .map(|&(index, controller)| {
-                if hooks
-                    .interrupted
-                    .is_some_and(|flag| flag.load(Ordering::SeqCst))
-                {
-                    return Ok(None);
-                }
-                let seed = trial_seed(options.seed, index);
-                let wrap = |source| TrialsError::Trial {
-                    index,
-                    seed,
-                    controller: controller.as_str().to_string(),
-                    source: Box::new(source),
-                };
-                let shared = prepared
-                    .iter()
-                    .find(|(c, _)| *c == controller)
-                    .map(|(_, shared)| shared)
-                    .ok_or_else(|| TrialsError::InvalidOption {
-                        name: "controllers",
-                        message: format!("`{}` was not prepared", controller.as_str()),
-                    })?;
-                let mut simulation = Simulation::prepared(&scenario, seed, shared).map_err(wrap)?;
-                let outcome = simulation.run(&mut crate::NoObserver).map_err(wrap)?;
-                let row = TrialRow::from_outcome(index, &outcome);
-                if let Some(progress) = hooks.progress {
-                    progress(&row);
-                }
-                Ok(Some(row))
-            })
-            .collect::<Result<Vec<_>, TrialsError>>()?;
-        Ok((rows, levels))
+        fn row(&mut self, row: &TrialRow) -> Result<(), TrialsError> {
+            self.0.push(row.clone());
+            Ok(())
+        }
     }
+    let mut rows = Collect(Vec::new());
+    let end = stream_study(scenario, options, hooks, &mut rows)?;
+    Ok(end.info.into_study(end.complete, rows.0))
 }

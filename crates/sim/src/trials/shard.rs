@@ -26,6 +26,20 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
+    /// How many of the trial indices `0..trials` belong to this part.
+    pub fn trials_in(&self, trials: u64) -> u64 {
+        if self.index >= trials {
+            0
+        } else {
+            (trials - self.index - 1) / self.count + 1
+        }
+    }
+
+    /// The trial index of this part's `ordinal`-th trial (0-based).
+    pub fn trial(&self, ordinal: u64) -> u64 {
+        self.index + ordinal * self.count
+    }
+
     /// Whether trial `trial` belongs to this part.
     pub fn contains(&self, trial: u64) -> bool {
         trial % self.count == self.index

@@ -106,6 +106,74 @@ pub struct Study {
     pub rows: Vec<TrialRow>,
 }
 
+/// What a study is, known before its first run: every field of a
+/// [`Study`] but `complete` and `rows`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyInfo {
+    /// The scenario label (file name).
+    pub scenario: String,
+    /// The scenario's content fingerprint, `0x…`.
+    pub fingerprint: String,
+    /// The study seed `S`.
+    pub seed: u64,
+    /// Trials `N` of the whole study.
+    pub trials: u64,
+    /// Controllers, in output order.
+    pub controllers: Vec<ControllerKind>,
+    /// The part run (`None` for a whole study or a merge).
+    pub shard: Option<Shard>,
+    /// The resolved exponent `k`.
+    pub k: f64,
+    /// The free-space threshold label.
+    #[serde(default)]
+    pub threshold: String,
+    /// Per controller: its per-instant level and predicted path risk.
+    #[serde(default)]
+    pub levels: Vec<ControllerLevel>,
+}
+
+impl StudyInfo {
+    /// The study of these parameters with `rows`.
+    pub fn into_study(self, complete: bool, rows: Vec<TrialRow>) -> Study {
+        Study {
+            scenario: self.scenario,
+            fingerprint: self.fingerprint,
+            seed: self.seed,
+            trials: self.trials,
+            controllers: self.controllers,
+            shard: self.shard,
+            k: self.k,
+            threshold: self.threshold,
+            levels: self.levels,
+            complete,
+            rows,
+        }
+    }
+
+    /// Runs of this study (or shard): trials in it × controllers.
+    pub fn runs(&self) -> u64 {
+        let trials = self.shard.map_or(self.trials, |s| s.trials_in(self.trials));
+        trials.saturating_mul(self.controllers.len() as u64)
+    }
+}
+
+impl Study {
+    /// The study's parameters without its rows.
+    pub fn info(&self) -> StudyInfo {
+        StudyInfo {
+            scenario: self.scenario.clone(),
+            fingerprint: self.fingerprint.clone(),
+            seed: self.seed,
+            trials: self.trials,
+            controllers: self.controllers.clone(),
+            shard: self.shard,
+            k: self.k,
+            threshold: self.threshold.clone(),
+            levels: self.levels.clone(),
+        }
+    }
+}
+
 /// One controller's per-instant level in a study and the prediction made
 /// at it before the trials ran.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
