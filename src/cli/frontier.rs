@@ -76,7 +76,10 @@ pub fn parse_levels(text: &str) -> Result<Vec<f64>> {
             .parse()
             .map_err(|_| anyhow::anyhow!("--levels: `{part}` is not a number"))?;
         if !(level > 0.0 && level < 1.0) {
-            bail!("--levels: every level must lie strictly between 0 and 1, got {level}");
+            bail!(
+                "--levels: every level must lie strictly between 0 and 1, got {}",
+                super::number::readable(level)
+            );
         }
         levels.push(level);
     }
@@ -288,7 +291,7 @@ pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> 
             writeln!(
                 out,
                 "{:<10} {:<20} {:<10.2} [{:>6.2}, {:>6.2}]  {:<12} {:<12.2} {:.1}",
-                r.level,
+                super::number::readable(r.level),
                 r.method,
                 100.0 * r.failure_rate,
                 100.0 * r.failure_ci_lower,
@@ -300,7 +303,11 @@ pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> 
             )?;
         }
         for (level, why) in &skipped {
-            writeln!(out, "skipped level {level}: {why}")?;
+            writeln!(
+                out,
+                "skipped level {}: {why}",
+                super::number::readable(*level)
+            )?;
         }
         if let Some(path) = &args.plot {
             writeln!(out, "wrote {}", path.display())?;

@@ -5,6 +5,7 @@ mod check;
 mod frontier;
 mod inspect;
 mod layout;
+mod number;
 mod observer;
 mod plot;
 mod probability;

@@ -191,3 +191,286 @@ fn bad_arguments_exit_2() {
     );
     assert_eq!(shard.status.code(), Some(2));
 }
+
+/// `pnf trials ARGS…` from the repository root, scheduler variables cleared
+/// (a test run inside a Slurm job must not see its own array index).
+fn pnf_root(args: &[&str], vars: &[(&str, &str)]) -> Output {
+    let mut command = crate::harness::pnf_command();
+    command
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("JOB_COMPLETION_INDEX");
+    for (name, value) in vars {
+        command.env(name, value);
+    }
+    command.args(args).output().expect("the pnf binary runs")
+}
+
+/// The text table without its wall time (`, 0.42 s wall`).
+fn without_wall(text: &[u8]) -> String {
+    let text = String::from_utf8_lossy(text);
+    let mut out = String::new();
+    for line in text.lines() {
+        match line.find(" s wall") {
+            Some(end) => {
+                let start = line[..end].rfind(", ").expect("`, N s wall`");
+                out.push_str(&line[..start]);
+                out.push_str(&line[end + " s wall".len()..]);
+            }
+            None => out.push_str(line),
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Asserts `new` equals `old` value for value, allowing only the sample
+/// standard deviations (`std`, Welford now, two-pass before) to differ in
+/// the last bits.
+fn assert_same_json(new: &serde_json::Value, old: &serde_json::Value, path: &str) {
+    use serde_json::Value;
+    match (new, old) {
+        (Value::Object(a), Value::Object(b)) => {
+            let keys = |m: &serde_json::Map<String, Value>| m.keys().cloned().collect::<Vec<_>>();
+            assert_eq!(keys(a), keys(b), "keys of {path}");
+            for (key, value) in a {
+                assert_same_json(value, &b[key], &format!("{path}.{key}"));
+            }
+        }
+        (Value::Array(a), Value::Array(b)) => {
+            assert_eq!(a.len(), b.len(), "length of {path}");
+            for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                assert_same_json(x, y, &format!("{path}[{i}]"));
+            }
+        }
+        (Value::Number(x), Value::Number(y)) if path.ends_with(".std") => {
+            let (x, y) = (x.as_f64().expect("f64"), y.as_f64().expect("f64"));
+            assert!((x - y).abs() <= 1e-14 * y.abs(), "{path}: {x} vs {y}");
+        }
+        _ => assert_eq!(new, old, "{path}"),
+    }
+}
+
+/// Removes the `seed_hex` keys (added beside every seed) after checking them.
+fn strip_seed_hex(value: &mut serde_json::Value) {
+    if let Some(object) = value.as_object_mut() {
+        if let Some(hex) = object.remove("seed_hex") {
+            let seed = object["seed"].as_u64().expect("a seed beside seed_hex");
+            assert_eq!(hex, format!("0x{seed:016x}"));
+        }
+        for child in object.values_mut() {
+            strip_seed_hex(child);
+        }
+    } else if let Some(array) = value.as_array_mut() {
+        array.iter_mut().for_each(strip_seed_hex);
+    }
+}
+
+// Guards the streamed outputs against main's: for a small study (Table 1
+// scene at c = 0.67, 6 trials, failures included) the CSV and the text
+// table are byte-identical to the ones main's binary wrote
+// (tests/cli/golden/, wall time removed), the JSON has the same values
+// (only `seed_hex` added and `wall_seconds` gone; `std` within 1e-14
+// relative: Welford instead of two-pass); and --jobs 1 and --jobs 2 give
+// byte-identical CSV, JSON and text.
+#[test]
+fn streamed_outputs_match_main_and_do_not_depend_on_jobs() {
+    let dir = TempDir::new("trials-golden");
+    let golden = Path::new(crate::harness::ROOT).join("tests/cli/golden");
+    let mut outputs = Vec::new();
+    for jobs in ["1", "2"] {
+        let csv = dir.join(format!("jobs{jobs}.csv"));
+        let csv = csv.to_str().expect("utf-8");
+        let base = [
+            "trials",
+            "scenarios/paper-table1-c067.toml",
+            "--trials",
+            "6",
+            "--seed",
+            "3",
+            "--jobs",
+            jobs,
+        ];
+        let json = pnf_root(&[&base[..], &["--json", "--csv", csv]].concat(), &[]);
+        assert!(json.status.success(), "{}", stderr(&json));
+        let text = pnf_root(&base, &[]);
+        assert!(text.status.success(), "{}", stderr(&text));
+        let csv = std::fs::read_to_string(csv).expect("csv");
+        outputs.push((json.stdout, without_wall(&text.stdout), csv));
+    }
+    assert_eq!(outputs[0], outputs[1], "--jobs 1 and --jobs 2 differ");
+    let (json, text, csv) = &outputs[0];
+    let read = |name: &str| std::fs::read_to_string(golden.join(name)).expect("golden file");
+    assert_eq!(csv, &read("trials-c067.csv"));
+    assert_eq!(text, &read("trials-c067.txt"));
+    let mut new: serde_json::Value = serde_json::from_slice(json).expect("JSON");
+    strip_seed_hex(&mut new);
+    let old: serde_json::Value = serde_json::from_str(&read("trials-c067.json")).expect("JSON");
+    assert_same_json(&new, &old, "$");
+    assert_eq!(new["rows"].as_array().expect("rows").len(), 12);
+}
+
+// Guards `--shard env/COUNT`: three shards run as separate processes, the
+// index from SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX, merge into a
+// JSON and CSV byte-identical to the unsharded study's (so `trials --json`
+// and `trials merge --json` have the same keys in the same order); without
+// either variable, or with the two disagreeing, `env/3` is refused naming
+// both (exit 2).
+#[test]
+fn env_shards_merge_into_the_unsharded_study() {
+    let dir = TempDir::new("trials-env-shards");
+    let at = |name: &str| dir.join(name).to_str().expect("utf-8").to_string();
+    let base = [
+        "trials",
+        "scenarios/paper-table1.toml",
+        "--trials",
+        "5",
+        "--seed",
+        "11",
+        "--json",
+        "--quiet",
+    ];
+    let whole_csv = at("whole.csv");
+    let whole = pnf_root(&[&base[..], &["--csv", &whole_csv]].concat(), &[]);
+    assert!(whole.status.success(), "{}", stderr(&whole));
+    let mut files = Vec::new();
+    for (i, variable) in [
+        "SLURM_ARRAY_TASK_ID",
+        "JOB_COMPLETION_INDEX",
+        "SLURM_ARRAY_TASK_ID",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let index = i.to_string();
+        let out = pnf_root(
+            &[&base[..], &["--shard", "env/3"]].concat(),
+            &[(variable, &index)],
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+        let part = json_of(&out);
+        assert_eq!(part["shard"], serde_json::json!({"index": i, "count": 3}));
+        let file = at(&format!("shard{i}.json"));
+        std::fs::write(&file, &out.stdout).expect("write");
+        files.push(file);
+    }
+    let merged_csv = at("merged.csv");
+    let mut args = vec!["trials", "merge", "--json", "--csv", &merged_csv];
+    args.extend([&files[2], &files[0], &files[1]].map(String::as_str));
+    let merged = pnf_root(&args, &[]);
+    assert!(merged.status.success(), "{}", stderr(&merged));
+    assert_eq!(
+        String::from_utf8_lossy(&merged.stdout),
+        String::from_utf8_lossy(&whole.stdout)
+    );
+    assert_eq!(
+        std::fs::read_to_string(&merged_csv).expect("csv"),
+        std::fs::read_to_string(&whole_csv).expect("csv")
+    );
+
+    let neither = pnf_root(&[&base[..], &["--shard", "env/3"]].concat(), &[]);
+    assert_eq!(neither.status.code(), Some(2));
+    let message = stderr(&neither);
+    assert!(
+        message.contains("SLURM_ARRAY_TASK_ID") && message.contains("JOB_COMPLETION_INDEX"),
+        "{message}"
+    );
+    assert!(neither.stdout.is_empty());
+    let differ = pnf_root(
+        &[&base[..], &["--shard", "env/3"]].concat(),
+        &[("SLURM_ARRAY_TASK_ID", "0"), ("JOB_COMPLETION_INDEX", "1")],
+    );
+    assert_eq!(differ.status.code(), Some(2));
+    assert!(stderr(&differ).contains("disagree"), "{}", stderr(&differ));
+}
+
+/// MCAP files begin and end with this magic (a truncated file lacks the end).
+const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+// Guards Ctrl-C during `--record failures`: failures are recorded as their
+// rows come (the first log appears long before a 100000-trial study ends;
+// before, logs were written only after the study, and Ctrl-C skipped them
+// all); after SIGINT the study stops (exit 130, incomplete) and every log
+// written is a complete MCAP file listed in `recorded`.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_keeps_the_failure_logs_recorded_so_far() {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let dir = TempDir::new("trials-sigint");
+    let record_dir = dir.join("rec");
+    let child = crate::harness::pnf_command()
+        .args([
+            "trials",
+            "scenarios/paper-table1-c067.toml",
+            "--trials",
+            "100000",
+            "--jobs",
+            "1",
+            "--controllers",
+            "pnf",
+            "--json",
+            "--quiet",
+            "--record",
+            "failures",
+            "--record-dir",
+            record_dir.to_str().expect("utf-8"),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("pnf starts");
+    let logs = || -> Vec<std::path::PathBuf> {
+        let mut logs: Vec<_> = std::fs::read_dir(&record_dir)
+            .map(|entries| entries.flatten().map(|e| e.path()).collect())
+            .unwrap_or_default();
+        logs.sort();
+        logs
+    };
+    let started = Instant::now();
+    while logs().is_empty() {
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "no failure log after 120 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let status = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(status.success());
+    let output = child.wait_with_output().expect("pnf ends");
+    assert_eq!(output.status.code(), Some(130), "{}", stderr(&output));
+    let value = json_of(&output);
+    assert_eq!(value["complete"], false);
+    let recorded: Vec<std::path::PathBuf> = value["recorded"]
+        .as_array()
+        .expect("recorded")
+        .iter()
+        .map(|p| p.as_str().expect("a path").into())
+        .collect();
+    assert!(!recorded.is_empty());
+    let mut listed = recorded.clone();
+    listed.sort();
+    assert_eq!(
+        listed,
+        logs(),
+        "every log on disk is listed, and only those"
+    );
+    for path in &recorded {
+        let bytes = std::fs::read(path).expect("log");
+        assert!(bytes.starts_with(MCAP_MAGIC), "{}", path.display());
+        assert!(
+            bytes.ends_with(MCAP_MAGIC),
+            "{} is truncated",
+            path.display()
+        );
+    }
+    let rows = value["rows"].as_array().expect("rows");
+    assert!(rows.len() < 100_000);
+    let failed = rows
+        .iter()
+        .filter(|r| r["contacts"].as_u64() > Some(0))
+        .count();
+    assert!(failed >= recorded.len());
+}

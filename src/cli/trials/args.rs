@@ -63,8 +63,10 @@ pub struct RawTrialsArgs {
     /// Directory of the recorded logs.
     #[arg(long, value_name = "DIR", default_value = "logs")]
     record_dir: PathBuf,
-    /// Run only the trial indices ≡ I (mod COUNT).
-    #[arg(long, value_name = "I/COUNT")]
+    /// Run only the trial indices ≡ I (mod COUNT); `env/COUNT` takes I from
+    /// SLURM_ARRAY_TASK_ID (Slurm job array) or JOB_COMPLETION_INDEX
+    /// (Kubernetes Indexed Job).
+    #[arg(long, value_name = "I/COUNT|env/COUNT")]
     shard: Option<String>,
     /// Draw failure rates and path lengths to FILE (.svg or .png).
     #[arg(long, value_name = "FILE")]
@@ -184,7 +186,11 @@ impl TrialsCommand {
             "all" => Record::All,
             other => bail!("--record: expected none, failures or all, got `{other}`"),
         };
-        let shard = raw.shard.as_deref().map(Shard::parse).transpose()?;
+        let shard = raw
+            .shard
+            .as_deref()
+            .map(|text| parse_shard(text, |name| std::env::var(name).ok()))
+            .transpose()?;
         // Outputs are checked before any trial runs (a `--plot x.jpg` was
         // refused only after the whole study).
         if let Some(plot) = &raw.plot {
@@ -206,5 +212,111 @@ impl TrialsCommand {
             timings: raw.timings,
             field_cache: !raw.no_field_cache,
         }))
+    }
+}
+
+/// The scheduler variables `--shard env/COUNT` reads, with their source.
+pub const SHARD_INDEX_VARIABLES: [(&str, &str); 2] = [
+    ("SLURM_ARRAY_TASK_ID", "Slurm job array"),
+    ("JOB_COMPLETION_INDEX", "Kubernetes Indexed Job"),
+];
+
+/// Parses `--shard I/COUNT`, or `env/COUNT` with I from the scheduler's
+/// variable (`env` looks a variable up): exactly one of
+/// [`SHARD_INDEX_VARIABLES`] set, or both set to the same value; an
+/// integer in `0..COUNT`.
+pub fn parse_shard(text: &str, env: impl Fn(&str) -> Option<String>) -> Result<Shard> {
+    let Some(count_text) = text.strip_prefix("env/") else {
+        return Ok(Shard::parse(text)?);
+    };
+    let count: u64 = match count_text.trim().parse() {
+        Ok(count) if count >= 1 => count,
+        _ => bail!("--shard env/COUNT: COUNT must be an integer >= 1, got `{count_text}`"),
+    };
+    let names =
+        "SLURM_ARRAY_TASK_ID (Slurm job array) or JOB_COMPLETION_INDEX (Kubernetes Indexed Job)";
+    let set: Vec<(&str, String)> = SHARD_INDEX_VARIABLES
+        .iter()
+        .filter_map(|(name, _)| env(name).map(|value| (*name, value)))
+        .collect();
+    let (name, value) = match set.as_slice() {
+        [] => bail!("--shard {text}: the shard index comes from {names}, and neither is set"),
+        [one] => one.clone(),
+        [(a, x), (b, y), ..] => {
+            if x.trim() != y.trim() {
+                bail!("--shard {text}: {a} = `{x}` and {b} = `{y}` disagree (set one of them)");
+            }
+            (*a, x.clone())
+        }
+    };
+    match value.trim().parse::<u64>() {
+        Ok(index) if index < count => Ok(Shard { index, count }),
+        _ => bail!(
+            "--shard {text}: {name} = `{value}` is not a shard index: {names} must hold an integer I with 0 <= I < {count}"
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_shard;
+    use pnf_sim::trials::Shard;
+
+    fn env<'a>(vars: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
+        move |name| {
+            vars.iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, v)| v.to_string())
+        }
+    }
+
+    // Guards `--shard env/COUNT`: the index from either scheduler variable,
+    // agreement when both are set, and errors naming both variables.
+    #[test]
+    fn shard_index_from_the_scheduler() {
+        let slurm = [("SLURM_ARRAY_TASK_ID", "2")];
+        assert_eq!(
+            parse_shard("env/4", env(&slurm)).expect("slurm"),
+            Shard { index: 2, count: 4 }
+        );
+        let k8s = [("JOB_COMPLETION_INDEX", "3")];
+        assert_eq!(
+            parse_shard("env/4", env(&k8s)).expect("k8s"),
+            Shard { index: 3, count: 4 }
+        );
+        let both = [("SLURM_ARRAY_TASK_ID", "1"), ("JOB_COMPLETION_INDEX", "1")];
+        assert_eq!(
+            parse_shard("env/2", env(&both)).expect("agree"),
+            Shard { index: 1, count: 2 }
+        );
+        assert_eq!(
+            parse_shard("1/3", env(&[])).expect("plain"),
+            Shard { index: 1, count: 3 }
+        );
+        let message = |text: &str, vars: &[(&str, &str)]| {
+            format!("{:#}", parse_shard(text, env(vars)).expect_err(text))
+        };
+        assert_eq!(
+            message("env/4", &[]),
+            "--shard env/4: the shard index comes from SLURM_ARRAY_TASK_ID (Slurm job array) or JOB_COMPLETION_INDEX (Kubernetes Indexed Job), and neither is set"
+        );
+        assert_eq!(
+            message("env/4", &[("JOB_COMPLETION_INDEX", "4")]),
+            "--shard env/4: JOB_COMPLETION_INDEX = `4` is not a shard index: SLURM_ARRAY_TASK_ID (Slurm job array) or JOB_COMPLETION_INDEX (Kubernetes Indexed Job) must hold an integer I with 0 <= I < 4"
+        );
+        assert!(
+            message("env/4", &[("SLURM_ARRAY_TASK_ID", "x")]).contains("`x` is not a shard index")
+        );
+        assert_eq!(
+            message(
+                "env/4",
+                &[("SLURM_ARRAY_TASK_ID", "1"), ("JOB_COMPLETION_INDEX", "2")]
+            ),
+            "--shard env/4: SLURM_ARRAY_TASK_ID = `1` and JOB_COMPLETION_INDEX = `2` disagree (set one of them)"
+        );
+        assert_eq!(
+            message("env/0", &[("SLURM_ARRAY_TASK_ID", "0")]),
+            "--shard env/COUNT: COUNT must be an integer >= 1, got `0`"
+        );
     }
 }

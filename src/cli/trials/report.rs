@@ -20,7 +20,10 @@ pub(super) fn print_table(
     write!(
         out,
         "{}: {} trials, seed {}, k = {}",
-        info.scenario, info.trials, info.seed, info.k
+        info.scenario,
+        info.trials,
+        info.seed,
+        super::super::number::readable(info.k)
     )?;
     if let Some(shard) = info.shard {
         write!(out, ", shard {shard}")?;

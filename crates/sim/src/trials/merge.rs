@@ -7,7 +7,9 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use super::{Study, StudyEnd, StudyInfo, StudySink, SummaryBuilder, TrialRow, TrialsError};
+use super::{
+    Study, StudyEnd, StudyInfo, StudySink, SummaryBuilder, TrialRow, TrialsError, readable,
+};
 use crate::scenario::ControllerKind;
 
 /// One part of a merge: its parameters, whether it finished, and its rows
@@ -68,7 +70,7 @@ fn check_same(first: &StudyInfo, part: &StudyInfo, part_no: usize) -> Result<(),
         ));
     }
     if part.k.to_bits() != first.k.to_bits() {
-        return Err(mismatch("k", first.k.to_string(), part.k.to_string()));
+        return Err(mismatch("k", readable(first.k), readable(part.k)));
     }
     Ok(())
 }

@@ -81,6 +81,16 @@ pub fn trial_seed(study_seed: u64, index: u64) -> u64 {
     splitmix64(study_seed ^ index.wrapping_mul(GOLDEN))
 }
 
+/// A number for messages and labels: shortest round-trip text, in
+/// exponent form outside `[1e-5, 1e16)` (`1e300`, not 301 digits).
+pub(crate) fn readable(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-5..1e16).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
+}
+
 /// What to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudyOptions {

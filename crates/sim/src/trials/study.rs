@@ -247,15 +247,18 @@ pub fn scenario_fingerprint(scenario: &Scenario) -> String {
 /// `c = …` or `Δ = …` for the scenario's threshold.
 pub fn threshold_label(scenario: &Scenario) -> String {
     match scenario.controller().threshold {
-        ThresholdSpec::Confidence(c) => format!("c = {c}"),
-        ThresholdSpec::MaxCollisionProbability(delta) => format!("Δ = {delta}"),
+        ThresholdSpec::Confidence(c) => format!("c = {}", super::readable(c)),
+        ThresholdSpec::MaxCollisionProbability(delta) => format!("Δ = {}", super::readable(delta)),
         ThresholdSpec::PathRisk {
             budget,
             allocation: RiskAllocation::Uniform,
-        } => format!("path risk ε = {budget}"),
+        } => format!("path risk ε = {}", super::readable(budget)),
         ThresholdSpec::PathRisk {
             budget,
             allocation: RiskAllocation::Optimized,
-        } => format!("path risk ε = {budget}, optimized allocation"),
+        } => format!(
+            "path risk ε = {}, optimized allocation",
+            super::readable(budget)
+        ),
     }
 }
