@@ -1,8 +1,10 @@
-//! Running a study in bounded memory: worker threads claim runs in study
-//! order, at most a window ahead of the oldest run not yet handed on; a
-//! reorder buffer hands finished runs to a [`StudySink`] in study order
-//! (trial index, then controller order) on the calling thread, and the
-//! summaries are accumulated as rows pass ([`SummaryBuilder`]).
+//! Running a study in bounded memory: `jobs − 1` worker threads and the
+//! calling thread claim runs in study order, at most a window ahead of the
+//! oldest run not yet handed on; a reorder buffer hands finished runs to a
+//! [`StudySink`] in study order (trial index, then controller order) on
+//! the calling thread, which runs trials itself while the oldest is not
+//! finished, and the summaries are accumulated as rows pass
+//! ([`SummaryBuilder`]).
 //!
 //! Memory: the window's rows (≤ `window` of them) and a few counters per
 //! controller, whatever the trial count. Determinism: the sink sees the
@@ -237,6 +239,29 @@ impl<S: StudySink> ScenarioVisitor for StreamRuns<'_, S> {
         });
         let changed = Condvar::new();
         let window = window.max(1) as u64;
+        let interrupted = || {
+            hooks
+                .interrupted
+                .is_some_and(|flag| flag.load(Ordering::SeqCst))
+        };
+        let run_or_skip = |position: u64| {
+            if interrupted() {
+                Slot::Skipped
+            } else {
+                run_one(position)
+            }
+        };
+        // Files a finished run; wakes the hand-on only when it can move.
+        let fill = |position: u64, slot: Slot| {
+            let mut w = lock(&state);
+            let at = (position - w.base) as usize;
+            w.slots[at] = Some(slot);
+            w.filled += 1;
+            w.peak = w.peak.max(w.filled);
+            if at == 0 {
+                changed.notify_all();
+            }
+        };
         let worker = || {
             let _guard = PanicGuard(&state, &changed);
             loop {
@@ -255,28 +280,66 @@ impl<S: StudySink> ScenarioVisitor for StreamRuns<'_, S> {
                         w = changed.wait(w).unwrap_or_else(PoisonError::into_inner);
                     }
                 };
-                let slot = if hooks
-                    .interrupted
-                    .is_some_and(|flag| flag.load(Ordering::SeqCst))
-                {
-                    Slot::Skipped
-                } else {
-                    run_one(position)
-                };
-                let mut w = lock(&state);
-                let at = (position - w.base) as usize;
-                w.slots[at] = Some(slot);
-                w.filled += 1;
-                w.peak = w.peak.max(w.filled);
-                changed.notify_all();
+                fill(position, run_or_skip(position));
             }
         };
 
         let mut summary = SummaryBuilder::new(&options.controllers);
         let mut runs = 0u64;
         let mut complete = true;
+        // The calling thread hands rows on and, while the oldest run is not
+        // finished, runs the next one itself: `jobs` threads in all (with
+        // jobs = 1 no thread is started and runs go straight to the sink).
+        let mut hand_on = |sink: &mut S| -> Result<(), S::Error> {
+            let mut ready = Vec::new();
+            let mut handed = 0u64;
+            while handed < total {
+                let claimed = {
+                    let mut w = lock(&state);
+                    loop {
+                        if w.panicked {
+                            // The scope re-raises the worker's panic.
+                            return Ok(());
+                        }
+                        while matches!(w.slots.front(), Some(Some(_))) {
+                            ready.extend(w.slots.pop_front().flatten());
+                            w.base += 1;
+                            w.filled -= 1;
+                        }
+                        if !ready.is_empty() {
+                            changed.notify_all();
+                            break None;
+                        }
+                        if w.next < total && w.next < w.base + window {
+                            let p = w.next;
+                            w.next += 1;
+                            w.slots.push_back(None);
+                            break Some(p);
+                        }
+                        w = changed.wait(w).unwrap_or_else(PoisonError::into_inner);
+                    }
+                };
+                if let Some(position) = claimed {
+                    fill(position, run_or_skip(position));
+                    continue;
+                }
+                for slot in ready.drain(..) {
+                    handed += 1;
+                    match slot {
+                        Slot::Row(row) => {
+                            summary.add(&row);
+                            runs += 1;
+                            sink.row(&row)?;
+                        }
+                        Slot::Skipped => complete = false,
+                        Slot::Failed(error) => return Err(error.into()),
+                    }
+                }
+            }
+            Ok(())
+        };
         let handed = std::thread::scope(|scope| -> Result<(), S::Error> {
-            let threads = (jobs as u64).min(total).max(1);
+            let threads = (jobs as u64).min(total).saturating_sub(1);
             let mut spawned = Ok(());
             for _ in 0..threads {
                 if let Err(error) = std::thread::Builder::new()
@@ -287,37 +350,9 @@ impl<S: StudySink> ScenarioVisitor for StreamRuns<'_, S> {
                     break;
                 }
             }
-            let result = spawned.map_err(S::Error::from).and_then(|()| {
-                for _ in 0..total {
-                    let slot = {
-                        let mut w = lock(&state);
-                        loop {
-                            if w.panicked {
-                                // The scope re-raises the worker's panic.
-                                return Ok(());
-                            }
-                            if matches!(w.slots.front(), Some(Some(_))) {
-                                let slot = w.slots.pop_front().flatten();
-                                w.base += 1;
-                                w.filled -= 1;
-                                changed.notify_all();
-                                break slot;
-                            }
-                            w = changed.wait(w).unwrap_or_else(PoisonError::into_inner);
-                        }
-                    };
-                    match slot {
-                        Some(Slot::Row(row)) => {
-                            summary.add(&row);
-                            runs += 1;
-                            sink.row(&row)?;
-                        }
-                        Some(Slot::Skipped) | None => complete = false,
-                        Some(Slot::Failed(error)) => return Err(error.into()),
-                    }
-                }
-                Ok(())
-            });
+            // A panic in the calling thread's own run stops the workers too.
+            let _guard = PanicGuard(&state, &changed);
+            let result = spawned.map_err(S::Error::from).and_then(|()| hand_on(sink));
             let mut w = lock(&state);
             w.stop = true;
             changed.notify_all();
