@@ -1,12 +1,14 @@
 //! Monte-Carlo studies (`pnf_sim::trials`): seeds depend on (S, index)
 //! only, results do not depend on the thread count, the union of shards is
 //! the unsharded study, merges refuse parts of different studies, the
-//! shared field cache changes nothing, and summaries count correctly.
+//! shared field cache changes nothing, summaries count correctly, and a
+//! streamed study buffers at most its window of rows.
 
 use std::path::PathBuf;
 
 use pnf_sim::trials::{
-    ControllerSummary, Shard, Study, StudyOptions, TrialsError, run_study, trial_seed,
+    ControllerSummary, MergeSource, Moments, Shard, Study, StudyEnd, StudyInfo, StudyOptions,
+    StudySink, TrialRow, TrialsError, merge_streams, run_study, stream_study, trial_seed,
 };
 use pnf_sim::{ControllerKind, Scenario, run_scenario};
 
@@ -318,4 +320,120 @@ fn expect_trials_validation_errors() {
         let error = Scenario::from_toml_str(&text, "t.toml").expect_err(extra);
         assert!(error.to_string().contains(message), "{error} ∌ {message}");
     }
+}
+
+/// A sink that keeps only the (index, controller) order of the rows it was
+/// handed.
+#[derive(Default)]
+struct Order {
+    began: bool,
+    keys: Vec<(u64, ControllerKind)>,
+}
+
+impl StudySink for Order {
+    type Error = TrialsError;
+    fn begin(&mut self, _: &StudyInfo) -> Result<(), TrialsError> {
+        self.began = true;
+        Ok(())
+    }
+    fn row(&mut self, row: &TrialRow) -> Result<(), TrialsError> {
+        assert!(self.began, "a row before begin");
+        self.keys.push((row.index, row.controller));
+        Ok(())
+    }
+}
+
+fn streamed(trials: u64, jobs: usize, window: usize) -> (StudyEnd, Order) {
+    let mut options = StudyOptions::new(trials, 42, both());
+    options.jobs = jobs;
+    options.window = window;
+    let mut sink = Order::default();
+    let end = stream_study(&scene(), &options, &Default::default(), &mut sink).expect("study");
+    (end, sink)
+}
+
+// Guards the memory bound of a streamed study: the rows waiting in the
+// reorder buffer never exceed the window, for 10 or 60 trials alike (the
+// buffer does not grow with the trial count), rows reach the sink in study
+// order, and the summaries equal the collected study's bit for bit for any
+// jobs and window.
+#[test]
+fn streamed_study_is_bounded_and_ordered() {
+    let whole = study(&scene(), 2, None);
+    let expected = whole.summaries().expect("summary");
+    for (trials, jobs, window) in [(10, 2, 3), (60, 2, 3), (60, 1, 1), (12, 2, 0)] {
+        let (end, sink) = streamed(trials, jobs, window);
+        assert!(end.complete);
+        assert_eq!(end.runs, 2 * trials);
+        let limit = if window == 0 { 64 } else { window };
+        assert!(
+            end.peak_buffered <= limit,
+            "{} rows buffered with a window of {limit}",
+            end.peak_buffered
+        );
+        let order: Vec<_> = (0..trials)
+            .flat_map(|i| both().into_iter().map(move |c| (i, c)))
+            .collect();
+        assert_eq!(sink.keys, order);
+        if trials == 12 {
+            assert_eq!(end.summaries, expected);
+        }
+    }
+    // The bound is on the window, not on the trials: 60 trials buffered
+    // no more than 10 did.
+    assert!(streamed(60, 2, 3).0.peak_buffered <= 3);
+}
+
+// Guards the streaming moments: the mean is bit-identical to the two-pass
+// summary's compensated mean, min and max identical, and Welford's
+// standard deviation within 1e-14 of the two-pass value.
+#[test]
+fn moments_match_the_two_pass_summary() {
+    let values: Vec<f64> = (0..1000)
+        .map(|i| 40.0 + ((i * 7919) % 1000) as f64 * 1e-3 + 1e-9 * i as f64)
+        .collect();
+    let mut moments = Moments::default();
+    values.iter().for_each(|&x| moments.add(x));
+    let streamed = moments.stats().expect("values");
+    let two_pass = pnf_core::stats::Summary::of(&values).expect("values");
+    assert_eq!(streamed.count, 1000);
+    assert_eq!(streamed.mean.to_bits(), two_pass.mean.to_bits());
+    assert_eq!((streamed.min, streamed.max), (two_pass.min, two_pass.max));
+    let (a, b) = (streamed.std.expect("std"), two_pass.std.expect("std"));
+    assert!((a - b).abs() <= 1e-14 * b, "{a} vs {b}");
+    assert!(Moments::default().stats().is_none());
+}
+
+// Guards the streaming merge: parts whose rows are out of study order are
+// refused (naming the part), and a merge's summaries equal the unsharded
+// study's bit for bit (the k-way merge feeds them the same sequence).
+#[test]
+fn streaming_merge_checks_order() {
+    let scenario = scene();
+    let whole = study(&scenario, 2, None);
+    let parts: Vec<Study> = (0..2)
+        .map(|index| study(&scenario, 1, Some(Shard { index, count: 2 })))
+        .collect();
+    let sources = |parts: &[Study]| -> Vec<MergeSource<_>> {
+        parts
+            .iter()
+            .map(|p| MergeSource {
+                info: p.info(),
+                complete: p.complete,
+                rows: p.rows.clone().into_iter().map(Ok),
+            })
+            .collect()
+    };
+    let mut sink = Order::default();
+    let end = merge_streams(sources(&parts), &mut sink).expect("merge");
+    assert!(end.complete);
+    assert_eq!(end.summaries, whole.summaries().expect("summary"));
+    assert_eq!(sink.keys.len(), 24);
+    let mut shuffled = parts.clone();
+    shuffled[1].rows.swap(0, 2);
+    let error = merge_streams(sources(&shuffled), &mut Order::default()).expect_err("unordered");
+    assert!(
+        matches!(error, TrialsError::Unordered { part: 1, .. }),
+        "{error}"
+    );
 }
