@@ -15,7 +15,7 @@ use super::Status;
 use anyhow::{Result, bail};
 use pnf_core::field::NfInflation;
 use pnf_sim::scenario::ThresholdSpec;
-use pnf_sim::trials::{StudyHooks, StudyOptions, run_study};
+use pnf_sim::trials::{StudyHooks, StudyOptions, SummariesOnly, stream_study};
 use pnf_sim::{ControllerKind, Scenario};
 use serde::Serialize;
 use std::io::Write;
@@ -165,7 +165,7 @@ pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> 
                 progress: None,
                 interrupted: Some(&interrupted),
             };
-            let study = match run_study(&at_level, &options, &hooks) {
+            let study = match stream_study(&at_level, &options, &hooks, &mut SummariesOnly) {
                 Ok(study) => study,
                 // A level whose scene is inadmissible has no convergence
                 // guarantee: it is reported and skipped, not run.
@@ -177,7 +177,7 @@ pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> 
                 }
                 Err(other) => return Err(other.into()),
             };
-            for s in study.summaries()? {
+            for s in study.summaries {
                 let method = method_label(s.controller, *inflation, own);
                 rows.push(FrontierRow {
                     level,

@@ -7,7 +7,7 @@
 use super::{CheckRow, TrialExpectation};
 use crate::error::SimError;
 use crate::scenario::Scenario;
-use crate::trials::{StudyHooks, StudyOptions, TrialsError, run_study};
+use crate::trials::{StudyHooks, StudyOptions, SummariesOnly, TrialsError, stream_study};
 
 /// Runs the study of `expectation` and compares its summary, per
 /// controller, with the bounds.
@@ -25,8 +25,14 @@ pub fn check_trial_expectation(
         expectation.seed.unwrap_or(scenario.seed()),
         controllers,
     );
-    let study = run_study(scenario, &options, &StudyHooks::default()).map_err(into_sim_error)?;
-    let summaries = study.summaries().map_err(into_sim_error)?;
+    let summaries = stream_study(
+        scenario,
+        &options,
+        &StudyHooks::default(),
+        &mut SummariesOnly,
+    )
+    .map_err(into_sim_error)?
+    .summaries;
     let mut rows = Vec::new();
     for s in &summaries {
         let name = s.controller.as_str();

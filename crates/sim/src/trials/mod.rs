@@ -14,6 +14,12 @@
 //! identical for any `jobs`. Runs of one controller share a
 //! [`FieldCache`](crate::FieldCache), which returns fields identical to fresh builds.
 //!
+//! **Memory.** [`stream_study`] hands rows to a [`StudySink`] in study
+//! order as runs finish (a reorder window of `window` runs, workers never
+//! further ahead) and accumulates the summaries in O(1) memory
+//! ([`SummaryBuilder`]); [`run_study`] collects the rows of a streamed
+//! study into a [`Study`]. [`merge_streams`] merges shards the same way.
+//!
 //! **Shards.** [`Shard`] `i/k` runs the trial indices `≡ i (mod k)`;
 //! [`Study::merge`] joins the shards of one study (same scenario, seed,
 //! trial count and controllers) into the study an unsharded run produces.
@@ -66,7 +72,7 @@ use crate::scenario::{ControllerKind, Scenario};
 pub use error::TrialsError;
 pub use merge::{MergeSource, merge_streams};
 pub use shard::Shard;
-pub use stream::{StudyEnd, StudySink, stream_study};
+pub use stream::{StudyEnd, StudySink, SummariesOnly, stream_study};
 pub use study::{
     ControllerLevel, Study, StudyInfo, TrialRow, scenario_fingerprint, threshold_label,
 };

@@ -37,6 +37,20 @@ pub trait StudySink {
     fn row(&mut self, row: &TrialRow) -> Result<(), Self::Error>;
 }
 
+/// A sink that keeps nothing (for callers that need only the summaries).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SummariesOnly;
+
+impl StudySink for SummariesOnly {
+    type Error = TrialsError;
+    fn begin(&mut self, _: &StudyInfo) -> Result<(), TrialsError> {
+        Ok(())
+    }
+    fn row(&mut self, _: &TrialRow) -> Result<(), TrialsError> {
+        Ok(())
+    }
+}
+
 /// How a streamed study ended.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudyEnd {
