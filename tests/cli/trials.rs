@@ -474,3 +474,39 @@ fn ctrl_c_keeps_the_failure_logs_recorded_so_far() {
         .count();
     assert!(failed >= recorded.len());
 }
+
+// Guards readable numbers in messages: a level of 1e300 is echoed as
+// `1e300` (it was printed with all 301 digits), and a threshold label or
+// table cell keeps the exponent form.
+#[test]
+fn huge_numbers_are_echoed_readably() {
+    let out = pnf_root(
+        &[
+            "frontier",
+            "scenarios/empty-world.toml",
+            "--trials",
+            "2",
+            "--levels",
+            "1e300",
+        ],
+        &[],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let message = stderr(&out);
+    assert!(
+        message.contains("strictly between 0 and 1, got 1e300"),
+        "{message}"
+    );
+    assert!(message.len() < 200, "{message}");
+    let out = pnf_root(
+        &[
+            "trials",
+            "scenarios/empty-world.toml",
+            "--trials",
+            "99999999999999999999999",
+        ],
+        &[],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("'99999999999999999999999'"));
+}

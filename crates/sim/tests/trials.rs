@@ -437,3 +437,40 @@ fn streaming_merge_checks_order() {
         "{error}"
     );
 }
+
+// Guards the library's cancellation path: a flag raised (here by the
+// progress hook after the 5th run) stops claiming runs at once — the study
+// ends incomplete after at most the runs already claimed (5 + the window),
+// not after walking the remaining 1995 positions — and what was handed on
+// is in study order from trial 0.
+#[test]
+fn interruption_stops_claiming_runs() {
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    let flag = AtomicBool::new(false);
+    let done = AtomicU64::new(0);
+    let progress = |_: &TrialRow| {
+        if done.fetch_add(1, Ordering::SeqCst) + 1 == 5 {
+            flag.store(true, Ordering::SeqCst);
+        }
+    };
+    let hooks = pnf_sim::trials::StudyHooks {
+        progress: Some(&progress),
+        interrupted: Some(&flag),
+    };
+    let mut options = StudyOptions::new(1000, 42, both());
+    options.jobs = 2;
+    options.window = 4;
+    let mut sink = Order::default();
+    let end = stream_study(&scene(), &options, &hooks, &mut sink).expect("study");
+    assert!(!end.complete);
+    assert!((5..=5 + 4).contains(&end.runs), "{} runs", end.runs);
+    assert_eq!(sink.keys.len() as u64, end.runs);
+    assert_eq!(sink.keys[0], (0, ControllerKind::Pnf));
+    assert_eq!(
+        end.summaries.iter().map(|s| s.trials).sum::<u64>(),
+        end.runs
+    );
+    // Raised before the study: nothing runs.
+    let end = stream_study(&scene(), &options, &hooks, &mut Order::default()).expect("study");
+    assert_eq!((end.runs, end.complete), (0, false));
+}

@@ -282,7 +282,8 @@ impl<S: StudySink> ScenarioVisitor for StreamRuns<'_, S> {
                 let position = {
                     let mut w = lock(&state);
                     loop {
-                        if w.stop || w.next >= total {
+                        // After an interruption nothing more is claimed.
+                        if w.stop || w.next >= total || interrupted() {
                             return;
                         }
                         if w.next < w.base + window {
@@ -324,7 +325,14 @@ impl<S: StudySink> ScenarioVisitor for StreamRuns<'_, S> {
                             changed.notify_all();
                             break None;
                         }
-                        if w.next < total && w.next < w.base + window {
+                        if interrupted() {
+                            if w.base == w.next {
+                                // Every claimed run is handed on; the rest
+                                // are never started.
+                                complete = false;
+                                return Ok(());
+                            }
+                        } else if w.next < total && w.next < w.base + window {
                             let p = w.next;
                             w.next += 1;
                             w.slots.push_back(None);
