@@ -11,7 +11,9 @@
 //! finish — then `complete`, `recorded`, `summary` and, with `--timings`
 //! only, `timings` (`wall_seconds`): everything but `timings` is
 //! deterministic. Every numeric seed has a `seed_hex` string beside it
-//! (`0x` and 16 hex digits), exact in JavaScript and jq.
+//! (`0x` and 16 hex digits), exact in JavaScript and jq. If a run fails
+//! mid-study (exit 2) the document stops after the rows handed on so far
+//! and is not closed: the exit status, not a partial summary, reports it.
 
 use super::record::{record_trial, trial_log_name};
 use super::{Record, TrialsArgs};
