@@ -15,7 +15,7 @@ use super::Status;
 use anyhow::{Result, bail};
 use pnf_core::field::NfInflation;
 use pnf_sim::scenario::ThresholdSpec;
-use pnf_sim::trials::{StudyHooks, StudyOptions, run_study};
+use pnf_sim::trials::{StudyHooks, StudyOptions, SummariesOnly, stream_study};
 use pnf_sim::{ControllerKind, Scenario};
 use serde::Serialize;
 use std::io::Write;
@@ -76,7 +76,10 @@ pub fn parse_levels(text: &str) -> Result<Vec<f64>> {
             .parse()
             .map_err(|_| anyhow::anyhow!("--levels: `{part}` is not a number"))?;
         if !(level > 0.0 && level < 1.0) {
-            bail!("--levels: every level must lie strictly between 0 and 1, got {level}");
+            bail!(
+                "--levels: every level must lie strictly between 0 and 1, got {}",
+                super::numbers::readable(level)
+            );
         }
         levels.push(level);
     }
@@ -162,7 +165,7 @@ pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> 
                 progress: None,
                 interrupted: Some(&interrupted),
             };
-            let study = match run_study(&at_level, &options, &hooks) {
+            let study = match stream_study(&at_level, &options, &hooks, &mut SummariesOnly) {
                 Ok(study) => study,
                 // A level whose scene is inadmissible has no convergence
                 // guarantee: it is reported and skipped, not run.
@@ -174,7 +177,7 @@ pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> 
                 }
                 Err(other) => return Err(other.into()),
             };
-            for s in study.summaries()? {
+            for s in study.summaries {
                 let method = method_label(s.controller, *inflation, own);
                 rows.push(FrontierRow {
                     level,
@@ -288,7 +291,7 @@ pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> 
             writeln!(
                 out,
                 "{:<10} {:<20} {:<10.2} [{:>6.2}, {:>6.2}]  {:<12} {:<12.2} {:.1}",
-                r.level,
+                super::numbers::readable(r.level),
                 r.method,
                 100.0 * r.failure_rate,
                 100.0 * r.failure_ci_lower,
@@ -300,7 +303,11 @@ pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> 
             )?;
         }
         for (level, why) in &skipped {
-            writeln!(out, "skipped level {level}: {why}")?;
+            writeln!(
+                out,
+                "skipped level {}: {why}",
+                super::numbers::readable(*level)
+            )?;
         }
         if let Some(path) = &args.plot {
             writeln!(out, "wrote {}", path.display())?;

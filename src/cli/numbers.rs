@@ -1,11 +1,12 @@
 //! Numbers as a person reads them in messages and tables.
 
-/// `value` in the shortest form that round-trips, in exponent notation when
-/// plain digits would be long (`1e300`, `2.5e-9`), plainly otherwise
-/// (`0.1`, `42`, `123456`); `NaN`, `inf` and `-inf` as such.
+/// `value` in Rust's shortest round-trip text, in exponent form outside
+/// `[1e-5, 1e16)` where plain digits would be long (`1e300`, `2.5e-9`),
+/// plainly otherwise (`0.1`, `42`, `123456`); `NaN`, `inf` and `-inf` as
+/// such.
 pub fn readable(value: f64) -> String {
     let magnitude = value.abs();
-    if value.is_finite() && value != 0.0 && !(1e-4..1e7).contains(&magnitude) {
+    if value.is_finite() && value != 0.0 && !(1e-5..1e16).contains(&magnitude) {
         format!("{value:e}")
     } else {
         format!("{value}")
@@ -34,18 +35,20 @@ mod tests {
 
     /// Guards the example: 1e300 is printed as `1e300`, not as 301
     /// digits; ordinary values keep their plain form; the cut-offs are
-    /// where plain digits get longer than about eight characters.
+    /// where plain digits get longer than about sixteen characters.
     #[test]
     fn readable_uses_exponents_only_for_long_numbers() {
         assert_eq!(readable(1e300), "1e300");
         assert_eq!(readable(-2.5e-9), "-2.5e-9");
         assert_eq!(readable(0.1), "0.1");
         assert_eq!(readable(123456.0), "123456");
-        assert_eq!(readable(1e7), "1e7");
+        assert_eq!(readable(1e16), "1e16");
+        assert_eq!(readable(1e15), "1000000000000000");
         assert_eq!(readable(0.0), "0");
         assert_eq!(readable(f64::NAN), "NaN");
         assert_eq!(readable(f64::INFINITY), "inf");
-        assert_eq!(readable(1e-4), "0.0001");
+        assert_eq!(readable(1e-5), "0.00001");
+        assert_eq!(readable(-2.5e-300), "-2.5e-300");
     }
 
     /// Guards the units of byte counts in progress lines and the log-size

@@ -400,7 +400,12 @@ fn long_runs_show_progress_on_a_terminal() {
                 Ok(0) | Err(_) => break,
                 Ok(n) => seen.extend_from_slice(&buffer[..n]),
             }
-            if String::from_utf8_lossy(&seen).contains("steps/s") {
+            // A whole progress line: the log size (a unit ending in `B`)
+            // comes after the rate; a pty may deliver the line in pieces.
+            let text = String::from_utf8_lossy(&seen);
+            if let Some(at) = text.find(", log ")
+                && text[at..].contains('B')
+            {
                 break;
             }
         }
