@@ -134,6 +134,9 @@ pub fn run(args: &FrontierArgs, interrupted: Arc<AtomicBool>) -> Result<Status> 
     if let Some(plot) = &args.plot {
         super::plot::check_extension(plot)?;
     }
+    if let Some(csv) = &args.csv {
+        super::plot::check_output_path(csv)?;
+    }
     let scenario = Scenario::from_file(&args.scenario)?;
     let seed = args.seed.unwrap_or(scenario.seed());
     let mut rows: Vec<FrontierRow> = Vec::new();

@@ -72,12 +72,35 @@ pub fn check_extension(path: &Path) -> Result<()> {
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     match extension.as_deref() {
-        Some("svg") | Some("png") => Ok(()),
+        Some("svg") | Some("png") => check_output_path(path),
         _ => Err(pnf_plot::PlotError::UnsupportedExtension {
             path: path.to_path_buf(),
         }
         .into()),
     }
+}
+
+/// Refuses, before any work, an output file that cannot be written where
+/// it is asked for: a directory, or a path whose folder does not exist.
+pub fn check_output_path(path: &Path) -> Result<()> {
+    if path.is_dir() {
+        anyhow::bail!(
+            "cannot write {}: it is a directory (give a file name)",
+            path.display()
+        );
+    }
+    let folder = match path.parent() {
+        Some(folder) if !folder.as_os_str().is_empty() => folder,
+        _ => Path::new("."),
+    };
+    if !folder.is_dir() {
+        anyhow::bail!(
+            "cannot write {}: the folder {} does not exist",
+            path.display(),
+            folder.display()
+        );
+    }
+    Ok(())
 }
 
 /// The figure and one summary line per path.

@@ -33,7 +33,10 @@ pub fn run(input: impl BufRead, mut output: impl Write) -> Result<()> {
             }
         }
     };
-    let fields: Vec<&str> = header.1.split(',').map(str::trim).collect();
+    // A UTF-8 byte-order mark (spreadsheet exports write one) is not part
+    // of the first field's name.
+    let header_text = header.1.strip_prefix('\u{feff}').unwrap_or(&header.1);
+    let fields: Vec<&str> = header_text.split(',').map(str::trim).collect();
     if fields != INPUT_HEADER {
         bail!(
             "stdin line {}: expected the header `{}`, found `{}`",

@@ -190,6 +190,9 @@ pub fn check_file(file: &Path, want_digest: bool) -> (Vec<Row>, Option<Trajector
 
 /// Runs the command; see the module documentation.
 pub fn run(args: &RegressArgs, mut output: impl Write) -> Result<Status> {
+    if let Some(path) = &args.junit {
+        super::plot::check_output_path(path)?;
+    }
     let files = collect_files(&args.paths)?;
     let mut rows = Vec::new();
     for file in &files {

@@ -303,3 +303,74 @@ fn trials_exit_codes() {
     let output = pnf(&["trials", path, "--trials", "2", "--quiet", "--jobs", "1"]);
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
 }
+
+// Guards "validate outputs before work starts": an output in a folder that
+// does not exist (or that is a folder) is refused at once with exit 2 and
+// a message naming it — before, `--plot /missing/x.svg` failed only after
+// the whole study had run.
+#[test]
+fn unwritable_outputs_are_refused_before_any_work() {
+    let table1 = crate::harness::scenario("paper-table1.toml");
+    let dir = crate::harness::TempDir::new("outputs");
+    let folder = crate::harness::utf8(dir.path()).to_string();
+    for (args, part) in [
+        (
+            vec![
+                "trials",
+                &table1,
+                "--trials",
+                "100000",
+                "--plot",
+                "/missing/x.svg",
+            ],
+            "the folder /missing does not exist",
+        ),
+        (
+            vec![
+                "trials",
+                &table1,
+                "--trials",
+                "100000",
+                "--csv",
+                "/missing/x.csv",
+            ],
+            "the folder /missing does not exist",
+        ),
+        (
+            vec!["trials", &table1, "--trials", "100000", "--csv", &folder],
+            "it is a directory",
+        ),
+        (
+            vec![
+                "frontier",
+                &table1,
+                "--levels",
+                "0.1",
+                "--trials",
+                "100000",
+                "--plot",
+                "/missing/f.png",
+            ],
+            "the folder /missing does not exist",
+        ),
+        (
+            vec!["regress", &table1, "--junit", "/missing/j.xml"],
+            "the folder /missing does not exist",
+        ),
+    ] {
+        let started = std::time::Instant::now();
+        let output = crate::harness::pnf(&args);
+        assert_eq!(output.status.code(), Some(2), "{args:?}");
+        assert!(
+            crate::harness::stderr(&output).contains(part),
+            "{args:?}: {}",
+            crate::harness::stderr(&output)
+        );
+        // 10⁵ trials take minutes; a refusal before work takes well under
+        // the 30 s allowed here even on a loaded machine.
+        assert!(
+            started.elapsed().as_secs() < 30,
+            "{args:?} ran before refusing"
+        );
+    }
+}

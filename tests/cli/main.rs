@@ -27,6 +27,7 @@ mod harness;
 
 mod broken;
 mod check;
+mod docs;
 mod errors;
 mod inspect;
 mod json;

@@ -147,3 +147,28 @@ fn closed_stdout_ends_quietly() {
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     assert_eq!(stderr(&output), "");
 }
+
+// Guards the header of spreadsheet exports: a UTF-8 byte-order mark before
+// `dim` is accepted (it was "expected the header … found `\u{feff}dim…`"),
+// and the output is the same as without it.
+#[test]
+fn byte_order_mark_before_the_header_is_accepted() {
+    let plain = run_probability("dim,distance,radius,variance\n2,5,3,4\n");
+    let marked = run_probability("\u{feff}dim,distance,radius,variance\n2,5,3,4\n");
+    assert_eq!(marked.status.code(), Some(0), "{}", stderr(&marked));
+    assert_eq!(marked.stdout, plain.stdout);
+}
+
+// Guards the README's `pnf probability` example: the output it shows is the
+// tool's output, digit for digit (it had drifted in the last digits).
+#[test]
+fn readme_example_is_what_the_tool_prints() {
+    let readme = std::fs::read_to_string(format!("{ROOT}/README.md")).expect("README.md");
+    let start = readme
+        .find("$ printf 'dim,distance,radius,variance\\n2,5,3,4\\n'")
+        .expect("the example in README.md");
+    let shown: Vec<&str> = readme[start..].lines().skip(1).take(2).collect();
+    let output = run_probability("dim,distance,radius,variance\n2,5,3,4\n");
+    let printed = String::from_utf8(output.stdout).expect("utf-8");
+    assert_eq!(printed.lines().collect::<Vec<_>>(), shown);
+}

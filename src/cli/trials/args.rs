@@ -196,6 +196,9 @@ impl TrialsCommand {
         if let Some(plot) = &raw.plot {
             super::super::plot::check_extension(plot)?;
         }
+        if let Some(csv) = &raw.csv {
+            super::super::plot::check_output_path(csv)?;
+        }
         Ok(TrialsCommand::Run(TrialsArgs {
             scenario,
             trials,
