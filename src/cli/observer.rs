@@ -73,7 +73,7 @@ const PLAN_INTERVAL: f64 = 0.5;
 /// Most planner steps for the drawn plan.
 const PLAN_MAX_STEPS: usize = 20_000;
 /// Most points of the drawn plan (evenly thinned).
-const PLAN_MAX_POINTS: usize = 400;
+const PLAN_MAX_POINTS: usize = 200;
 
 /// Records every step into an optional [`Recorder`]; remembers the first
 /// recording error instead of stopping the simulation.
