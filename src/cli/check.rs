@@ -164,9 +164,32 @@ fn describe<const N: usize>(
     }
     if let Some(bound) = &report.paper_bound {
         lines.push(format!(
-            "  paper bound (sufficient, Eq. N(ε)): k ≥ {:.4e} at ε = {:.4e}",
-            bound.n_epsilon, bound.epsilon
+            "  paper bound (sufficient, Eq. N(ε)): k ≥ {:.4e} at ε = {:.4e}: {}",
+            bound.n_epsilon,
+            bound.epsilon,
+            if report.paper_bound_holds {
+                format!("holds at k = {k}")
+            } else {
+                format!("not met at k = {k}")
+            }
         ));
+        let thin: Vec<String> = bound
+            .floored
+            .iter()
+            .enumerate()
+            .filter(|(_, floored)| **floored)
+            .map(|(i, _)| match i {
+                0 => "the world boundary".to_string(),
+                i => format!("obstacle {}", i - 1),
+            })
+            .collect();
+        if !thin.is_empty() {
+            lines.push(format!(
+                "    thin beliefs ({}): the lemma's 1/s² is taken at the floored barrier width w = {} × the contact radius (R_i; r_r for the world), not at s (docs/math.md §4.1; at s = 0 it would be infinite)",
+                thin.join(", "),
+                pnf_core::threshold::BARRIER_WIDTH_RATIO
+            ));
+        }
     }
     let mut minima = Vec::new();
     if let Some(certificate) = &report.certificate {
@@ -190,14 +213,34 @@ fn describe<const N: usize>(
                 minima.push(position);
             }
         }
+        if !certificate.passes() && verdict == Verdict::Guaranteed {
+            lines.push(format!(
+                "    the certificate does not pass at this k ({}; Morse sum {} ≠ {}): at large k the critical points lie within about 1/k of the Δ-boundaries, below its resolution; the verdict rests on the paper bound",
+                if certificate.spurious_minima().count() > 0 {
+                    "spurious minima found"
+                } else {
+                    "incomplete"
+                },
+                certificate.morse_sum,
+                certificate.expected_morse_sum
+            ));
+        }
     }
     match report.smallest_certified_k {
         Some(k) if verdict != Verdict::Guaranteed => {
             lines.push(format!("  smallest certified k: {k}"))
         }
-        None if verdict == Verdict::NotGuaranteed => {
-            lines.push("  no k up to the search limit removes the spurious minima".into())
-        }
+        None if verdict == Verdict::NotGuaranteed => lines.push(
+            if report
+                .certificate
+                .as_ref()
+                .is_some_and(|c| c.spurious_minima().count() == 0)
+            {
+                "  no k up to the search limit completes the certificate (critical points missed: Morse sum mismatch)".into()
+            } else {
+                "  no k up to the search limit removes the spurious minima".into()
+            },
+        ),
         _ => {}
     }
     let value = json!({
@@ -209,7 +252,7 @@ fn describe<const N: usize>(
         "region_radii": admissibility.region_radii,
         "free_world_radius": admissibility.free_world_radius,
         "issues": admissibility.issues.iter().map(|issue| issue.to_string()).collect::<Vec<_>>(),
-        "paper_bound": report.paper_bound.as_ref().map(|b| json!({"n_epsilon": b.n_epsilon, "epsilon": b.epsilon})),
+        "paper_bound": report.paper_bound.as_ref().map(|b| json!({"n_epsilon": b.n_epsilon, "epsilon": b.epsilon, "holds": report.paper_bound_holds, "floored": b.floored})),
         "spurious_minima": minima,
         "smallest_certified_k": report.smallest_certified_k,
     });

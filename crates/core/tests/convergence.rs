@@ -414,3 +414,34 @@ fn search_k_reports_when_no_k_is_certified() {
         check_convergence(&close_pair(1.0), &start, &capped).expect("valid scene")
     );
 }
+
+/// Guards the verdict's consistency with the paper bound (docs/math.md
+/// §6.2): at k = 10⁶ the paper scene meets N(ε) (≈ 3e3 here) but the
+/// certificate cannot resolve the critical points (they sit within about
+/// |q − q_d|/(2k) ≈ 3e-5 of the Δ-boundaries) and does not pass. The
+/// verdict must be Guaranteed on the bound (before: NotGuaranteed with 0
+/// critical points), with `paper_bound_holds`; at the paper's k = 5, below
+/// the bound, the certificate alone decides, as before. The k search
+/// counts certificates only.
+#[test]
+fn huge_k_meeting_the_paper_bound_is_guaranteed_by_it() {
+    let scene = Scene {
+        k: 1e6,
+        ..paper_scene()
+    };
+    let start = Vector2::new(-28.0, 0.0);
+    let report = check_convergence(&scene, &start, &options()).expect("valid scene");
+    let bound = report.paper_bound.as_ref().expect("admissible");
+    assert!(bound.n_epsilon < 1e6, "N(ε) = {}", bound.n_epsilon);
+    assert!(report.paper_bound_holds);
+    let certificate = report.certificate.as_ref().expect("admissible");
+    assert!(!certificate.passes());
+    assert_eq!(certificate.spurious_minima().count(), 0);
+    assert_eq!(report.verdict, Verdict::Guaranteed);
+    assert_eq!(report.smallest_certified_k, None);
+
+    let small = check_convergence(&paper_scene(), &start, &options()).expect("valid scene");
+    assert!(!small.paper_bound_holds);
+    assert_eq!(small.verdict, Verdict::Guaranteed);
+    assert!(small.certificate.as_ref().expect("admissible").passes());
+}

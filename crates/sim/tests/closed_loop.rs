@@ -550,3 +550,51 @@ fn closure_observer() {
     assert_eq!(count, outcome.steps);
     assert!((max_speed - 5.0).abs() < 1e-9, "{max_speed}");
 }
+
+// Guards the zero-variance limit in the loop (docs/math.md §4.1): a known
+// obstacle (std = 0, robot std = 0 too) on the straight path must be
+// avoided by the PNF like by a deterministic NF, in both threshold modes.
+// Before the barrier floor the robot drove into it and stalled there
+// (1 contact, min clearance −3e-5, stalled at t ≈ 6.6 s).
+#[test]
+fn zero_variance_obstacle_on_the_path_is_avoided() {
+    for threshold in [
+        "max_collision_probability = 0.1",
+        "confidence = 0.1",
+        "confidence = 0.9",
+    ] {
+        let text = format!(
+            r#"
+dimension = 2
+world_radius = 45.0
+target = [30.0, 0.0]
+[robot]
+radius = 3.0
+mean = [-30.0, 0.0]
+std = 0.0
+speed_limit = 5.0
+[[obstacles]]
+radius = 4.0
+mean = [0.0, 0.5]
+std = 0.0
+[controller]
+k = 5
+{threshold}
+[simulation]
+time_step = 0.02
+time_limit = 60.0
+[truth]
+mode = "given"
+robot = [-30.0, 0.0]
+obstacles = [[0.0, 0.5]]
+"#
+        );
+        let scenario = Scenario::from_toml_str(&text, "known.toml").expect("valid");
+        let outcome = run_scenario(&scenario, 0, None).expect("runs");
+        assert_eq!(outcome.termination, Termination::Reached, "{threshold}");
+        assert_eq!(outcome.contacts, 0, "{threshold}");
+        let clearance = outcome.min_clearance.expect("one obstacle");
+        assert!(clearance > 0.25, "{threshold}: min clearance {clearance}");
+        assert_eq!(outcome.max_collision_probability, 0.0, "{threshold}");
+    }
+}

@@ -77,7 +77,7 @@ pub fn search_k<const N: usize>(
     start: &SVector<f64, N>,
     options: &CheckOptions,
 ) -> Result<KSearch<N>, CheckError> {
-    let (report, certified) = run_check(&scene.with_k(K_SEARCH_START), start, options)?;
+    let (report, certified) = run_check(&scene.with_k(K_SEARCH_START), start, options, false)?;
     let Some(first) = report.certificate.as_ref() else {
         return Ok(KSearch {
             k: None,
@@ -103,6 +103,10 @@ pub fn search_k<const N: usize>(
             report: ConvergenceReport {
                 verdict: Verdict::Guaranteed,
                 admissibility: report.admissibility,
+                paper_bound_holds: report
+                    .paper_bound
+                    .as_ref()
+                    .is_some_and(|bound| k >= bound.n_epsilon),
                 paper_bound: report.paper_bound,
                 certificate: Some(certificate),
                 k_search: Vec::new(),

@@ -65,9 +65,12 @@
 //!    certificate records both sums; a mismatch means critical points were
 //!    missed.
 //!
-//! **Verdict.** [`Verdict::Guaranteed`] if admissible and the certificate
-//! [passes](Certificate::passes): no spurious minimum, no degenerate point,
-//! and the Morse sum matches. Otherwise [`Verdict::NotGuaranteed`] (the
+//! **Verdict.** [`Verdict::Guaranteed`] if admissible and either the scene's
+//! `k` meets the paper's sufficient bound `N(ε)` (part 2; the verdict then
+//! rests on the bound, [`ConvergenceReport::paper_bound_holds`]) or the
+//! certificate [passes](Certificate::passes): no spurious minimum, no
+//! degenerate point, and the Morse sum matches. (The k search counts
+//! certificates only.) Otherwise [`Verdict::NotGuaranteed`] (the
 //! certificate says which) or [`Verdict::Inadmissible`]. The certificate is
 //! numerical, not a proof: a spurious minimum together with a saddle (a
 //! pair that cancels in the Morse sum) whose basins contain no start can be
@@ -189,6 +192,12 @@ pub struct ConvergenceReport<const N: usize> {
     pub admissibility: Admissibility,
     /// Part 2 (`None` if inadmissible, where no `ε > 0` exists).
     pub paper_bound: Option<PaperBound>,
+    /// Whether the scene's `k` meets the paper's sufficient bound
+    /// (`k ≥ N(ε)`). [`check_convergence`] then answers
+    /// [`Verdict::Guaranteed`] on the bound alone, whatever the certificate
+    /// (which cannot resolve the critical points at huge `k`: they lie
+    /// within about `1/k` of the Δ-boundaries, docs/math.md §6.2).
+    pub paper_bound_holds: bool,
     /// Part 3 at the scene's `k` (`None` if inadmissible).
     pub certificate: Option<Certificate<N>>,
     /// Every `k` tried by the search, in order (empty if the scene's `k` passes).
@@ -210,15 +219,18 @@ pub fn check_convergence<const N: usize>(
     start: &SVector<f64, N>,
     options: &CheckOptions,
 ) -> Result<ConvergenceReport<N>, CheckError> {
-    Ok(run_check(scene, start, options)?.0)
+    Ok(run_check(scene, start, options, true)?.0)
 }
 
 /// [`check_convergence`], also returning the certificate at
-/// `smallest_certified_k` when the search found one.
+/// `smallest_certified_k` when the search found one. With `bound_decides`
+/// a `k` that meets the paper bound is guaranteed by it (and not searched
+/// from); without (the k search), only certificates count.
 fn run_check<const N: usize>(
     scene: &Scene<N>,
     start: &SVector<f64, N>,
     options: &CheckOptions,
+    bound_decides: bool,
 ) -> Result<(ConvergenceReport<N>, Option<Certificate<N>>), CheckError> {
     let field = PnfField::new(scene)?;
     let admissibility = admissibility(&field, start)?;
@@ -227,6 +239,7 @@ fn run_check<const N: usize>(
             verdict: Verdict::Inadmissible,
             admissibility,
             paper_bound: None,
+            paper_bound_holds: false,
             certificate: None,
             k_search: Vec::new(),
             smallest_certified_k: None,
@@ -235,12 +248,15 @@ fn run_check<const N: usize>(
     }
     let epsilon = paper_epsilon(&field)?;
     let paper_bound = (epsilon > 0.0).then(|| paper_bound(&field, epsilon));
+    let paper_bound_holds = paper_bound
+        .as_ref()
+        .is_some_and(|bound| scene.k >= bound.n_epsilon);
     let domain = admissibility
         .free_world_radius
         .unwrap_or(scene.world_radius - scene.robot.radius);
     let certificate = certify(&field, domain, options)?;
     let mut k_search = Vec::new();
-    let (verdict, found) = if certificate.passes() {
+    let (verdict, found) = if certificate.passes() || (bound_decides && paper_bound_holds) {
         (Verdict::Guaranteed, None)
     } else {
         let found = k_search::search_upward(&field, domain, options, scene.k, &mut k_search)?;
@@ -254,6 +270,7 @@ fn run_check<const N: usize>(
         verdict,
         admissibility,
         paper_bound,
+        paper_bound_holds,
         certificate: Some(certificate),
         k_search,
         smallest_certified_k,

@@ -29,10 +29,15 @@ pub struct PaperBound {
     pub epsilon: f64,
     /// `max√γ_d = ρ_0 + |q_d|`.
     pub max_target_distance: f64,
-    /// The lemma bounds `e^{−1/2}/(√(2π) s_i²)`, workspace first (`∞` if `s_i = 0`).
+    /// The lemma bounds `e^{−1/2}/(√(2π) s_i²)`, workspace first, at the
+    /// barriers' variances ([`PnfField::barrier_variances`]: `s_i²`, or the
+    /// floor `w_i²` of a thin belief, so never `∞`).
     pub gradient_bounds: Vec<f64>,
     /// `N(ε)`.
     pub n_epsilon: f64,
+    /// Which barriers (workspace first) are thin beliefs whose lemma bound
+    /// is taken at the floored width `w_i` instead of `s_i`.
+    pub floored: Vec<bool>,
 }
 
 /// `N(ε)` of Eq. N epsilon at a given `ε > 0` (the formula in the
@@ -46,9 +51,14 @@ pub fn paper_bound<const N: usize>(field: &PnfField<N>, epsilon: f64) -> PaperBo
             f64::INFINITY
         }
     };
-    let mut gradient_bounds = vec![lemma(scene.robot.std * scene.robot.std)];
-    gradient_bounds
-        .extend((0..scene.obstacles.len()).map(|i| lemma(radius_and_variance(scene, i).1)));
+    // The barriers' variances: `s_i²`, or the floor `w_i²` of a thin belief
+    // (docs/math.md §4.1), whose barrier is the Gaussian profile of width
+    // `w_i` (a `s_i = 0` barrier is not a step, so the lemma stays finite).
+    let barrier = field.barrier_variances();
+    let gradient_bounds: Vec<f64> = barrier.iter().copied().map(lemma).collect();
+    let exact = std::iter::once(scene.robot.std * scene.robot.std)
+        .chain((0..scene.obstacles.len()).map(|i| radius_and_variance(scene, i).1));
+    let floored = barrier.iter().zip(exact).map(|(b, e)| *b != e).collect();
     let max_target_distance = scene.world_radius + scene.target.norm();
     let n_epsilon = max_target_distance * gradient_bounds.iter().sum::<f64>() / (2.0 * epsilon);
     PaperBound {
@@ -56,6 +66,7 @@ pub fn paper_bound<const N: usize>(field: &PnfField<N>, epsilon: f64) -> PaperBo
         max_target_distance,
         gradient_bounds,
         n_epsilon,
+        floored,
     }
 }
 

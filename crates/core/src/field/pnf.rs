@@ -13,14 +13,84 @@
 //! `∇β_0 = ∇P_in = (∂P_in/∂d)·q/|q|`. `Δ_0` is
 //! [`Threshold::workspace_level`](crate::threshold::Threshold::workspace_level).
 //!
+//! **Thin beliefs (docs/math.md §4.1).** As `s_i → 0`, `p_i` tends to the
+//! indicator of the disc `|q − q_i| ≤ R_i` and `ℓ_i − p_i` to a step: the
+//! barrier around the Δ-region gets as thin as `s_i` and vanishes (with
+//! its gradient) at `s_i = 0`, so nothing repels the robot before it
+//! touches the obstacle. The barrier's *width* is therefore floored at
+//! `w_i = κ R_i` ([`BARRIER_WIDTH_RATIO`] `= κ`) while its *position* stays
+//! exact: for `s_i < w_i`,
+//!
+//! ```text
+//! β_i(q) = ℓ_i − F_n(|q − q_i| − r_i^Δ + r_i^w; R_i, w_i²),
+//! ```
+//!
+//! `r_i^Δ` the Δ-region radius at the true `s_i²` (`R_i` at `s_i = 0`) and
+//! `r_i^w` the one at `w_i²`. `β_i` vanishes exactly on the true
+//! Δ-boundary (the free set is unchanged: `β_i > 0 ⇔ p_i < ℓ_i`), equals
+//! the unfloored term at `s_i = w_i` and is continuous in `s_i` down to 0,
+//! where it vanishes linearly at `|q − q_i| = R_i` with a finite gradient,
+//! like the NF's distance term. The workspace term is floored the same way
+//! with `w_0 = κ r_r` about the free-world radius. Reported collision
+//! probabilities are always the true `p_i`.
+//!
 //! The value and gradient are assembled in the stable log form of the
 //! [module docs](crate::field). Levels are computed once in
 //! [`PnfField::new`] (in confidence mode that is one quadrature-based root
 //! per obstacle); [`PnfField::with_k`] reuses them.
 
 use super::{FieldError, FieldSample, NavigationField, Scene, check_query, finish_sample};
-use crate::probability::collision_probability;
+use crate::probability::{CollisionProbability, ProbabilityError, collision_probability};
+use crate::threshold::{BARRIER_WIDTH_RATIO, complement_level_radius, level_radius};
 use nalgebra::SVector;
+
+/// A floored barrier: the term is evaluated at `variance` (`w²`) and at the
+/// distance shifted by `shift` (`r^w − r^Δ`) so that it vanishes on the true
+/// boundary.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Barrier {
+    variance: f64,
+    shift: f64,
+}
+
+impl Barrier {
+    /// The floored barrier of a term of contact radius `radius` and true
+    /// variance `variance`, whose boundary radius at a variance is
+    /// `boundary(variance)`; `None` when the true STD is at least the floor
+    /// (the term is used as it is) or a boundary does not exist.
+    fn of(
+        contact_radius: f64,
+        variance: f64,
+        boundary: impl Fn(f64) -> Result<Option<f64>, FieldError>,
+    ) -> Result<Option<Barrier>, FieldError> {
+        let width = BARRIER_WIDTH_RATIO * contact_radius;
+        if variance.sqrt() >= width {
+            return Ok(None);
+        }
+        let floored = width * width;
+        match (boundary(variance)?, boundary(floored)?) {
+            (Some(exact), Some(wide)) => Ok(Some(Barrier {
+                variance: floored,
+                shift: wide - exact,
+            })),
+            _ => Ok(None),
+        }
+    }
+}
+
+/// `F_n` of a term at distance `d`: the floored barrier's when there is one.
+fn barrier_probability(
+    dimension: u32,
+    d: f64,
+    radius: f64,
+    variance: f64,
+    barrier: Option<Barrier>,
+) -> Result<CollisionProbability, ProbabilityError> {
+    match barrier {
+        None => collision_probability(dimension, d, radius, variance),
+        Some(b) => collision_probability(dimension, (d + b.shift).max(0.0), radius, b.variance),
+    }
+}
 
 /// Precomputed data of one obstacle term.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,6 +99,7 @@ struct Term<const N: usize> {
     radius: f64,
     variance: f64,
     level: f64,
+    barrier: Option<Barrier>,
 }
 
 /// The PNF of a [`Scene`].
@@ -39,6 +110,7 @@ pub struct PnfField<const N: usize> {
     world_inner_radius: f64,
     robot_variance: f64,
     workspace_level: f64,
+    workspace_barrier: Option<Barrier>,
 }
 
 impl<const N: usize> PnfField<N> {
@@ -55,19 +127,36 @@ impl<const N: usize> PnfField<N> {
             let level = scene
                 .obstacle_threshold(index)
                 .obstacle_level(dimension, radius, variance)?;
+            let barrier = Barrier::of(radius, variance, |v| {
+                Ok(level_radius(dimension, radius, v, level)?)
+            })?;
             terms.push(Term {
                 center: obstacle.mean,
                 radius,
                 variance,
                 level,
+                barrier,
             });
         }
+        let world_inner_radius = scene.world_radius - scene.robot.radius;
+        let workspace_level = scene.threshold.workspace_level();
+        // Q_in is evaluated at |q| + (ρ^w − ρ_f), ρ the free-world radii
+        // (`Q_in = Δ_0`), so β_0 still vanishes exactly at |q| = ρ_f.
+        let workspace_barrier = Barrier::of(scene.robot.radius, robot_variance, |v| {
+            Ok(complement_level_radius(
+                dimension,
+                world_inner_radius,
+                v,
+                workspace_level,
+            )?)
+        })?;
         Ok(PnfField {
             scene: scene.clone(),
             terms,
-            world_inner_radius: scene.world_radius - scene.robot.radius,
+            world_inner_radius,
             robot_variance,
-            workspace_level: scene.threshold.workspace_level(),
+            workspace_level,
+            workspace_barrier,
         })
     }
 
@@ -92,6 +181,18 @@ impl<const N: usize> PnfField<N> {
         self.workspace_level
     }
 
+    /// The variance each barrier is evaluated at, workspace first: the true
+    /// `σ_r²`, `s_i²`, or the floor `w_i²` where the true STD is below
+    /// `w_i = κ R_i` (module docs). The paper bound's gradient lemma uses
+    /// these.
+    pub fn barrier_variances(&self) -> Vec<f64> {
+        let floored =
+            |variance: f64, barrier: Option<Barrier>| barrier.map_or(variance, |b| b.variance);
+        std::iter::once(floored(self.robot_variance, self.workspace_barrier))
+            .chain(self.terms.iter().map(|t| floored(t.variance, t.barrier)))
+            .collect()
+    }
+
     /// `β_0, β_1, …, β_N` at `q` (workspace first), for diagnostics and the
     /// convergence check. Fails like [`NavigationField::sample`].
     pub fn betas(&self, q: &SVector<f64, N>) -> Result<Vec<f64>, FieldError> {
@@ -104,13 +205,24 @@ impl<const N: usize> PnfField<N> {
             self.world_inner_radius,
             self.robot_variance,
         )?;
+        let inside = match self.workspace_barrier {
+            None => inside,
+            barrier => barrier_probability(
+                dimension,
+                q.norm(),
+                self.world_inner_radius,
+                self.robot_variance,
+                barrier,
+            )?,
+        };
         out.push(self.workspace_level - inside.complement);
         for term in &self.terms {
-            let p = collision_probability(
+            let p = barrier_probability(
                 dimension,
                 (q - term.center).norm(),
                 term.radius,
                 term.variance,
+                term.barrier,
             )?;
             out.push(term.level - p.probability);
         }
@@ -134,11 +246,21 @@ impl<const N: usize> NavigationField<N> for PnfField<N> {
             self.world_inner_radius,
             self.robot_variance,
         )?;
-        let beta0 = self.workspace_level - inside.complement;
+        let barrier0 = match self.workspace_barrier {
+            None => inside,
+            barrier => barrier_probability(
+                dimension,
+                distance,
+                self.world_inner_radius,
+                self.robot_variance,
+                barrier,
+            )?,
+        };
+        let beta0 = self.workspace_level - barrier0.complement;
         if beta0 > 0.0 {
             log_beta += beta0.ln();
             if distance > 0.0 {
-                grad_log_beta += q * (inside.derivative / (distance * beta0));
+                grad_log_beta += q * (barrier0.derivative / (distance * beta0));
             }
         } else {
             free = false;
@@ -148,8 +270,12 @@ impl<const N: usize> NavigationField<N> for PnfField<N> {
         for term in &self.terms {
             let offset = q - term.center;
             let d = offset.norm();
-            let p = collision_probability(dimension, d, term.radius, term.variance)?;
-            probabilities.push(p.probability);
+            let exact = collision_probability(dimension, d, term.radius, term.variance)?;
+            probabilities.push(exact.probability);
+            let p = match term.barrier {
+                None => exact,
+                barrier => barrier_probability(dimension, d, term.radius, term.variance, barrier)?,
+            };
             let beta = term.level - p.probability;
             if beta > 0.0 {
                 log_beta += beta.ln();

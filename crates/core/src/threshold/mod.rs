@@ -18,7 +18,13 @@
 //!   C(R_Δ) = E_U[F_n(|U|; R_Δ, s²)] = ∫_0^R (n r^{n−1} / R^n) F_n(r; R_Δ, s²) dr = c,
 //!   ```
 //!
-//!   and `ℓ_i = p_Δ = F_n(R_Δ; R, s²)`. [`safety_radius`] evaluates `C` by
+//!   and `ℓ_i = p_Δ = F_n(R_Δ; R, s²)`. For thin beliefs, `s < w = κR`
+//!   ([`BARRIER_WIDTH_RATIO`]), `ℓ_i = min(p_Δ, 1 − c·(1 − s/w))`: as
+//!   `s → 0`, `R_Δ → R c^{1/n} < R` and `p_Δ → 1`, which would admit the
+//!   robot into a known obstacle; the cap is the paper's own promise
+//!   ("collision probability of at most 1 − c") at `s = 0`, lifted linearly
+//!   by `s = w`, so the level is continuous in `s` and the Δ-region tends to
+//!   the disc of radius `R`. [`safety_radius`] evaluates `C` by
 //!   adaptive Gauss–Legendre quadrature over `r = |U|` (20 nodes per panel,
 //!   absolute tolerance 1e-14, see [`confidence_at_radius`]) and solves
 //!   `C = c` with a bracketed Brent root. For `c > 1/2` it solves the
@@ -64,6 +70,13 @@ pub use normal::inverse_normal_cdf;
 
 use crate::probability::{ProbabilityError, collision_probability};
 use thiserror::Error;
+
+/// `κ`: beliefs thinner than `κ` times their contact radius (`s < w = κR`)
+/// are *thin*. The PNF floors its barriers' width at `w`
+/// ([`crate::field::PnfField`], docs/math.md §4.1) and the confidence mode
+/// caps its level there ([`Threshold::obstacle_level`]). Every bundled
+/// scenario's beliefs are thicker, so their fields are unchanged.
+pub const BARRIER_WIDTH_RATIO: f64 = 0.05;
 
 /// How the free-set boundary is placed (docs/math.md §3.1 and §3.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -152,8 +165,9 @@ impl Threshold {
 
     /// The level `ℓ` of `β = ℓ − p` for an obstacle of combined radius
     /// `radius` and combined variance `variance` in `dimension` dimensions:
-    /// `Δ`, or `p_Δ = F_n(R_Δ; R, s²)` in confidence mode (solving for `R_Δ`
-    /// with [`safety_radius`]). Fails on invalid arguments or if the root or
+    /// `Δ`, or in confidence mode `p_Δ = F_n(R_Δ; R, s²)` (solving for
+    /// `R_Δ` with [`safety_radius`]), capped by `1 − c·(1 − s/w)` for thin
+    /// beliefs `s < w = κR` (module docs). Fails on invalid arguments or if the root or
     /// quadrature fails (not observed for valid inputs).
     pub fn obstacle_level(
         &self,
@@ -166,8 +180,33 @@ impl Threshold {
         match *self {
             Threshold::MaxCollisionProbability(delta) => Ok(delta),
             Threshold::Confidence(c) => {
+                // Thin beliefs (s < w = κR): as s → 0, R_Δ → R c^{1/n} < R
+                // and p_Δ → 1, so the paper's level would let the robot
+                // into the obstacle (and stop binding once p_Δ rounds to 1).
+                // The level is capped by λ(s) = 1 − c·(1 − s/w), which
+                // enforces the paper's own promise "collision probability at
+                // most 1 − c" at s = 0 (Δ-region → the disc of radius R)
+                // and lifts it continuously by s = w (docs/math.md §3.2).
+                let width = BARRIER_WIDTH_RATIO * radius;
+                let s = variance.sqrt();
+                if s >= width {
+                    let r_delta = safety_radius(dimension, radius, variance, c)?;
+                    return Ok(
+                        collision_probability(dimension, r_delta, radius, variance)?.probability
+                    );
+                }
+                let cap = 1.0 - c * (1.0 - s / width);
+                // Thin enough that no quadrature is needed (it cannot resolve
+                // a step of F_n of width s ≪ R): |G| > 40s has probability
+                // below 1e-300, so C(ρ) lies between min(1, ((ρ ∓ 40s)/R)^n)
+                // and R_Δ ≤ R c^{1/n} + 40s; if that is at most R − 40s,
+                // p_Δ ≥ F_n(R − 40s; R, s²) = 1 to double precision ≥ cap.
+                if radius * c.powf(1.0 / dimension as f64) + 80.0 * s <= radius {
+                    return Ok(cap);
+                }
                 let r_delta = safety_radius(dimension, radius, variance, c)?;
-                Ok(collision_probability(dimension, r_delta, radius, variance)?.probability)
+                let p_delta = collision_probability(dimension, r_delta, radius, variance)?;
+                Ok(p_delta.probability.min(cap))
             }
         }
     }
