@@ -20,7 +20,10 @@ pub enum Termination {
     /// `min(0.02 · speed_limit · window, 0.25 · target_tolerance)` over the
     /// last [`STALL_WINDOW`] seconds (a critical point of the field, a
     /// static belief that has arrived while the truth has not, or a robot
-    /// pinned against an obstacle).
+    /// pinned against an obstacle), or over the last four windows every
+    /// position lay within a quarter of the path travelled in them of the
+    /// current one (an oscillation of any period up to two windows;
+    /// [`crate::simulation::stall`]).
     Stalled,
     /// The true robot ball left the world ball (`|x| + r_r > ρ_0`).
     LeftWorld,

@@ -20,6 +20,7 @@
 
 mod observer;
 pub(crate) mod setup;
+pub mod stall;
 
 use nalgebra::SVector;
 use pnf_core::field::FieldSample;
@@ -34,6 +35,7 @@ use crate::physics::{Actuator, BoxedPhysics, PhysicsAdapter, PhysicsSetup};
 use crate::rng::{Stream, stream};
 use crate::scenario::{ControllerKind, Scenario, ScenarioVisitor, TypedScenario};
 use crate::sensor::{Body, Observation, Sensor};
+use stall::StallDetector;
 
 pub use observer::{NoObserver, Observer, Snapshot, TruthView};
 pub use setup::{PriorScene, prior_scene, resolve_k, resolve_k_typed, search_k_typed};
@@ -72,9 +74,7 @@ pub struct Simulation<const N: usize> {
     digest: TrajectoryDigest,
     max_collision_probability: f64,
     position: SVector<f64, N>,
-    stall_ring: Vec<SVector<f64, N>>,
-    stall_window: u64,
-    stall_distance: f64,
+    stall: StallDetector<N>,
     termination: Option<Termination>,
     start_overlap: bool,
 }
@@ -247,8 +247,12 @@ impl<const N: usize> Simulation<N> {
         let mut digest = TrajectoryDigest::new();
         digest.push(position.as_slice());
         // Bounded memory even for a programmatically tiny time step.
-        let stall_window = ((STALL_WINDOW / dt).ceil() as u64).clamp(1, 10_000_000);
-        let stall_ring = vec![position; stall_window as usize + 1];
+        let stall = StallDetector::new(
+            StallDetector::<N>::window_steps(dt),
+            (0.02 * scenario.robot().speed_limit * STALL_WINDOW)
+                .min(0.25 * scenario.target_tolerance()),
+            position,
+        );
         let count = scenario.obstacles().len();
         let sensors = *scenario.sensors();
         Ok(Simulation {
@@ -285,10 +289,7 @@ impl<const N: usize> Simulation<N> {
             digest,
             max_collision_probability: 0.0,
             position,
-            stall_ring,
-            stall_window,
-            stall_distance: (0.02 * scenario.robot().speed_limit * STALL_WINDOW)
-                .min(0.25 * scenario.target_tolerance()),
+            stall,
             termination: None,
             start_overlap,
         })
@@ -376,11 +377,7 @@ impl<const N: usize> Simulation<N> {
         self.digest.push(position.as_slice());
 
         // 5. Terminate?
-        let slot = |step: u64, window: u64| (step % (window + 1)) as usize;
-        let earlier = self.stall_ring[slot(self.steps, self.stall_window)];
-        let stalled =
-            self.steps >= self.stall_window && (position - earlier).norm() < self.stall_distance;
-        self.stall_ring[slot(self.steps, self.stall_window)] = position;
+        let stalled = self.stall.push(self.steps, position, self.path_length);
         self.termination = if boundary_clearance < 0.0 {
             Some(Termination::LeftWorld)
         } else if (position - self.target).norm() <= self.tolerance {
