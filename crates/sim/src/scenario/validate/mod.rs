@@ -136,6 +136,12 @@ fn validate_at<const N: usize>(
         given_truth,
     };
     geometry::check(&check, world_radius, &robot, &obstacles, &positions)?;
+    geometry::f32_resolution(
+        &check,
+        world_radius,
+        robot.speed_limit,
+        simulation.time_step,
+    )?;
     Ok(Scenario {
         file: file.to_string(),
         description: raw.description,
