@@ -334,13 +334,13 @@ time_limit = {limit:?}
 // Guards the f32 resolution bound (docs/math.md §10): the scales,
 // world_radius 1e6 at speed 5 (stalled at 2 s), 1e5 at speed 1 (never
 // moved) and 1e5 at speed 5 (arrived faster than its speed limit), have
-// per-step displacements 0.1 or 0.02 below 2^10·ulp_f32(ρ_0) (64 and 8):
+// per-step displacements 0.1 or 0.02 below 2^6·ulp_f32(ρ_0) (4 and 0.5):
 // exit 2 with file, field, value and both quantities named. Before, all
 // three ran (exit 0 or 1).
 #[test]
 fn steps_below_f32_resolution_at_the_world_scale_exit_2() {
     let dir = TempDir::new("f32-scale");
-    for (world, speed, needed) in [(1e6, 5.0, "64"), (1e5, 1.0, "8"), (1e5, 5.0, "8")] {
+    for (world, speed, needed) in [(1e6, 5.0, "4"), (1e5, 1.0, "0.5"), (1e5, 5.0, "0.5")] {
         let file = large_world(&dir, world, speed, 0.02, 60.0);
         let output = pnf(&["run", &file, "--no-log"]);
         assert_exit(&output, 2, &format!("{file}: robot.speed_limit: "));
@@ -357,15 +357,15 @@ fn steps_below_f32_resolution_at_the_world_scale_exit_2() {
     }
 }
 
-// Guards the other side of the bound: 1e5 at speed 400 and dt 0.02 is a
-// step of 8, exactly 2^10·ulp_f32(1e5): the run validates, reaches, and its
-// mean speed path_length/time is at most the speed limit times 1 + 5e-4
-// (the bound's relative rounding; measured 399.92 for 400) and at least 99 %
-// of it (the run is at full speed but for the last approach).
+// Guards the other side of the bound: 1e5 at speed 25 and dt 0.02 is a
+// step of 0.5, exactly 2^6·ulp_f32(1e5): the run validates, reaches, and
+// its mean speed path_length/time is at most the speed limit times
+// 1 + 2^-7 (the bound's relative rounding) and at least 99 % of it (the
+// run is at full speed but for the last approach).
 #[test]
 fn steps_just_resolved_at_a_large_scale_reach_within_the_speed_limit() {
     let dir = TempDir::new("f32-scale-ok");
-    let file = large_world(&dir, 1e5, 400.0, 0.02, 300.0);
+    let file = large_world(&dir, 1e5, 25.0, 0.02, 3300.0);
     let output = pnf(&["run", &file, "--no-log", "--json"]);
     assert_exit(&output, 0, "");
     let outcome = json_of(&output);
@@ -373,7 +373,7 @@ fn steps_just_resolved_at_a_large_scale_reach_within_the_speed_limit() {
     let length = outcome["path_length"].as_f64().expect("number");
     let time = outcome["time"].as_f64().expect("number");
     let speed = length / time;
-    assert!(speed <= 400.0 * (1.0 + 5e-4), "mean speed {speed}");
-    assert!(speed >= 400.0 * 0.99, "mean speed {speed}");
+    assert!(speed <= 25.0 * (1.0 + 1.0 / 128.0), "mean speed {speed}");
+    assert!(speed >= 25.0 * 0.99, "mean speed {speed}");
     assert!((length - 8e4).abs() < 0.02 * 8e4, "path length {length}");
 }

@@ -7,8 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// A run of ~2·10⁶ steps (slow robot, fine time step, empty world): long
-/// enough to be interrupted while it writes, and it never stalls.
+/// A run of ~2.4·10⁵ steps (slow robot, fine time step, empty world): long
+/// enough to be interrupted while it writes, and it never stalls. Its step
+/// of 2.5e-4 is just above what the f32 physics resolves at world radius 45
+/// (2^6 · ulp_f32(45) = 2.44e-4, docs/math.md §10).
 fn long_scenario(dir: &Path) -> PathBuf {
     let path = dir.join("long.toml");
     std::fs::write(
@@ -20,7 +22,7 @@ target = [30.0, 0.0]
 radius = 1.0
 mean = [-30.0, 0.0]
 std = 0.5
-speed_limit = 0.05
+speed_limit = 0.25
 [controller]
 k = 2
 max_collision_probability = 0.1

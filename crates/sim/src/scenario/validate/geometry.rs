@@ -50,8 +50,8 @@ pub(super) fn check<const N: usize>(
     Ok(())
 }
 
-/// `2^10`: the safety factor of [`f32_resolution`].
-pub(crate) const F32_STEP_FACTOR: f64 = 1024.0;
+/// `2^6`: the safety factor of [`f32_resolution`].
+pub(crate) const F32_STEP_FACTOR: f64 = 64.0;
 
 /// `ulp_f32(x)`, the spacing of `f32` values at magnitude `x > 0`:
 /// `2^(⌊log2 x⌋ − 23)` (for normal `x`).
@@ -64,10 +64,10 @@ pub(crate) fn ulp_f32(x: f64) -> f64 {
 /// rapier and parry run in `f32`: a position of magnitude up to the world
 /// radius `ρ_0` is stored to `ulp_f32(ρ_0)`, so a step of
 /// `δ = speed_limit · time_step` is rounded by up to half that. Requiring
-/// `δ ≥ 2^10 · ulp_f32(ρ_0)` keeps the relative rounding of every full-speed
-/// step below `2^-11 ≈ 5e-4` (path lengths and speeds within 0.05 %); below
-/// it the robot creeps, never moves, or moves faster than commanded (at
-/// `ρ_0 = 10⁵` a step of 0.02 is 2.6 ulp). Every position the robot, its
+/// `δ ≥ 2^6 · ulp_f32(ρ_0)` keeps the relative rounding of every full-speed
+/// step below `2^-7 ≈ 0.8 %`; below it the robot creeps, never moves, or
+/// moves faster than commanded (at `ρ_0 = 10⁵` a step of 0.1 is 12.8 ulp
+/// and ran faster than its speed limit, 0.02 is 2.6 ulp and never moved). Every position the robot, its
 /// target and any obstacle it can touch take lies within `ρ_0` (+ radii)
 /// of the origin by the checks above, so `ρ_0` is the scale to test
 /// (docs/math.md §10, scenarios/README.md).
@@ -86,7 +86,7 @@ pub(super) fn f32_resolution(
         "robot.speed_limit",
         speed_limit,
         &format!(
-            "the per-step displacement robot.speed_limit × simulation.time_step = {speed_limit} × {time_step} = {step} is below what the f32 physics resolves at world_radius = {world_radius} (2^10 · ulp_f32({world_radius}) = {needed}); raise speed_limit or time_step, or shrink the world"
+            "the per-step displacement robot.speed_limit × simulation.time_step = {speed_limit} × {time_step} = {step} is below what the f32 physics resolves at world_radius = {world_radius} (2^6 · ulp_f32({world_radius}) = {needed}); raise speed_limit or time_step, or shrink the world"
         ),
     ))
 }
