@@ -106,3 +106,53 @@ fn path_risk_budget_is_checked_at_its_levels() {
     assert!(text.contains("GUARANTEED"), "{text}");
     assert!(text.contains("path risk 0.04"), "{text}");
 }
+
+// Guards the honesty of the paper-bound line (docs/math.md §4.1, §6.2):
+// Fig. 3a with every STD 0 printed "k ≥ inf" next to a verdict; now the
+// bound is finite, the thin beliefs are named with the floored width the
+// lemma uses, and the verdict is GUARANTEED (exit 0). At k = 10⁶ the bound
+// holds and the verdict rests on it although the certificate cannot pass
+// there (before: NOT GUARANTEED with 0 critical points, exit 1).
+#[test]
+fn paper_bound_line_is_finite_for_zero_std_and_decides_at_huge_k() {
+    let dir = crate::harness::TempDir::new("check-thin");
+    let fig3a = std::fs::read_to_string(scenario("paper-fig3a.toml")).expect("bundled");
+    let zero: String = fig3a
+        .lines()
+        .map(|line| {
+            if line.starts_with("std = ") {
+                "std = 0.0".to_string()
+            } else {
+                line.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let file = dir.join("zero.toml");
+    std::fs::write(&file, &zero).expect("writable temp dir");
+    let output = pnf(&["check", crate::harness::utf8(&file)]);
+    let text = stdout(&output);
+    assert_eq!(output.status.code(), Some(0), "{text}{}", stderr(&output));
+    assert!(text.contains("GUARANTEED"), "{text}");
+    assert!(!text.contains("k ≥ inf"), "{text}");
+    assert!(
+        text.contains("thin beliefs (the world boundary, obstacle 0, obstacle 1, obstacle 2)"),
+        "{text}"
+    );
+    let huge = fig3a.replace("k = 5\n", "k = 1000000\n");
+    assert_ne!(huge, fig3a);
+    let file = dir.join("huge.toml");
+    std::fs::write(&file, &huge).expect("writable temp dir");
+    let output = pnf(&["check", crate::harness::utf8(&file)]);
+    let text = stdout(&output);
+    assert_eq!(output.status.code(), Some(0), "{text}{}", stderr(&output));
+    assert!(
+        text.contains("convergence at k = 1000000: GUARANTEED"),
+        "{text}"
+    );
+    assert!(text.contains("holds at k = 1000000"), "{text}");
+    assert!(
+        text.contains("the verdict rests on the paper bound"),
+        "{text}"
+    );
+}
