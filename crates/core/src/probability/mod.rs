@@ -37,6 +37,7 @@
 //! ```
 
 mod asymptotic;
+mod covariance;
 #[cfg(test)]
 mod cross_checks;
 mod neumann;
@@ -45,6 +46,9 @@ mod small_peak;
 pub mod special;
 mod sphere;
 
+pub use covariance::{
+    CovarianceError, CovarianceProbability, collision_probability_cov2, collision_probability_cov3,
+};
 use special::normal_cdf_pair;
 use thiserror::Error;
 

@@ -141,7 +141,7 @@ mod geometry;
 mod path_risk;
 mod piece_mass;
 mod pieces;
-mod quadrature;
+pub(crate) mod quadrature;
 mod rays;
 mod smooth;
 mod solver;

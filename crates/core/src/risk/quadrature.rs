@@ -26,7 +26,7 @@ use std::collections::BinaryHeap;
 
 /// Kronrod abscissae on `[−1, 1]` (non-negative half, QUADPACK `qk15`).
 #[allow(clippy::excessive_precision)]
-pub(super) const XGK: [f64; 8] = [
+pub(crate) const XGK: [f64; 8] = [
     0.991455371120812639206854697526329,
     0.949107912342758524526189684047851,
     0.864864423359769072789712788640926,
@@ -38,7 +38,7 @@ pub(super) const XGK: [f64; 8] = [
 ];
 /// Kronrod weights.
 #[allow(clippy::excessive_precision)]
-pub(super) const WGK: [f64; 8] = [
+pub(crate) const WGK: [f64; 8] = [
     0.022935322010529224963732008058970,
     0.063092092629978553290700663189204,
     0.104790010322250183839876322541518,
@@ -50,7 +50,7 @@ pub(super) const WGK: [f64; 8] = [
 ];
 /// Gauss weights of the embedded 7-point rule (at `XGK[1], XGK[3], …`).
 #[allow(clippy::excessive_precision)]
-pub(super) const WG: [f64; 4] = [
+pub(crate) const WG: [f64; 4] = [
     0.129484966168869693270611432679082,
     0.279705391489276667901467771423780,
     0.381830050505118944950369775488975,

@@ -1,0 +1,752 @@
+//! Collision probability for a Gaussian with a full covariance matrix.
+//!
+//! `p = P(|X| ≤ R)` for `X ~ N(g, Σ)` in 2-D and 3-D, with `q = 1 − p`
+//! computed directly and the gradient `∂p/∂g` from the same evaluation
+//! ([`collision_probability_cov2`], [`collision_probability_cov3`]).
+//!
+//! # Method
+//!
+//! The ball is rotation invariant, so in the eigenbasis of `Σ = V Λ Vᵀ`
+//! (`λ₁ ≤ λ₂ ≤ λ₃`, nalgebra's `SymmetricEigen`) the coordinates
+//! `Y = Vᵀ X` are independent normals with means `m = Vᵀ g` and variances
+//! `λ_j`. Conditioning on the coordinate with the **smallest** variance,
+//! `y₁`, leaves the others' probability of the slice in closed form (2-D:
+//! a chord of half-length `h = √(R² − y₁²)`, `D = Φ((h − m₂)/σ₂) −
+//! Φ((−h − m₂)/σ₂)`) or as the 2-D routine itself (3-D: a disc of radius
+//! `√(R² − y₁²)`). Conditioning on the smallest variance is the choice that
+//! makes the degenerate limit continuous: as `λ₁ → 0` the outer Gaussian
+//! becomes a point mass and the integral the point evaluation at `y₁ = m₁`,
+//! which is exactly what `λ₁ = 0` (within `64·eps·λ_max`) computes; the
+//! outer integrand's narrow feature has a known place (`m₁ ± kσ₁`) to put
+//! breakpoints at, while the inner variances are the larger ones.
+//!
+//! The outer integral is taken in `θ` with `y₁ = R cos θ`, `h = R sin θ`,
+//! `θ ∈ [0, π]`: the chord's square-root end singularities disappear and the
+//! integrand is analytic, so a globally adaptive Gauss–Kronrod (7, 15) rule
+//! converges geometrically. Start panels are cut where the integrand can
+//! change on a small scale (`y₁ = m₁ + kσ₁`, `h = |m₂| + kσ₂`, boundary
+//! layers at the chord ends of width `min(σ₁, λ₁/(|m₁| − R))` and `σ₂`).
+//!
+//! * `p = ∫₀^π φ_{σ₁}(R cos θ − m₁) R sin θ D(R sin θ) dθ`;
+//! * `q = Q((R − m₁)/σ₁) + Q((R + m₁)/σ₁) + ∫₀^π φ_{σ₁}(…) R sin θ
+//!   [Q(u) + Q(−l)] dθ` (`u, l = (±h − m₂)/σ₂`): all terms positive, so
+//!   `q` keeps its relative accuracy where `p ≈ 1`;
+//! * `∂p/∂m₁ = −∫ φ_{σ₁}(…) D_h R cos θ dθ` (integrated by parts, so no
+//!   `(y₁ − m₁)/λ₁` weight cancels when `σ₁` is small), `∂p/∂m₂ = ∫
+//!   φ_{σ₁}(…) R sin θ ∂D/∂m₂ dθ`, and `∂p/∂R = ∫ φ_{σ₁}(…) R D_h dθ` (the
+//!   3-D outer integral needs it for the slice radius); `∂p/∂g = V ∂p/∂m`.
+//!
+//! Every factor is formed in log space (`ln Q` from `erfcx`, `ln(Φ(u) −
+//! Φ(l))` without cancellation in either tail), so `p` and `q` keep their
+//! relative accuracy down to about 1e-300. The adaptive rule stops when the
+//! summed `|K15 − G7|` estimates are below `1e-14` of `p`, of `q`, of
+//! `∂p/∂R` and of `∫|∂p/∂m|` (the gradient's error is relative to the
+//! integral of its integrand's modulus, which equals `|∇p|` except where
+//! symmetry cancels it). Where the smallest standard deviation is below
+//! about `1e-5·R` (outside the table's range), rounding of `y₁ = R cos θ`
+//! keeps the estimates near `1e-12`; after 400 panels a result whose
+//! estimate is within `1e-10` is returned, else
+//! [`CovarianceError::NoConvergence`].
+//!
+//! Exactly isotropic `Σ = s² I` (zero off-diagonal entries, equal diagonal)
+//! is routed to [`collision_probability`]; far tails
+//! (`|(|g| − R)|/σ_max > √n + 37.2`) return exact 0/1 as there.
+//!
+//! Cost: a few hundred integrand samples in 2-D (tens of µs); the 3-D
+//! routine nests the 2-D one (milliseconds). See `BENCHMARKS.md`.
+
+use super::{ProbabilityError, collision_probability};
+use nalgebra::{Matrix2, Matrix3, SVector, SymmetricEigen, Vector2, Vector3};
+use thiserror::Error;
+
+/// `p`, `q = 1 − p` and `∂p/∂g` at one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CovarianceProbability<const N: usize> {
+    /// `p = P(|X| ≤ R)`, in `[0, 1]`.
+    pub probability: f64,
+    /// `q = 1 − p`, computed directly.
+    pub complement: f64,
+    /// `∂p/∂g`, the gradient with respect to the mean offset.
+    pub gradient: SVector<f64, N>,
+}
+
+/// Why a full-covariance collision probability could not be evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum CovarianceError {
+    /// The radius must be finite and positive.
+    #[error("radius must be finite and > 0, got {0}")]
+    InvalidRadius(f64),
+    /// An offset component is not finite.
+    #[error("offset component {index} must be finite, got {value}")]
+    InvalidOffset {
+        /// Zero-based component.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// A covariance entry is not finite.
+    #[error("covariance entry ({row}, {column}) must be finite, got {value}")]
+    InvalidCovariance {
+        /// Zero-based row.
+        row: usize,
+        /// Zero-based column.
+        column: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// `Σ` is not symmetric within `1e-12·max|Σ_ij|`.
+    #[error(
+        "covariance is not symmetric: entry ({row}, {column}) = {upper} but ({column}, {row}) = {lower}"
+    )]
+    NotSymmetric {
+        /// Zero-based row of the upper entry.
+        row: usize,
+        /// Zero-based column of the upper entry.
+        column: usize,
+        /// `Σ[row][column]`.
+        upper: f64,
+        /// `Σ[column][row]`.
+        lower: f64,
+    },
+    /// An eigenvalue is below `−1e-12·λ_max`.
+    #[error(
+        "covariance is not positive semi-definite: eigenvalue {eigenvalue} (largest {largest})"
+    )]
+    NotPositiveSemiDefinite {
+        /// The most negative eigenvalue.
+        eigenvalue: f64,
+        /// The largest eigenvalue.
+        largest: f64,
+    },
+    /// The isotropic routine refused the input (not expected after the
+    /// checks above).
+    #[error(transparent)]
+    Isotropic(#[from] ProbabilityError),
+    /// The adaptive quadrature spent its panel budget before reaching its
+    /// tolerance (not observed on the reference table; reported rather than
+    /// returning an unverified number).
+    #[error("covariance quadrature did not converge (dimension {dimension}, radius {radius})")]
+    NoConvergence {
+        /// 2 or 3.
+        dimension: usize,
+        /// The radius.
+        radius: f64,
+    },
+}
+
+/// Relative tolerance of the adaptive rule on `p`, `q`, `∂p/∂R`, `∫|∇p|`.
+const TOLERANCE: f64 = 1e-14;
+/// Panel budget of one adaptive integral.
+const MAX_PANELS: usize = 400;
+/// Eigenvalues below this fraction of `λ_max` are treated as zero.
+const ZERO_EIGENVALUE: f64 = 64.0 * f64::EPSILON;
+/// Asymmetry and negative-eigenvalue tolerance, relative.
+const INPUT_TOLERANCE: f64 = 1e-12;
+/// See `FAR_TAIL` in the parent module.
+const FAR_TAIL: f64 = 37.2;
+const LN_SQRT_2PI: f64 = 0.918_938_533_204_672_8;
+
+/// `P(|X| ≤ R)`, `1 − P` and `∂P/∂g` for `X ~ N(g, Σ)` in 2-D.
+///
+/// `Σ` must be finite, symmetric within `1e-12·max|Σ_ij|` (it is then
+/// symmetrised) and positive semi-definite within `1e-12·λ_max`; `R` finite
+/// and `> 0`; `g` finite. Errors name the offending entry. Singular `Σ`
+/// uses the exact degenerate limit (the Gaussian on a line or a point).
+/// Fails with [`CovarianceError::NoConvergence`] only if the adaptive rule
+/// exhausts its budget (not observed).
+///
+/// ```
+/// use nalgebra::{Matrix2, Vector2};
+/// use pnf_core::probability::collision_probability_cov2;
+/// let sigma = Matrix2::new(4.0, 1.0, 1.0, 9.0);
+/// let v = collision_probability_cov2(&Vector2::new(5.0, 0.0), &sigma, 3.0).unwrap();
+/// assert!((v.probability + v.complement - 1.0).abs() < 1e-15);
+/// assert!(v.gradient[0] < 0.0);
+/// ```
+pub fn collision_probability_cov2(
+    offset: &Vector2<f64>,
+    covariance: &Matrix2<f64>,
+    radius: f64,
+) -> Result<CovarianceProbability<2>, CovarianceError> {
+    let sigma = validate(offset.as_slice(), covariance.as_slice(), 2, radius)?;
+    let sigma = Matrix2::from_column_slice(&sigma);
+    if let Some(result) = isotropic::<2>(offset, &sigma, radius)? {
+        return Ok(result);
+    }
+    let eigen = SymmetricEigen::new(sigma);
+    let (order, lambda) = sorted_eigenvalues(eigen.eigenvalues.as_slice())?;
+    let vectors: [Vector2<f64>; 2] = order.map(|j| eigen.eigenvectors.column(j).into_owned());
+    let m = vectors.map(|v| v.dot(offset));
+    let s = lambda.map(f64::sqrt);
+    if let Some(result) = far_tail::<2>(offset.norm(), radius, s[1]) {
+        return Ok(result);
+    }
+    let disc = disc(m[0], m[1], s[0], s[1], radius)?;
+    let gradient = vectors[0] * disc.d_m1 + vectors[1] * disc.d_m2;
+    Ok(CovarianceProbability {
+        probability: disc.p.clamp(0.0, 1.0),
+        complement: disc.q.clamp(0.0, 1.0),
+        gradient,
+    })
+}
+
+/// `P(|X| ≤ R)`, `1 − P` and `∂P/∂g` for `X ~ N(g, Σ)` in 3-D; inputs,
+/// limits and failures as [`collision_probability_cov2`]. The outer
+/// integral over the smallest-variance axis nests the 2-D routine for each
+/// slice.
+pub fn collision_probability_cov3(
+    offset: &Vector3<f64>,
+    covariance: &Matrix3<f64>,
+    radius: f64,
+) -> Result<CovarianceProbability<3>, CovarianceError> {
+    let sigma = validate(offset.as_slice(), covariance.as_slice(), 3, radius)?;
+    let sigma = Matrix3::from_column_slice(&sigma);
+    if let Some(result) = isotropic::<3>(offset, &sigma, radius)? {
+        return Ok(result);
+    }
+    let eigen = SymmetricEigen::new(sigma);
+    let (order, lambda) = sorted_eigenvalues(eigen.eigenvalues.as_slice())?;
+    let vectors: [Vector3<f64>; 3] = order.map(|j| eigen.eigenvectors.column(j).into_owned());
+    let m = vectors.map(|v| v.dot(offset));
+    let s = lambda.map(f64::sqrt);
+    if let Some(result) = far_tail::<3>(offset.norm(), radius, s[2]) {
+        return Ok(result);
+    }
+    let ball = ball(m, s, radius)?;
+    let gradient = vectors[0] * ball.d_m[0] + vectors[1] * ball.d_m[1] + vectors[2] * ball.d_m[2];
+    Ok(CovarianceProbability {
+        probability: ball.p.clamp(0.0, 1.0),
+        complement: ball.q.clamp(0.0, 1.0),
+        gradient,
+    })
+}
+
+/// Checks the inputs; returns `Σ` (column-major) symmetrised.
+fn validate(
+    offset: &[f64],
+    covariance: &[f64],
+    n: usize,
+    radius: f64,
+) -> Result<Vec<f64>, CovarianceError> {
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(CovarianceError::InvalidRadius(radius));
+    }
+    for (index, &value) in offset.iter().enumerate() {
+        if !value.is_finite() {
+            return Err(CovarianceError::InvalidOffset { index, value });
+        }
+    }
+    // Column-major: entry (row, column) at column * n + row.
+    let at = |row: usize, column: usize| covariance[column * n + row];
+    let mut largest = 0.0f64;
+    for row in 0..n {
+        for column in 0..n {
+            let value = at(row, column);
+            if !value.is_finite() {
+                return Err(CovarianceError::InvalidCovariance { row, column, value });
+            }
+            largest = largest.max(value.abs());
+        }
+    }
+    let mut out = covariance.to_vec();
+    for row in 0..n {
+        for column in row + 1..n {
+            let (upper, lower) = (at(row, column), at(column, row));
+            if (upper - lower).abs() > INPUT_TOLERANCE * largest {
+                return Err(CovarianceError::NotSymmetric {
+                    row,
+                    column,
+                    upper,
+                    lower,
+                });
+            }
+            let mean = 0.5 * (upper + lower);
+            out[column * n + row] = mean;
+            out[row * n + column] = mean;
+        }
+    }
+    Ok(out)
+}
+
+/// Exactly `s² I`: the isotropic routine, gradient `(∂F/∂d) g/|g|`.
+fn isotropic<const N: usize>(
+    offset: &SVector<f64, N>,
+    sigma: &nalgebra::SMatrix<f64, N, N>,
+    radius: f64,
+) -> Result<Option<CovarianceProbability<N>>, CovarianceError> {
+    let s2 = sigma[(0, 0)];
+    for row in 0..N {
+        for column in 0..N {
+            let want = if row == column { s2 } else { 0.0 };
+            if sigma[(row, column)] != want {
+                return Ok(None);
+            }
+        }
+    }
+    if s2 < 0.0 {
+        return Err(CovarianceError::NotPositiveSemiDefinite {
+            eigenvalue: s2,
+            largest: s2,
+        });
+    }
+    let distance = offset.norm();
+    let value = collision_probability(N as u32, distance, radius, s2)?;
+    let gradient = if distance > 0.0 {
+        offset * (value.derivative / distance)
+    } else {
+        SVector::zeros()
+    };
+    Ok(Some(CovarianceProbability {
+        probability: value.probability,
+        complement: value.complement,
+        gradient,
+    }))
+}
+
+/// Eigenvalues ascending with their original indices; negatives within
+/// tolerance and those below `ZERO_EIGENVALUE·λ_max` become 0.
+fn sorted_eigenvalues<const N: usize>(
+    values: &[f64],
+) -> Result<([usize; N], [f64; N]), CovarianceError> {
+    let mut order: [usize; N] = std::array::from_fn(|j| j);
+    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+    let largest = values[order[N - 1]];
+    let smallest = values[order[0]];
+    if smallest < -INPUT_TOLERANCE * largest.max(0.0) || largest <= 0.0 {
+        return Err(CovarianceError::NotPositiveSemiDefinite {
+            eigenvalue: smallest,
+            largest,
+        });
+    }
+    let lambda = order.map(|j| {
+        let v = values[j];
+        if v <= ZERO_EIGENVALUE * largest {
+            0.0
+        } else {
+            v
+        }
+    });
+    Ok((order, lambda))
+}
+
+/// `p` or `q` below 1e-300 by Gaussian concentration: `|X − g| ≤ σ_max χ_n`.
+fn far_tail<const N: usize>(
+    distance: f64,
+    radius: f64,
+    largest_std: f64,
+) -> Option<CovarianceProbability<N>> {
+    let reach = (N as f64).sqrt() + FAR_TAIL;
+    let gap = (distance - radius) / largest_std;
+    let (probability, complement) = if gap > reach {
+        (0.0, 1.0)
+    } else if -gap > reach {
+        (1.0, 0.0)
+    } else {
+        return None;
+    };
+    Some(CovarianceProbability {
+        probability,
+        complement,
+        gradient: SVector::zeros(),
+    })
+}
+
+/// `ln Q(x)`, `Q(x) = 1 − Φ(x)`, to relative accuracy in the upper tail.
+#[inline]
+fn ln_q(x: f64) -> f64 {
+    if x >= 0.0 {
+        (0.5 * super::special::erfcx(x * std::f64::consts::FRAC_1_SQRT_2)).ln() - 0.5 * x * x
+    } else {
+        (0.5 * libm::erfc(x * std::f64::consts::FRAC_1_SQRT_2)).ln()
+    }
+}
+
+/// `ln(e^a + e^b)`.
+#[inline]
+fn ln_add(a: f64, b: f64) -> f64 {
+    let (hi, lo) = if a >= b { (a, b) } else { (b, a) };
+    if hi == f64::NEG_INFINITY {
+        return hi;
+    }
+    hi + (lo - hi).exp().ln_1p()
+}
+
+/// `ln(Q(a) − Q(b))` for `0 ≤ a < b`, with `(b² − a²)/2 = half_diff`.
+#[inline]
+fn ln_q_difference(a: f64, b: f64, half_diff: f64) -> f64 {
+    let ra = super::special::erfcx(a * std::f64::consts::FRAC_1_SQRT_2);
+    let rb = super::special::erfcx(b * std::f64::consts::FRAC_1_SQRT_2);
+    // ln(Q(b)/Q(a)) = ln(rb/ra) − (b² − a²)/2 < 0.
+    let ln_ratio = (rb / ra).ln() - half_diff;
+    (0.5 * ra).ln() - 0.5 * a * a + (-ln_ratio.exp_m1()).ln()
+}
+
+/// The chord's conditional probabilities for `x₂ ~ N(m₂, σ₂²)`, `|x₂| ≤ h`.
+struct Chord {
+    /// `ln D`, `D = Φ(u) − Φ(l)`.
+    ln_d: f64,
+    /// `ln(1 − D) = ln(Q(u) + Q(−l))`.
+    ln_dc: f64,
+    /// `ln(φ(u) + φ(l))` (so `∂D/∂h = (φ(u) + φ(l))/σ₂`).
+    ln_density_sum: f64,
+    /// `ln|φ(l) − φ(u)|` and its sign (`∂D/∂m₂ = (φ(l) − φ(u))/σ₂`).
+    ln_density_diff: f64,
+    /// Sign of `φ(l) − φ(u)`.
+    diff_sign: f64,
+}
+
+#[inline]
+fn chord(h: f64, m2: f64, s2: f64) -> Chord {
+    let u = (h - m2) / s2;
+    let l = (-h - m2) / s2;
+    // (u² − l²)/2 = −2 h m₂/σ₂².
+    let kappa = 2.0 * h * m2 / (s2 * s2);
+    let ln_d = if l >= 0.0 {
+        ln_q_difference(l, u, -kappa)
+    } else if u <= 0.0 {
+        ln_q_difference(-u, -l, kappa)
+    } else {
+        let r = std::f64::consts::FRAC_1_SQRT_2;
+        (0.5 * (libm::erf(u * r) + libm::erf(-l * r))).ln()
+    };
+    let ln_dc = ln_add(ln_q(u), ln_q(-l));
+    let ln_density_sum = ln_add(-0.5 * u * u, -0.5 * l * l) - LN_SQRT_2PI;
+    // φ(u) = φ(l) e^{κ}.
+    let (ln_density_diff, diff_sign) = if kappa <= 0.0 {
+        (-0.5 * l * l - LN_SQRT_2PI + (-kappa.exp_m1()).ln(), 1.0)
+    } else {
+        (-0.5 * u * u - LN_SQRT_2PI + (-(-kappa).exp_m1()).ln(), -1.0)
+    };
+    Chord {
+        ln_d,
+        ln_dc,
+        ln_density_sum,
+        ln_density_diff,
+        diff_sign,
+    }
+}
+
+/// The 2-D results in the eigenbasis.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Disc {
+    p: f64,
+    q: f64,
+    d_m1: f64,
+    d_m2: f64,
+    /// `∂p/∂R`.
+    d_r: f64,
+}
+
+/// `P((y₁, y₂) in the disc of radius R)` with `y_j ~ N(m_j, s_j²)`
+/// independent, `0 ≤ s₁ ≤ s₂`, `s₂ > 0`.
+pub(crate) fn disc(
+    m1: f64,
+    m2: f64,
+    s1: f64,
+    s2: f64,
+    radius: f64,
+) -> Result<Disc, CovarianceError> {
+    if s1 == 0.0 {
+        // The Gaussian lives on the line y₁ = m₁.
+        if m1.abs() >= radius {
+            return Ok(Disc {
+                p: 0.0,
+                q: 1.0,
+                ..Disc::default()
+            });
+        }
+        let h = ((radius - m1) * (radius + m1)).sqrt();
+        let c = chord(h, m2, s2);
+        let density_sum = c.ln_density_sum.exp() / s2;
+        return Ok(Disc {
+            p: c.ln_d.exp(),
+            q: c.ln_dc.exp(),
+            d_m1: -density_sum * m1 / h,
+            d_m2: c.diff_sign * c.ln_density_diff.exp() / s2,
+            d_r: density_sum * radius / h,
+        });
+    }
+    let ln_norm1 = -s1.ln() - LN_SQRT_2PI;
+    let ln_s2 = s2.ln();
+    let sample = |theta: f64| -> [f64; 6] {
+        let (sin, cos) = theta.sin_cos();
+        let y1 = radius * cos;
+        let h = radius * sin;
+        let a = (y1 - m1) / s1;
+        let ln_phi1 = -0.5 * a * a + ln_norm1;
+        let c = chord(h, m2, s2);
+        let base = ln_phi1 + h.ln();
+        let flux = (ln_phi1 + c.ln_density_sum - ln_s2).exp() * radius;
+        let g2 = c.diff_sign * (base + c.ln_density_diff - ln_s2).exp();
+        [
+            (base + c.ln_d).exp(),
+            (base + c.ln_dc).exp(),
+            -flux * cos,
+            g2,
+            flux,
+            0.0,
+        ]
+    };
+    let breaks = breakpoints(m1, s1, &[(m2.abs(), s2)], radius);
+    let outside = (ln_q((radius - m1) / s1)).exp() + (ln_q((radius + m1) / s1)).exp();
+    let sums = adaptive(sample, &breaks, outside, 2).ok_or(CovarianceError::NoConvergence {
+        dimension: 2,
+        radius,
+    })?;
+    Ok(Disc {
+        p: sums[0],
+        q: sums[1] + outside,
+        d_m1: sums[2],
+        d_m2: sums[3],
+        d_r: sums[4],
+    })
+}
+
+/// The 3-D results in the eigenbasis.
+struct Ball {
+    p: f64,
+    q: f64,
+    d_m: [f64; 3],
+}
+
+/// `P(|y| ≤ R)`, `y_j ~ N(m_j, s_j²)` independent, `s` ascending, `s₃ > 0`.
+fn ball(m: [f64; 3], s: [f64; 3], radius: f64) -> Result<Ball, CovarianceError> {
+    let [m1, m2, m3] = m;
+    let [s1, s2, s3] = s;
+    if s1 == 0.0 {
+        if m1.abs() >= radius {
+            return Ok(Ball {
+                p: 0.0,
+                q: 1.0,
+                d_m: [0.0; 3],
+            });
+        }
+        let rho = ((radius - m1) * (radius + m1)).sqrt();
+        let d = disc(m2, m3, s2, s3, rho)?;
+        return Ok(Ball {
+            p: d.p,
+            q: d.q,
+            d_m: [-d.d_r * m1 / rho, d.d_m1, d.d_m2],
+        });
+    }
+    let ln_norm1 = -s1.ln() - LN_SQRT_2PI;
+    let mut failed = false;
+    let sample = |theta: f64| -> [f64; 6] {
+        let (sin, cos) = theta.sin_cos();
+        let y1 = radius * cos;
+        let rho = radius * sin;
+        let a = (y1 - m1) / s1;
+        let ln_phi1 = -0.5 * a * a + ln_norm1;
+        let Ok(d) = disc(m2, m3, s2, s3, rho) else {
+            failed = true;
+            return [0.0; 6];
+        };
+        let w = (ln_phi1 + rho.ln()).exp();
+        let phi1 = ln_phi1.exp();
+        [
+            w * d.p,
+            w * d.q,
+            -phi1 * d.d_r * radius * cos,
+            w * d.d_m1,
+            w * d.d_m2,
+            0.0,
+        ]
+    };
+    let r23 = m2.hypot(m3);
+    let breaks = breakpoints(m1, s1, &[(r23, s2), (r23, s3)], radius);
+    let outside = (ln_q((radius - m1) / s1)).exp() + (ln_q((radius + m1) / s1)).exp();
+    let sums = adaptive(sample, &breaks, outside, 3);
+    let sums = match sums {
+        Some(s) if !failed => s,
+        _ => {
+            return Err(CovarianceError::NoConvergence {
+                dimension: 3,
+                radius,
+            });
+        }
+    };
+    Ok(Ball {
+        p: sums[0],
+        q: sums[1] + outside,
+        d_m: [sums[2], sums[3], sums[4]],
+    })
+}
+
+/// Start-panel cuts in `θ ∈ (0, π)` where the outer integrand can change
+/// on a small scale: `y₁ = m₁ + kσ₁`, the boundary layers at `y₁ = ±R`,
+/// and for each `(c, σ)` in `inner` the slice radius `c + kσ` and `kσ`.
+fn breakpoints(m1: f64, s1: f64, inner: &[(f64, f64)], radius: f64) -> Vec<f64> {
+    let mut cuts = Vec::with_capacity(48);
+    const K: [f64; 13] = [
+        -38.0, -16.0, -8.0, -4.0, -2.0, -1.0, 0.0, 1.0, 2.0, 4.0, 8.0, 16.0, 38.0,
+    ];
+    for k in K {
+        let y = (m1 + k * s1) / radius;
+        if y > -1.0 && y < 1.0 {
+            cuts.push(y.acos());
+        }
+    }
+    // Boundary layers: the outer density near y₁ = ±R decays over
+    // min(σ₁, λ₁/(±m₁ − R)) from the end; θ = 2 asin(√(δ/(2R))).
+    for (sign, end) in [(1.0, 0.0), (-1.0, std::f64::consts::PI)] {
+        let beyond = sign * m1 - radius;
+        let width = if beyond > s1 { s1 * s1 / beyond } else { s1 };
+        for c in [1.0, 4.0, 16.0] {
+            let delta = c * width / (2.0 * radius);
+            if delta < 1.0 {
+                let t = 2.0 * delta.sqrt().asin();
+                cuts.push(if sign > 0.0 { t } else { end - t });
+            }
+        }
+    }
+    for &(centre, s) in inner {
+        for k in K {
+            let h = (centre + k * s) / radius;
+            if h > 0.0 && h < 1.0 {
+                let t = h.asin();
+                cuts.push(t);
+                cuts.push(std::f64::consts::PI - t);
+            }
+        }
+        for c in [1.0, 4.0, 16.0] {
+            let h = c * s / radius;
+            if h < 1.0 {
+                let t = h.asin();
+                cuts.push(t);
+                cuts.push(std::f64::consts::PI - t);
+            }
+        }
+    }
+    cuts.retain(|t| *t > 1e-12 && *t < std::f64::consts::PI - 1e-12);
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup_by(|later, earlier| *later - *earlier <= 1e-9);
+    cuts
+}
+
+/// Kronrod nodes and weights (QUADPACK `qk15`), shared with `risk`.
+use crate::risk::quadrature::{WG, WGK, XGK};
+
+/// One panel's integrals (K15) and error estimates `|K15 − G7|`, plus the
+/// K15 integral of `|f_k|` for the gradient components.
+#[derive(Clone, Copy)]
+struct Panel {
+    a: f64,
+    b: f64,
+    value: [f64; 6],
+    error: [f64; 6],
+    modulus: [f64; 6],
+}
+
+fn panel(f: &mut impl FnMut(f64) -> [f64; 6], a: f64, b: f64) -> Panel {
+    let centre = 0.5 * (a + b);
+    let half = 0.5 * (b - a);
+    let mut kronrod = [0.0; 6];
+    let mut gauss = [0.0; 6];
+    let mut modulus = [0.0; 6];
+    let mid = f(centre);
+    for k in 0..6 {
+        kronrod[k] = WGK[7] * mid[k];
+        gauss[k] = WG[3] * mid[k];
+        modulus[k] = WGK[7] * mid[k].abs();
+    }
+    for j in 0..7 {
+        let dx = half * XGK[j];
+        let left = f(centre - dx);
+        let right = f(centre + dx);
+        for k in 0..6 {
+            let pair = left[k] + right[k];
+            kronrod[k] += WGK[j] * pair;
+            modulus[k] += WGK[j] * (left[k].abs() + right[k].abs());
+            if j % 2 == 1 {
+                gauss[k] += WG[j / 2] * pair;
+            }
+        }
+    }
+    let mut error = [0.0; 6];
+    for k in 0..6 {
+        kronrod[k] *= half;
+        modulus[k] *= half;
+        error[k] = (kronrod[k] - gauss[k] * half).abs();
+    }
+    Panel {
+        a,
+        b,
+        value: kronrod,
+        error,
+        modulus,
+    }
+}
+
+/// Globally adaptive GK15 of the six outer integrands over `[0, π]` cut at
+/// `breaks`. Components: 0 = p, 1 = q's integral (plus `outside` closed
+/// form), then `gradients` gradient-like components (`2..2+gradients`,
+/// judged by their modulus integrals together), then for `gradients = 2`
+/// component 4 = `∂p/∂R`. Returns `None` if the budget is spent.
+fn adaptive(
+    mut f: impl FnMut(f64) -> [f64; 6],
+    breaks: &[f64],
+    outside: f64,
+    dimension: usize,
+) -> Option<[f64; 6]> {
+    let gradients = dimension;
+    let mut panels: Vec<Panel> = Vec::with_capacity(64);
+    let mut last = 0.0;
+    for &t in breaks.iter().chain(std::iter::once(&std::f64::consts::PI)) {
+        panels.push(panel(&mut f, last, t));
+        last = t;
+    }
+    loop {
+        let mut value = [0.0; 6];
+        let mut error = [0.0; 6];
+        let mut modulus = [0.0; 6];
+        for p in &panels {
+            for k in 0..6 {
+                value[k] += p.value[k];
+                error[k] += p.error[k];
+                modulus[k] += p.modulus[k];
+            }
+        }
+        let tiny = f64::MIN_POSITIVE;
+        let mut scale = [0.0; 6];
+        scale[0] = value[0].max(tiny);
+        scale[1] = (value[1] + outside).max(tiny);
+        let grad_scale = (2..2 + gradients)
+            .map(|k| modulus[k] * modulus[k])
+            .sum::<f64>()
+            .sqrt()
+            .max(tiny);
+        for s in scale.iter_mut().skip(2).take(gradients) {
+            *s = grad_scale;
+        }
+        if gradients == 2 {
+            scale[4] = value[4].max(tiny);
+        }
+        let used = if gradients == 2 { 5 } else { 2 + gradients };
+        let converged = (0..used).all(|k| error[k] <= TOLERANCE * scale[k]);
+        if converged {
+            return Some(value);
+        }
+        if panels.len() >= MAX_PANELS {
+            // Rounding in y₁ = R cos θ limits very narrow outer Gaussians
+            // (σ₁ ≲ 1e-5 R) to estimates near 1e-12: accept up to 1e-10.
+            let close = (0..used).all(|k| error[k] <= 1e4 * TOLERANCE * scale[k]);
+            return close.then_some(value);
+        }
+        // Split the panel with the largest normalised error.
+        let (worst, _) = panels
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let e: f64 = (0..used).map(|k| p.error[k] / scale[k]).sum();
+                (i, e)
+            })
+            .max_by(|x, y| x.1.total_cmp(&y.1))?;
+        let p = panels.swap_remove(worst);
+        let mid = 0.5 * (p.a + p.b);
+        if !(mid > p.a && mid < p.b) {
+            return None;
+        }
+        panels.push(panel(&mut f, p.a, mid));
+        panels.push(panel(&mut f, mid, p.b));
+    }
+}
