@@ -7,13 +7,26 @@
 //! `∂F/∂distance`, each with 17 significant digits (round-trips an f64).
 //! A malformed row stops the run with an error naming its line; rows
 //! before it have already been written.
+//!
+//! Full covariance: the header `dim,offset,covariance,radius` (dim 2 or 3;
+//! `offset` the n components of g and `covariance` the n² entries of Σ
+//! row-major, each list `;`-separated, e.g. `2,5;0,4;1;1;9,3`) evaluates
+//! [`collision_probability_cov2`]/[`collision_probability_cov3`] and prints
+//! `dim,offset,covariance,radius,p,q,gradient` (the gradient `;`-separated,
+//! 17 significant digits). Wrong counts, non-symmetric or non-PSD Σ are
+//! errors naming the line.
 
 use anyhow::{Context, Result, bail};
-use pnf_core::probability::collision_probability;
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+use pnf_core::probability::{
+    collision_probability, collision_probability_cov2, collision_probability_cov3,
+};
 use std::io::{BufRead, Write};
 
 const INPUT_HEADER: [&str; 4] = ["dim", "distance", "radius", "variance"];
 const OUTPUT_HEADER: &str = "dim,distance,radius,variance,p,q,dp_ddistance";
+const COV_INPUT_HEADER: [&str; 4] = ["dim", "offset", "covariance", "radius"];
+const COV_OUTPUT_HEADER: &str = "dim,offset,covariance,radius,p,q,gradient";
 
 /// Streams `input` to `output`; see the module documentation.
 pub fn run(input: impl BufRead, mut output: impl Write) -> Result<()> {
@@ -37,11 +50,15 @@ pub fn run(input: impl BufRead, mut output: impl Write) -> Result<()> {
     // of the first field's name.
     let header_text = header.1.strip_prefix('\u{feff}').unwrap_or(&header.1);
     let fields: Vec<&str> = header_text.split(',').map(str::trim).collect();
+    if fields == COV_INPUT_HEADER {
+        return run_covariance(lines, output);
+    }
     if fields != INPUT_HEADER {
         bail!(
-            "stdin line {}: expected the header `{}`, found `{}`",
+            "stdin line {}: expected the header `{}` (or `{}`), found `{}`",
             header.0,
             INPUT_HEADER.join(","),
+            COV_INPUT_HEADER.join(","),
             header.1.trim()
         );
     }
@@ -71,6 +88,88 @@ pub fn run(input: impl BufRead, mut output: impl Write) -> Result<()> {
     }
     output.flush().context("stdout: cannot write")?;
     Ok(())
+}
+
+/// The full-covariance rows after their header.
+fn run_covariance(
+    lines: impl Iterator<Item = (usize, std::io::Result<String>)>,
+    mut output: impl Write,
+) -> Result<()> {
+    writeln!(output, "{COV_OUTPUT_HEADER}").context("stdout: cannot write")?;
+    for (index, line) in lines {
+        let number = index + 1;
+        let line = line.with_context(|| format!("stdin line {number}: cannot read"))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let (p, q, gradient) = covariance_row(&line)
+            .with_context(|| format!("stdin line {number}: `{}`", line.trim()))?;
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let gradient: Vec<String> = gradient.iter().map(|x| format!("{x:.16e}")).collect();
+        writeln!(
+            output,
+            "{},{:.16e},{:.16e},{}",
+            fields.join(","),
+            p,
+            q,
+            gradient.join(";")
+        )
+        .context("stdout: cannot write")?;
+    }
+    output.flush().context("stdout: cannot write")?;
+    Ok(())
+}
+
+/// Parses and evaluates one `dim,offset,covariance,radius` row.
+fn covariance_row(line: &str) -> Result<(f64, f64, Vec<f64>)> {
+    let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+    let [dim, offset, covariance, radius] = fields[..] else {
+        bail!(
+            "expected 4 comma-separated fields (dim,offset,covariance,radius), found {}",
+            fields.len()
+        );
+    };
+    let n: usize = match dim {
+        "2" => 2,
+        "3" => 3,
+        _ => bail!("dim: expected 2 or 3 with a covariance, got `{dim}`"),
+    };
+    let list = |name: &str, text: &str, count: usize| -> Result<Vec<f64>> {
+        let parts: Vec<&str> = text.split(';').map(str::trim).collect();
+        if parts.len() != count {
+            bail!(
+                "{name}: expected {count} `;`-separated numbers for dim {n}, found {}",
+                parts.len()
+            );
+        }
+        parts
+            .iter()
+            .map(|t| {
+                t.parse::<f64>()
+                    .map_err(|_| anyhow::anyhow!("{name}: expected a number, got `{t}`"))
+            })
+            .collect()
+    };
+    let g = list("offset", offset, n)?;
+    let sigma = list("covariance", covariance, n * n)?;
+    let radius: f64 = radius
+        .parse()
+        .map_err(|_| anyhow::anyhow!("radius: expected a number, got `{radius}`"))?;
+    Ok(if n == 2 {
+        let v = collision_probability_cov2(
+            &Vector2::from_column_slice(&g),
+            &Matrix2::from_row_slice(&sigma),
+            radius,
+        )?;
+        (v.probability, v.complement, v.gradient.as_slice().to_vec())
+    } else {
+        let v = collision_probability_cov3(
+            &Vector3::from_column_slice(&g),
+            &Matrix3::from_row_slice(&sigma),
+            radius,
+        )?;
+        (v.probability, v.complement, v.gradient.as_slice().to_vec())
+    })
 }
 
 /// One parsed input row, with its fields as written.

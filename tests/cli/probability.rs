@@ -172,3 +172,124 @@ fn readme_example_is_what_the_tool_prints() {
     let printed = String::from_utf8(output.stdout).expect("utf-8");
     assert_eq!(printed.lines().collect::<Vec<_>>(), shown);
 }
+
+// Guards the full-covariance form end to end: every n = 2 row of the
+// mpmath covariance table (crates/core/tests/data/covariance_reference.csv)
+// through text, p, q and the gradient within max(1e-12, 16·eps·cond), plus
+// a 3-D row with isotropic Σ equal to the isotropic form's output.
+#[test]
+fn covariance_rows_match_the_reference_table_through_text() {
+    let table = std::fs::read_to_string(
+        std::path::Path::new(ROOT).join("crates/core/tests/data/covariance_reference.csv"),
+    )
+    .expect("covariance table");
+    let rows: Vec<Vec<&str>> = table
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let mut input = String::from("dim,offset,covariance,radius\n");
+    for r in &rows {
+        input.push_str(&format!("{},{},{},{}\n", r[0], r[1], r[2], r[3]));
+    }
+    let output = run_probability(&input);
+    assert!(output.status.success(), "stderr: {}", stderr(&output));
+    let text = String::from_utf8(output.stdout).expect("utf-8");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("dim,offset,covariance,radius,p,q,gradient")
+    );
+    let parse = |s: &str| -> f64 { s.parse().expect("number") };
+    let mut checked = 0;
+    for (r, line) in rows.iter().zip(lines) {
+        let out: Vec<&str> = line.split(',').collect();
+        assert_eq!(&out[..4], &r[..4], "inputs echoed");
+        let tol = |cond: f64| (16.0 * f64::EPSILON * cond).max(1e-12);
+        let (cond_p, cond_q) = (parse(r[7]), parse(r[8]));
+        assert!(
+            ((parse(out[4]) - parse(r[4])) / parse(r[4])).abs() <= tol(cond_p),
+            "{line}"
+        );
+        assert!(
+            ((parse(out[5]) - parse(r[5])) / parse(r[5])).abs() <= tol(cond_q),
+            "{line}"
+        );
+        let got: Vec<f64> = out[6].split(';').map(parse).collect();
+        let want: Vec<f64> = r[6].split(';').map(parse).collect();
+        assert_eq!(got.len(), want.len());
+        let diff = got
+            .iter()
+            .zip(&want)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let size = want.iter().map(|b| b * b).sum::<f64>().sqrt();
+        assert!(diff <= tol(cond_p.max(cond_q)) * size, "{line}");
+        let mantissa = out[4].split('e').next().expect("mantissa");
+        assert_eq!(
+            mantissa.trim_start_matches('-').len(),
+            18,
+            "17 digits: {}",
+            out[4]
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, rows.len());
+    let iso = run_probability("dim,distance,radius,variance\n3,2,1.5,0.5\n");
+    let cov =
+        run_probability("dim,offset,covariance,radius\n3,2;0;0,0.5;0;0;0;0.5;0;0;0;0.5,1.5\n");
+    let iso = stdout(&iso);
+    let cov = stdout(&cov);
+    let iso: Vec<&str> = iso.lines().nth(1).expect("row").split(',').collect();
+    let cov: Vec<&str> = cov.lines().nth(1).expect("row").split(',').collect();
+    assert_eq!(iso[4..6], cov[4..6], "p and q");
+    assert_eq!(cov[6].split(';').next(), Some(iso[6]), "gradient along g");
+}
+
+// Guards the full-covariance error paths: wrong counts, non-symmetric and
+// non-PSD Σ, and dimension 1 are errors naming the line (exit 2), after the
+// good rows before them.
+#[test]
+fn bad_covariance_rows_name_their_line_and_exit_2() {
+    for (row, message) in [
+        (
+            "2,1;0;0,1;0;0;1,1",
+            "offset: expected 2 `;`-separated numbers for dim 2, found 3",
+        ),
+        (
+            "2,1;0,1;0;0,1",
+            "covariance: expected 4 `;`-separated numbers for dim 2, found 3",
+        ),
+        (
+            "2,1;0,1;0.5;0.4;1,1",
+            "covariance is not symmetric: entry (0, 1) = 0.5 but (1, 0) = 0.4",
+        ),
+        (
+            "2,1;0,1;2;2;1,1",
+            "covariance is not positive semi-definite",
+        ),
+        ("1,1,1,1", "dim: expected 2 or 3 with a covariance, got `1`"),
+        (
+            "2,1;0,1;0;0;1",
+            "expected 4 comma-separated fields (dim,offset,covariance,radius), found 3",
+        ),
+        (
+            "3,1;0;0,1;0;0;0;1;0;0;0;1,0",
+            "radius must be finite and > 0, got 0",
+        ),
+    ] {
+        let output = run_probability(&format!(
+            "dim,offset,covariance,radius\n2,5;0,4;1;1;9,3\n{row}\n"
+        ));
+        assert_eq!(output.status.code(), Some(2), "{row}");
+        let err = stderr(&output);
+        assert!(err.contains("stdin line 3"), "{row}: {err}");
+        assert!(err.contains(message), "{row}: {err}");
+        assert_eq!(
+            stdout(&output).lines().count(),
+            2,
+            "{row}: header and the good row"
+        );
+    }
+}
