@@ -116,9 +116,9 @@ fn every_row_of_the_covariance_table_is_within_tolerance() {
             .collect();
         let eg = norm(&diff) / norm(&r.gradient).max(f64::MIN_POSITIVE);
         let w = worst.entry(r.regime.clone()).or_insert([0.0; 3]);
-        w[0] = w[0].max(ep / tolerance(r.cond_p) * 1e-12);
-        w[1] = w[1].max(eq / tolerance(r.cond_q) * 1e-12);
-        w[2] = w[2].max(eg / tolerance(r.cond_p.max(r.cond_q)) * 1e-12);
+        w[0] = w[0].max(ep);
+        w[1] = w[1].max(eq);
+        w[2] = w[2].max(eg);
         if ep > tolerance(r.cond_p)
             || eq > tolerance(r.cond_q)
             || eg > tolerance(r.cond_p.max(r.cond_q))
@@ -131,7 +131,7 @@ fn every_row_of_the_covariance_table_is_within_tolerance() {
     }
     for (regime, w) in &worst {
         println!(
-            "{regime}: worst error/tolerance·1e-12 p {:.1e} q {:.1e} grad {:.1e}",
+            "{regime}: largest relative error p {:.1e} q {:.1e} grad {:.1e}",
             w[0], w[1], w[2]
         );
     }
