@@ -87,6 +87,22 @@ pub enum ProbabilityError {
         /// `R/s`.
         scaled_radius: f64,
     },
+    /// Outside the accepted domain: for dimensions other than 1, 2 and 3,
+    /// `d/s` or `R/s` above the limit (within the distribution's bulk, where
+    /// no method here is accurate; see [`collision_probability`]).
+    #[error(
+        "collision probability outside the accepted domain: dimension {dimension} with d/s = {scaled_distance} or R/s = {scaled_radius} above {limit} (accepted for dimensions 1, 2 and 3, or dimensions up to 8 where the expansion applies)"
+    )]
+    OutOfDomain {
+        /// Dimension of the evaluation.
+        dimension: u32,
+        /// `d/s`.
+        scaled_distance: f64,
+        /// `R/s`.
+        scaled_radius: f64,
+        /// The limit exceeded ([`LARGE_ARGUMENT`]).
+        limit: f64,
+    },
 }
 
 /// Scaled distance or radius above which the large-argument approximation
@@ -173,12 +189,15 @@ pub fn collision_probability(
         if !(scaled_distance.is_finite() && scaled_radius.is_finite()) {
             return Ok(deterministic(distance, radius));
         }
-        return Ok(large_argument(
+        return beyond_large_argument(
             dimension,
+            distance,
+            radius,
+            variance,
+            std_dev,
             scaled_distance,
             scaled_radius,
-            std_dev,
-        ));
+        );
     }
     if dimension == 3 {
         if let Some(unit) = sphere::sphere_closed_form(scaled_distance, scaled_radius) {
@@ -195,15 +214,17 @@ pub fn collision_probability(
             return Ok(sums.into_result(distance / variance));
         }
     }
-    if let Some(sums) = asymptotic::large_xi_expansion(
-        dimension,
-        distance,
-        radius,
-        variance,
-        scaled_distance,
-        scaled_radius,
-    ) {
-        return Ok(sums.into_result(distance / variance));
+    if dimension <= MAX_EXPANSION_DIMENSION {
+        if let Some(sums) = asymptotic::large_xi_expansion(
+            dimension,
+            distance,
+            radius,
+            variance,
+            scaled_distance,
+            scaled_radius,
+        ) {
+            return Ok(sums.into_result(distance / variance));
+        }
     }
     // μ = d²/(2s²), y = R²/(2s²); from the scaled a, b only where d² or R²
     // would overflow (the unscaled form rounds once less).
@@ -216,6 +237,18 @@ pub fn collision_probability(
     };
     let mu = half_square_over_variance(distance, scaled_distance);
     let y = half_square_over_variance(radius, scaled_radius);
+    if y == 0.0 && dimension == 1 {
+        // R/s below ~1e-154: F = Φ(b − a) − Φ(−b − a) = 2b φ(a) (1 + O(b²)),
+        // ∂F/∂d = (φ(a + b) − φ(a − b))/s = −2ab φ(a)/s (1 + O(b²)).
+        const INV_SQRT_TAU: f64 = 0.398_942_280_401_432_7; // 1/√(2π)
+        let probability =
+            2.0 * INV_SQRT_TAU * (-0.5 * scaled_distance * scaled_distance).exp() * scaled_radius;
+        return Ok(CollisionProbability {
+            probability,
+            complement: 1.0,
+            derivative: -(distance / variance) * probability + 0.0,
+        });
+    }
     if y == 0.0 {
         // R/s below ~1e-154: F ~ (R/s)^n underflows for n ≥ 2; treat R as 0.
         return Ok(CollisionProbability {
@@ -263,6 +296,71 @@ impl MixtureSums {
         }
     }
 }
+
+/// Largest dimension for which the large-ab expansion is used: its Hankel
+/// terms shrink like `n²/(8ξ)`, so for larger `n` it needs `ξ ≫ n²` and
+/// loses digits in the lower tail (and `ρ^h` leaves the double range); the
+/// Poisson-mixture series, all positive terms, takes those.
+const MAX_EXPANSION_DIMENSION: u32 = 8;
+
+/// `d/s` or `R/s` above [`LARGE_ARGUMENT`] (both finite): the exact `n = 1`
+/// and `n = 3` closed forms, the large-ab expansion for `n ≤ 8`, and where
+/// that does not apply only when one side is below about `1e-300` (then
+/// the large-argument form, exact to that level); otherwise
+/// [`ProbabilityError::OutOfDomain`].
+fn beyond_large_argument(
+    dimension: u32,
+    distance: f64,
+    radius: f64,
+    variance: f64,
+    std_dev: f64,
+    a: f64,
+    b: f64,
+) -> Result<CollisionProbability, ProbabilityError> {
+    if dimension == 1 {
+        // F = Φ(b − a) − Φ(−b − a); a + b > 10⁴, so Φ(−b − a) = 0 and
+        // φ(a + b) = 0 in doubles. R − d is exact for R, d within a factor 2.
+        let z = (radius - distance) / std_dev;
+        let (probability, complement) = normal_cdf_pair(z);
+        const INV_SQRT_TAU: f64 = 0.398_942_280_401_432_7; // 1/√(2π)
+        return Ok(CollisionProbability {
+            probability,
+            complement,
+            derivative: -INV_SQRT_TAU * (-0.5 * z * z).exp() / std_dev + 0.0,
+        });
+    }
+    if dimension == 3 {
+        if let Some(unit) = sphere::sphere_closed_form(a, b) {
+            return Ok(CollisionProbability {
+                derivative: unit.derivative / std_dev,
+                ..unit
+            });
+        }
+    }
+    if dimension <= MAX_EXPANSION_DIMENSION {
+        if let Some(sums) =
+            asymptotic::large_xi_expansion(dimension, distance, radius, variance, a, b)
+        {
+            return Ok(sums.into_result(distance / variance));
+        }
+    }
+    // Deep tails, where F or 1 − F is below e^{−690}·(√(2π)·37)^{−1} < 1e-301:
+    // the large-argument form is then within 1e-300 absolutely.
+    let gap = (radius - distance).abs() / std_dev;
+    if gap > DEEP_TAIL_GAP && dimension <= MAX_EXPANSION_DIMENSION {
+        return Ok(large_argument(dimension, a, b, std_dev));
+    }
+    Err(ProbabilityError::OutOfDomain {
+        dimension,
+        scaled_distance: a,
+        scaled_radius: b,
+        limit: LARGE_ARGUMENT,
+    })
+}
+
+/// `|R − d|/s` beyond which `z = (R − d)²/(2s²) > 690` (the large-ab
+/// expansion's limit) with margin.
+const DEEP_TAIL_GAP: f64 = 37.2;
 
 /// The zero-variance limit: an indicator of `d ≤ R`.
 fn deterministic(distance: f64, radius: f64) -> CollisionProbability {

@@ -200,6 +200,10 @@ pub(super) fn scaled_upper_gamma(
             factor -= 1.0;
         }
         Some(weight_ratio * sum)
+    } else if dimension > LARGE_ODD_DIMENSION && y >= h {
+        // The bracket's terms below grow like e^y and its prefactor shrinks
+        // like e^{−y}: both leave the double range once y is in the hundreds.
+        Some(weight_ratio * h * upper_gamma_fraction(h, y)?)
     } else if y >= h {
         const SQRT_PI: f64 = 1.772_453_850_905_516;
         let root = y.sqrt();
@@ -221,6 +225,44 @@ pub(super) fn scaled_upper_gamma(
         let upper = 1.0 - weight * lower_gamma_series(h, y)?;
         Some(upper * (-log_poisson_like(h + j0, y)).exp()) // ÷ t_{j₀}
     }
+}
+
+/// Odd dimensions above this take Legendre's continued fraction for
+/// `Q(h, y)/t₀` (the finite erfc form overflows for large `y`).
+const LARGE_ODD_DIMENSION: u32 = 8;
+
+/// `Γ(h, y) e^{y} y^{−h}` for `y ≥ h > 0` by Legendre's continued fraction
+/// `1/(y + 1 − h − 1·(1 − h)/(y + 3 − h − 2·(2 − h)/(y + 5 − h − …)))`
+/// (modified Lentz; it converges for every `y > 0`, in `O(√h)` steps where
+/// `y ≈ h`). All partial denominators are positive for `y ≥ h`, so the
+/// evaluation is stable. `None` if it has not converged in 10⁶ steps.
+fn upper_gamma_fraction(h: f64, y: f64) -> Option<f64> {
+    const TINY: f64 = 1e-300;
+    let mut b = y + 1.0 - h;
+    let mut c = 1.0 / TINY;
+    let mut d = 1.0 / b;
+    let mut value = d;
+    let mut i = 1.0;
+    while i < 1e6 {
+        let an = -i * (i - h);
+        b += 2.0;
+        d = an * d + b;
+        if d.abs() < TINY {
+            d = TINY;
+        }
+        c = b + an / c;
+        if c.abs() < TINY {
+            c = TINY;
+        }
+        d = 1.0 / d;
+        let delta = d * c;
+        value *= delta;
+        if (delta - 1.0).abs() <= f64::EPSILON {
+            return Some(value);
+        }
+        i += 1.0;
+    }
+    None
 }
 
 /// Downward step factors `m/μ` and `(h+m)/y` for `m = j₀, j₀−1, …, 1`.
@@ -457,7 +499,16 @@ pub(super) fn peak_mixture(dimension: u32, mu: f64, y: f64, j0: f64) -> Option<M
                     } else {
                         poisson_mass
                     };
-                    t * ratio / (1.0 - ratio) * (u + below + poisson) <= TOLERANCE * total
+                    let tail = t * ratio / (1.0 - ratio);
+                    if below.is_finite() {
+                        tail * (u + below + poisson) <= TOLERANCE * total
+                    } else {
+                        // The whole Poisson mass relative to p_{j0} overflows
+                        // (large n, j0 far above μ): the same bound in logs
+                        // (ln 0 = −∞ for an underflowed t is harmless).
+                        let log_below = -log_poisson_like(j0, mu);
+                        tail * (u + poisson) + (tail.ln() + log_below).exp() <= TOLERANCE * total
+                    }
                 }
             };
         while !(up_done && down_done) {
