@@ -136,6 +136,68 @@ pub fn collision_probability(
     radius: f64,
     variance: f64,
 ) -> Result<CollisionProbability, ProbabilityError> {
+    let value = evaluate(dimension, distance, radius, variance)?;
+    if value.probability.is_nan() || value.complement.is_nan() || value.derivative.is_nan() {
+        // Not observed on any tested input; an error rather than a NaN.
+        let s = variance.sqrt();
+        return Err(ProbabilityError::NoConvergence {
+            dimension,
+            scaled_distance: distance / s,
+            scaled_radius: radius / s,
+        });
+    }
+    // Every method forms ∂F/∂d = −(d/s²) G from G, which underflows below
+    // ~2e-308 while the product can still exceed 1e-300 when d/s² is huge
+    // (a tiny s): redo G with ln(d/s²) folded into its scale.
+    if distance > GRADIENT_RESCUE_FACTOR * variance
+        && -value.derivative < 2.3e-308 * (distance / variance)
+    {
+        return Ok(rescue_gradient(
+            dimension, distance, radius, variance, value,
+        ));
+    }
+    Ok(value)
+}
+
+/// `d/s²` above which an underflowed `G` may hide a representable
+/// `∂F/∂d` (`2.3e-308 · d/s² > 1e-300`).
+const GRADIENT_RESCUE_FACTOR: f64 = 4.4e7;
+
+/// [`collision_probability`]'s `value` with `∂F/∂d` recomputed in
+/// logarithms (`F`, `1 − F` kept); unchanged where that is out of reach.
+#[cold]
+fn rescue_gradient(
+    dimension: u32,
+    distance: f64,
+    radius: f64,
+    variance: f64,
+    value: CollisionProbability,
+) -> CollisionProbability {
+    let s = variance.sqrt();
+    let (a, b) = (distance / s, radius / s);
+    let inside = b > a;
+    match far_tail_gradient(
+        dimension,
+        distance,
+        variance,
+        a,
+        b,
+        (inside, f64::NEG_INFINITY),
+    ) {
+        Some(far) => CollisionProbability {
+            derivative: far.derivative,
+            ..value
+        },
+        None => value,
+    }
+}
+
+fn evaluate(
+    dimension: u32,
+    distance: f64,
+    radius: f64,
+    variance: f64,
+) -> Result<CollisionProbability, ProbabilityError> {
     if dimension == 0 {
         return Err(ProbabilityError::ZeroDimension(dimension));
     }
@@ -171,17 +233,35 @@ pub fn collision_probability(
         3 => 1.732_050_807_568_877_2,
         _ => (dimension as f64).sqrt(),
     } + FAR_TAIL;
-    if scaled_distance - scaled_radius > reach {
+    let gap = (scaled_distance - scaled_radius).abs();
+    // (inside, t): F or 1 − F below e^{−t²/2}, and G ≤ e^{−t²/2} as well.
+    let far = if gap > reach {
+        Some((
+            scaled_radius > scaled_distance,
+            gap - (dimension as f64 + 2.0).sqrt(),
+        ))
+    } else if dimension > MAX_EXPANSION_DIMENSION {
+        bulk_far_tail(dimension, scaled_distance, scaled_radius)
+    } else {
+        None
+    };
+    if let Some((inside, excess)) = far {
+        // ∂F/∂d = −(d/s²) G with G ≤ min(F, 1 − F_{n+2}) ≤ e^{−t²/2}: with a
+        // tiny s, d/s² can lift it above 1e-300; then it is summed in
+        // logarithms (F itself stays below 1e-300).
+        if let Some(value) = far_tail_gradient(
+            dimension,
+            distance,
+            variance,
+            scaled_distance,
+            scaled_radius,
+            (inside, excess),
+        ) {
+            return Ok(value);
+        }
         return Ok(CollisionProbability {
-            probability: 0.0,
-            complement: 1.0,
-            derivative: 0.0,
-        });
-    }
-    if scaled_radius - scaled_distance > reach {
-        return Ok(CollisionProbability {
-            probability: 1.0,
-            complement: 0.0,
+            probability: if inside { 1.0 } else { 0.0 },
+            complement: if inside { 0.0 } else { 1.0 },
             derivative: 0.0,
         });
     }
@@ -237,9 +317,11 @@ pub fn collision_probability(
     };
     let mu = half_square_over_variance(distance, scaled_distance);
     let y = half_square_over_variance(radius, scaled_radius);
-    if y == 0.0 && dimension == 1 {
-        // R/s below ~1e-154: F = Φ(b − a) − Φ(−b − a) = 2b φ(a) (1 + O(b²)),
-        // ∂F/∂d = (φ(a + b) − φ(a − b))/s = −2ab φ(a)/s (1 + O(b²)).
+    if dimension == 1 && scaled_radius < 1e-100 {
+        // F = Φ(b − a) − Φ(−b − a) = 2b φ(a) (1 + O(b²(1 + a²))),
+        // ∂F/∂d = (φ(a + b) − φ(a − b))/s = −2ab φ(a)/s (1 + O(b²(1 + a²)));
+        // a ≤ 38.2 here, so the O(·) is below 1e-196 (y = b²/2 would be
+        // subnormal or zero).
         const INV_SQRT_TAU: f64 = 0.398_942_280_401_432_7; // 1/√(2π)
         let probability =
             2.0 * INV_SQRT_TAU * (-0.5 * scaled_distance * scaled_distance).exp() * scaled_radius;
@@ -297,6 +379,98 @@ impl MixtureSums {
     }
 }
 
+/// Far from the bulk for large `n` (beyond the `|a − b|` test): `|X|/s` is a
+/// 1-Lipschitz function of a standard Gaussian with `E|X|²/s² = n + a²` and
+/// variance ≤ 1 (Poincaré), so its mean lies in `[√(n + a² − 1), √(n + a²)]`
+/// and Gaussian concentration bounds each tail beyond `t` by `e^{−t²/2}`.
+/// `Some((inside, t))` when `b` is more than 37.2 beyond that range (`t` from
+/// `√(n + 2 + a²)` on the upper side, which bounds `G ≤ 1 − F_{n+2}` too).
+fn bulk_far_tail(dimension: u32, a: f64, b: f64) -> Option<(bool, f64)> {
+    let n = dimension as f64;
+    let low = libm::hypot(a, (n - 1.0).sqrt()) - b;
+    if low > FAR_TAIL {
+        return Some((false, low));
+    }
+    let high = b - libm::hypot(a, (n + 2.0).sqrt());
+    if high > FAR_TAIL {
+        return Some((true, high));
+    }
+    None
+}
+
+/// The far tail (`F` or `1 − F` below `e^{−t²/2}` < 1e-300) where
+/// `∂F/∂d = −(d/s²) G` may still exceed 1e-300 because `d/s²` is large:
+/// `G` by the series with `ln(d/s²)` folded into its scale. `None` where the
+/// bound `(d/s²) e^{−t²/2}` on it is below 1e-300 (the derivative is
+/// then returned as 0), or `d/s`, `R/s` are above [`LARGE_ARGUMENT`] (the
+/// series would be too long; documented limitation).
+#[cold]
+fn far_tail_gradient(
+    dimension: u32,
+    distance: f64,
+    variance: f64,
+    a: f64,
+    b: f64,
+    (inside, excess): (bool, f64),
+) -> Option<CollisionProbability> {
+    const LOG_TINY: f64 = 690.8; // −ln(1e-300)
+    let log_factor = (distance / variance).ln();
+    if !(log_factor > 0.0 && log_factor.is_finite())
+        || a > LARGE_ARGUMENT
+        || b > LARGE_ARGUMENT
+        || dimension > FAR_TAIL_GRADIENT_DIMENSION
+    {
+        return None;
+    }
+    if excess > 0.0 && 0.5 * excess * excess > LOG_TINY + log_factor {
+        return None;
+    }
+    if dimension == 1 {
+        // Exact: ∂F/∂d = (φ(a + b) − φ(a − b))/s = −2 φ(0) e^{−(a²+b²)/2} sinh(ab)/s.
+        const LN_SQRT_TAU: f64 = 0.918_938_533_204_672_8; // ln √(2π)
+        let x = a * b;
+        let ln_sinh = if x > 20.0 {
+            x - std::f64::consts::LN_2
+        } else {
+            x.sinh().ln()
+        };
+        let ln =
+            std::f64::consts::LN_2 - LN_SQRT_TAU - 0.5 * (a * a + b * b) + ln_sinh + log_factor
+                - a.ln();
+        let inside = b > a;
+        return Some(CollisionProbability {
+            probability: if inside { 1.0 } else { 0.0 },
+            complement: if inside { 0.0 } else { 1.0 },
+            derivative: -ln.exp() + 0.0,
+        });
+    }
+    let sums = series::far_tail_mixture(dimension, 0.5 * a * a, 0.5 * b * b, log_factor)?;
+    if !(sums.bessel_sum.is_finite() && sums.probability.is_finite() && sums.complement.is_finite())
+    {
+        // Far beyond the series' scaling (huge n with a tiny s): keep the
+        // bound's zero rather than return a non-number.
+        return None;
+    }
+    Some(CollisionProbability {
+        probability: if inside {
+            1.0
+        } else {
+            sums.probability.clamp(0.0, 1.0)
+        },
+        complement: if inside {
+            sums.complement.clamp(0.0, 1.0)
+        } else {
+            1.0
+        },
+        derivative: -sums.bessel_sum + 0.0,
+    })
+}
+
+/// Largest dimension for which [`far_tail_gradient`] sums the series (far
+/// from the bulk of larger ones it is slow to converge); beyond, the
+/// derivative there is returned as 0.
+const FAR_TAIL_GRADIENT_DIMENSION: u32 = 1000;
+
 /// Largest dimension for which the large-ab expansion is used: its Hankel
 /// terms shrink like `n²/(8ξ)`, so for larger `n` it needs `ξ ≫ n²` and
 /// loses digits in the lower tail (and `ρ^h` leaves the double range); the
@@ -329,6 +503,11 @@ fn beyond_large_argument(
             derivative: -INV_SQRT_TAU * (-0.5 * z * z).exp() / std_dev + 0.0,
         });
     }
+    // Beyond 1e150 (ab overflows) the large-argument form's O(n/a) relative
+    // error is far below rounding.
+    if a.max(b) > 1e150 && dimension <= MAX_EXPANSION_DIMENSION {
+        return Ok(large_argument(dimension, a, b, std_dev));
+    }
     if dimension == 3 {
         if let Some(unit) = sphere::sphere_closed_form(a, b) {
             return Ok(CollisionProbability {
@@ -338,9 +517,11 @@ fn beyond_large_argument(
         }
     }
     if dimension <= MAX_EXPANSION_DIMENSION {
-        if let Some(sums) =
-            asymptotic::large_xi_expansion(dimension, distance, radius, variance, a, b)
-        {
+        // Its tail exponent needs (R − d)²/s² formed from representable
+        // squares; for extreme s² the scaled a, b stand in (one rounding more).
+        let sums = asymptotic::large_xi_expansion(dimension, distance, radius, variance, a, b)
+            .or_else(|| asymptotic::large_xi_expansion(dimension, a, b, 1.0, a, b));
+        if let Some(sums) = sums {
             return Ok(sums.into_result(distance / variance));
         }
     }

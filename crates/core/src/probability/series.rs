@@ -198,6 +198,12 @@ pub(super) fn scaled_upper_gamma(
             term *= factor / y;
             sum += term;
             factor -= 1.0;
+            // Large n: the terms fall off like e^{−i²/(2h)} once past y ≈ h;
+            // stop when the rest (each ≤ the last, at most h of them) is
+            // negligible instead of running all h of them.
+            if dimension > LARGE_ODD_DIMENSION && term * factor <= 1e-17 * sum {
+                break;
+            }
         }
         Some(weight_ratio * sum)
     } else if dimension > LARGE_ODD_DIMENSION && y >= h {
@@ -228,7 +234,8 @@ pub(super) fn scaled_upper_gamma(
 }
 
 /// Odd dimensions above this take Legendre's continued fraction for
-/// `Q(h, y)/t₀` (the finite erfc form overflows for large `y`).
+/// `Q(h, y)/t₀` (the finite erfc form overflows for large `y`); even ones
+/// stop their finite sum once its rest is negligible.
 const LARGE_ODD_DIMENSION: u32 = 8;
 
 /// `Γ(h, y) e^{y} y^{−h}` for `y ≥ h > 0` by Legendre's continued fraction
@@ -356,6 +363,41 @@ pub(super) fn peak_index(dimension: u32, mu: f64, y: f64) -> usize {
 /// (any `j0 ≥ 0`; the caller passes the Bessel peak). `None` only if a
 /// series fails to converge within `MAX_TERMS` terms.
 pub(super) fn peak_mixture(dimension: u32, mu: f64, y: f64, j0: f64) -> Option<MixtureSums> {
+    peak_mixture_scaled(dimension, mu, y, j0, None)
+}
+
+/// [`peak_mixture`] at the Bessel peak with `bessel_sum` multiplied by
+/// `e^{log_factor}` before it is rescaled (so that `(d/s²)·G` survives where
+/// `G` alone would underflow: the far tail with a tiny `s`).
+pub(super) fn far_tail_mixture(
+    dimension: u32,
+    mu: f64,
+    y: f64,
+    log_factor: f64,
+) -> Option<MixtureSums> {
+    let top = peak_index(dimension, mu, y);
+    peak_mixture_scaled(dimension, mu, y, top as f64, Some(log_factor))
+}
+
+#[inline(always)]
+fn rescale_pair(log_peak: f64, sums: [f64; 2], log_factor: Option<f64>) -> [f64; 2] {
+    match log_factor {
+        None => rescale(log_peak, sums),
+        Some(extra) => [
+            rescale(log_peak, [sums[0], 0.0])[0],
+            rescale(log_peak + extra, [sums[1], 0.0])[0],
+        ],
+    }
+}
+
+#[inline(always)]
+fn peak_mixture_scaled(
+    dimension: u32,
+    mu: f64,
+    y: f64,
+    j0: f64,
+    log_factor: Option<f64>,
+) -> Option<MixtureSums> {
     let h = 0.5 * dimension as f64;
     let top = j0 as usize;
     let log_peak = log_poisson_pair(j0, mu, h + j0, y); // ln(p_{j0} t_{j0})
@@ -447,7 +489,7 @@ pub(super) fn peak_mixture(dimension: u32, mu: f64, y: f64, j0: f64) -> Option<M
         let anchor = 1.0 + up.single.sum; // P_{j0} / t_{j0}
         let sum_f = anchor * (1.0 + down.single.sum) + down.paired.sum + up.paired.sum;
         let sum_g = 1.0 + up.bessel.sum + down.bessel.sum;
-        let [probability, bessel_sum] = rescale(log_peak, [sum_f, sum_g]);
+        let [probability, bessel_sum] = rescale_pair(log_peak, [sum_f, sum_g], log_factor);
         Some(MixtureSums {
             probability,
             complement: 1.0 - probability,
@@ -569,7 +611,7 @@ pub(super) fn peak_mixture(dimension: u32, mu: f64, y: f64, j0: f64) -> Option<M
         }
         let sum_q = anchor * (1.0 + up.single.sum) + up.paired.sum + down.paired.sum + lump;
         let sum_g = 1.0 + up.bessel.sum + down.bessel.sum;
-        let [complement, bessel_sum] = rescale(log_peak, [sum_q, sum_g]);
+        let [complement, bessel_sum] = rescale_pair(log_peak, [sum_q, sum_g], log_factor);
         Some(MixtureSums {
             probability: 1.0 - complement,
             complement,

@@ -37,6 +37,23 @@ import mpmath as mp
 mp.mp.dps = 80
 
 
+def lower(a, y):
+    # P(a, y) = e^{-y} y^a / Gamma(a+1) * sum_k y^k / ((a+1)...(a+k)), positive
+    # terms (mpmath's gammainc gives up on its series for a ~ 1e6).
+    if a < 10000:
+        return mp.gammainc(a, 0, y, regularized=True)
+    term = mp.mpf(1)
+    total = mp.mpf(0)
+    k = 0
+    while True:
+        total += term
+        k += 1
+        term *= y / (a + k)
+        if term < total * mp.mpf(10) ** (-mp.mp.dps - 5):
+            break
+    return total * mp.exp(-y + a * mp.log(y) - mp.loggamma(a + 1))
+
+
 def mixture(n, g, R, s2):
     g, R, s2 = mp.mpf(g), mp.mpf(R), mp.mpf(s2)
     h = mp.mpf(n) / 2
@@ -50,12 +67,16 @@ def mixture(n, g, R, s2):
     t[0] = mp.exp(-y + h * mp.log(y) - mp.loggamma(h + 1))
     for j in range(1, J + 1):
         t[j] = t[j - 1] * y / (h + j)
-    P = mp.gammainc(h + J, 0, y, regularized=True)
+    P = lower(h + J, y)
     Ps = [mp.mpf(0)] * (J + 1)
     Ps[J] = P
     for j in range(J - 1, -1, -1):
         Ps[j] = Ps[j + 1] + t[j]
-    Q = mp.gammainc(h, y, mp.inf, regularized=True)
+    if h > 10000:
+        with mp.workdps(160):
+            Q = 1 - lower(h, y)  # huge n: rows keep Q >= 1e-40
+    else:
+        Q = mp.gammainc(h, y, mp.inf, regularized=True)
     p = mp.exp(-mu)
     SF = SQ = SG = SD = 0
     for j in range(J + 1):
@@ -68,6 +89,38 @@ def mixture(n, g, R, s2):
     dFdg = -(g / s2) * SG
     dFdR = (R / s2) * SD / y
     return SF, SQ, dFdg, dFdR
+
+
+def windowed(n, g, R, s2):
+    # The same mixture over j in mode -+ 40 sqrt(mode) only (the Poisson mass
+    # outside is below e^-800, far under every F, 1 - F kept here), for
+    # g/s ~ 1e4 where the full sum would need ~1e8 terms.
+    g, R, s2 = mp.mpf(g), mp.mpf(R), mp.mpf(s2)
+    h = mp.mpf(n) / 2
+    mu = g * g / (2 * s2)
+    y = R * R / (2 * s2)
+    lo = max(0, int(mu - 40 * mp.sqrt(mu)))
+    hi = int(mu + 40 * mp.sqrt(mu) + 2100)
+    t = [mp.mpf(0)] * (hi - lo + 1)
+    t[0] = mp.exp(-y + (h + lo) * mp.log(y) - mp.loggamma(h + lo + 1))
+    for i in range(1, hi - lo + 1):
+        t[i] = t[i - 1] * y / (h + lo + i)
+    Ps = [mp.mpf(0)] * (hi - lo + 1)
+    Ps[-1] = lower(h + hi, y)
+    for i in range(hi - lo - 1, -1, -1):
+        Ps[i] = Ps[i + 1] + t[i]
+    with mp.workdps(420):
+        Q = 1 - lower(h + lo, y)
+    p = mp.exp(-mu + lo * mp.log(mu) - mp.loggamma(lo + 1))
+    SF = SQ = SG = SD = 0
+    for i in range(hi - lo + 1):
+        SF += p * Ps[i]
+        SQ += p * Q
+        SG += p * t[i]
+        SD += p * t[i] * (h + lo + i)
+        Q += t[i]
+        p *= mu / (lo + i + 1)
+    return SF, SQ, -(g / s2) * SG, (R / s2) * SD / y
 
 
 def Phi(x):
@@ -185,24 +238,47 @@ def big_points():
     rng = random.Random(7)
     out = []
     for n in [1, 2, 3, 100]:
-        for a in [5000.0, 9990.0, 9999.5, 10000.0, 10001.0, 20000.0, 1e5]:
+        big = [20000.0, 1e5] if n in (1, 3) else []
+        for a in [5000.0, 9990.0, 9999.5, 10000.0, 10001.0] + big:
             for c in [-30.0, -10.0, -3.0, -0.5, 0.0, 2.0, 8.0]:
                 out.append((n, a, a + c + rng.uniform(-0.2, 0.2), 1.0))
         out.append((n, 0.0, 10001.0, 1.0))
     return out
 
 
-def main():
-    print("n,g,R,s2,F,dF_dg,one_minus_F,cond_F,cond_1mF")
-    for (n, g, R, s2) in points():
-        print(row(n, g, R, s2, mixture), flush=True)
+def huge_points():
+    # Dimensions beyond the other samples, around the bulk sqrt(n + a^2).
+    rng = random.Random(99)
+    out = []
+    for n in [20000, 100001, 1000000, 9999999]:
+        for a in [0.0, 3.0, 30.0]:
+            bulk = (n + a * a) ** 0.5
+            for c in [-30.0, -5.0, -0.3, 0.0, 1.0, 6.0]:
+                out.append((n, a, bulk + c + rng.uniform(-0.1, 0.1), 1.0))
+    return out
+
+
+def main(parts):
+    if "head" in parts:
+        print("n,g,R,s2,F,dF_dg,one_minus_F,cond_F,cond_1mF")
+    if "points" in parts:
+        for (n, g, R, s2) in points():
+            print(row(n, g, R, s2, mixture), flush=True)
+    if "big" in parts:
+        big()
+    if "huge" in parts:
+        for (n, g, R, s2) in huge_points():
+            print(row(n, g, R, s2, mixture), flush=True)
+
+
+def big():
     for (n, g, R, s2) in big_points():
         if g == 0.0:
             method = mixture
         elif n in (1, 3):
             method = closed
         else:
-            method = radial
+            method = windowed
         print(row(n, g, R, s2, method), flush=True)
 
 
@@ -212,5 +288,12 @@ if __name__ == "__main__":
             a = mixture(*args)
             b = (closed if args[0] in (1, 3) else radial)(*args)
             print(args, [mp.nstr(abs(x - y) / abs(x), 3) for x, y in zip(a, b)])
+    elif sys.argv[1:] == ["--check-windowed"]:
+        for args in [(2, 300.0, 280.0, 1.0), (100, 300.0, 320.0, 1.0)]:
+            a = mixture(*args)
+            b = windowed(*args)
+            print(args, [mp.nstr(abs(x - y) / abs(x), 3) for x, y in zip(a, b)])
+    elif sys.argv[1:2] == ["--part"]:
+        main(sys.argv[2:])  # e.g. --part huge (the full table is all parts in order)
     else:
-        main()
+        main(["head", "points", "big", "huge"])
