@@ -20,7 +20,7 @@
 //!    cancellation;
 //! 2. n = 2: the Neumann series of the Marcum Q function with Miller's
 //!    recurrence (`neumann`) for `ab < 18`, and in the tails up to `ab = 64`;
-//! 3. `ab ≥ 18`: the large-ab expansion (`asymptotic`, Gil, Segura and
+//! 3. `ab ≥ 18`, `n ≤ 8`: the large-ab expansion (`asymptotic`, Gil, Segura and
 //!    Temme 2014), about a dozen terms;
 //! 4. otherwise the Poisson-mixture series summed from its peak in positive
 //!    terms (`small_peak` for peak index ≤ 16, `series` beyond).
@@ -121,15 +121,21 @@ const FAR_TAIL: f64 = 37.2;
 ///   with derivative `0` (the true derivative is a Dirac delta at `d = R`);
 /// * `R = 0`: `F = 0`, `1 − F = 1`, derivative `0`;
 /// * `d = 0`: the central chi-square CDF, derivative exactly `0`;
-/// * `|d − R|/s > √n + 37.2`: `F` (or `1 − F`) is below 1e-300 by Gaussian
-///   concentration and is returned as exactly 0, with derivative 0;
-/// * `d/s` or `R/s` above [`LARGE_ARGUMENT`]: the large-argument form
-///   `F ≈ Φ(R/s − d/s − (n−1)/(2d/s))` (from `|X| ≈ d + Z + χ²_{n−1} s²/(2d)`),
-///   absolute error `O(n/(d/s)²) ≤ 10⁻⁷`; `F` is then exactly 0 or 1 unless
-///   `|d − R|` is within about 40 standard deviations.
+/// * `|d − R|/s > √n + 37.2` (and, for `n > 8`, `R/s` more than 37.2 below
+///   `√(n + (d/s)² − 1)` or above `√(n + 2 + (d/s)²)`): `F` (or `1 − F`) is
+///   below 1e-300 by Gaussian concentration and is returned as exactly 0;
+///   the derivative too, unless `d/s²` is large enough to make it
+///   representable (tiny `s`): then it is computed in logarithms (for
+///   `n ≤ 1000` and `d/s, R/s ≤ 10⁴`; beyond, returned as 0);
+/// * `d/s` or `R/s` above [`LARGE_ARGUMENT`]: accepted for `n = 1`, 2, 3
+///   (exact closed forms for 1 and 3, the large-ab expansion for 2) and for
+///   `n ≤ 8` where the expansion applies or one side is below 1e-300, all
+///   within the same tolerance; otherwise (`n ≥ 9` inside the bulk)
+///   [`ProbabilityError::OutOfDomain`] naming the limit.
 ///
-/// Results are never NaN or infinite for valid inputs; values below about
-/// `1e-308` underflow to zero.
+/// Every dimension `n ≥ 1` is accepted (tested to 10⁷ against references and
+/// 10⁸ for consistency). Results are never NaN or infinite for valid inputs
+/// (an error instead); values below about `1e-308` underflow to zero.
 pub fn collision_probability(
     dimension: u32,
     distance: f64,
