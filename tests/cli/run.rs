@@ -39,6 +39,57 @@ obstacles = []
     path
 }
 
+/// A run that lasts tens of seconds on any machine (the empty-world
+/// [`long_scenario`] finishes within the progress line's 2 s delay on a fast
+/// idle one): four obstacles off the path, observed at every step, so the
+/// field is rebuilt with its confidence roots at every step.
+fn slow_scenario(dir: &Path) -> PathBuf {
+    let path = dir.join("slow.toml");
+    std::fs::write(
+        &path,
+        r#"dimension = 2
+world_radius = 45.0
+target = [30.0, 0.0]
+[robot]
+radius = 1.0
+mean = [-30.0, 0.0]
+std = 0.5
+speed_limit = 0.25
+[[obstacles]]
+radius = 2.0
+mean = [-20.0, 25.0]
+std = 0.5
+[[obstacles]]
+radius = 2.0
+mean = [20.0, 25.0]
+std = 0.5
+[[obstacles]]
+radius = 2.0
+mean = [-20.0, -25.0]
+std = 0.5
+[[obstacles]]
+radius = 2.0
+mean = [20.0, -25.0]
+std = 0.5
+[controller]
+k = 2
+confidence = 0.9
+[sensors]
+obstacles = { std = 0.5, rate = 1000.0 }
+[simulation]
+estimator = "kalman"
+time_step = 0.001
+time_limit = 2000.0
+[truth]
+mode = "given"
+robot = [-30.0, 0.0]
+obstacles = [[-20.0, 25.0], [20.0, 25.0], [-20.0, -25.0], [20.0, -25.0]]
+"#,
+    )
+    .expect("write scenario");
+    path
+}
+
 /// Waits until `path` holds at least `bytes` bytes (the run is under way).
 fn wait_for_size(path: &Path, bytes: u64) {
     let start = Instant::now();
@@ -377,7 +428,7 @@ fn live_view_on_a_taken_port_finalises_the_log() {
 #[test]
 fn long_runs_show_progress_on_a_terminal() {
     let dir = TempDir::new("run-progress");
-    let scenario = long_scenario(dir.path());
+    let scenario = slow_scenario(dir.path());
     let log = dir.join("run.mcap");
     let command = format!(
         "{} run {} --log {}",
