@@ -196,3 +196,63 @@ fn descent_steps_lower_phi_and_do_not_zig_zag() {
         "stopped at {q} after {descents} steps"
     );
 }
+
+/// Lateral sign flips of the command and steps slowed by halving (outside
+/// the slow-down radius) on a kinematic run through the passage from
+/// `(−25, y0)` with control period `dt`, and the path length.
+fn passage_run(y0: f64, dt: f64) -> (usize, usize, f64) {
+    let mut config = passage_config();
+    config.time_step = dt;
+    let mut controller = Controller::new(config.clone());
+    let mut q = SVector::<f64, 2>::new(-25.0, y0);
+    let (mut flips, mut slowed, mut path) = (0, 0, 0.0);
+    let mut last_lateral = 0.0_f64;
+    for _ in 0..4000 {
+        if (q - config.target).norm() < 0.05 {
+            break;
+        }
+        let (command, _) = controller
+            .command(&passage_belief(q))
+            .unwrap_or_else(|e| panic!("{e}"));
+        let lateral = command.velocity.y;
+        if lateral * last_lateral < 0.0 {
+            flips += 1;
+        }
+        if lateral != 0.0 {
+            last_lateral = lateral;
+        }
+        if (q - config.target).norm() > config.slow_radius
+            && command.velocity.norm() < 0.99 * config.speed_limit
+        {
+            slowed += 1;
+        }
+        let next = q + command.velocity * dt;
+        path += (next - q).norm();
+        q = next;
+    }
+    assert!((q - config.target).norm() < 0.05, "y0 {y0}: stopped at {q}");
+    (flips, slowed, path)
+}
+
+// Guards the averaged (Heun) step across a valley of φ: where the full
+// step's end turns by more than 60°, the controller tries the mean of the
+// directions at both ends before halving. Through the passage above at
+// dt = 0.1 from five starts (y0 = 2…10), measured when the test was
+// written: halving only, 51 lateral sign flips of the command and 11
+// slowed steps in total (paths 50.38, 50.98, 51.79, 52.84, 54.20); with the
+// averaged step 33 flips and 3 slowed steps (paths 50.32, 50.95, 51.75,
+// 52.79, 54.10). The bounds sit between the two (halving alone fails
+// both); each path may not grow by more than 0.1 % over halving's.
+#[test]
+fn valley_steps_follow_the_valley() {
+    let halving_paths = [50.377, 50.977, 51.787, 52.839, 54.199];
+    let (mut flips, mut slowed) = (0, 0);
+    for (y0, halving) in [2.0, 4.0, 6.0, 8.0, 10.0].into_iter().zip(halving_paths) {
+        let (f, s, path) = passage_run(y0, 0.1);
+        flips += f;
+        slowed += s;
+        assert!(path <= halving * 1.001, "y0 {y0}: path {path} vs {halving}");
+    }
+    assert!(flips <= 42, "{flips} lateral flips (halving only: 51)");
+    assert!(slowed <= 7, "{slowed} slowed steps (halving only: 11)");
+}

@@ -11,7 +11,10 @@
 //!   `q + v d dt` is accepted only if it is in the free set and `φ`
 //!   strictly decreases there (tested as a strict increase of
 //!   `L = ln(β/γ^k)`, the core planner's rule) and the descent direction
-//!   there is within 60° of `d` ([`MIN_TURN_COSINE`]); otherwise `v` is
+//!   there is within 60° of `d` ([`MIN_TURN_COSINE`]). Where only the turn
+//!   condition fails, the step of the same length along the mean of the
+//!   directions at its two ends is tried next (Heun's step on the
+//!   normalised flow), under the same three conditions; otherwise `v` is
 //!   halved, at most [`MAX_HALVINGS`] times. If only the turn condition
 //!   fails at every length, the smallest step that decreases `φ` is taken;
 //! * zero at a critical point (`d = 0`), at the target, or when no halving
@@ -27,7 +30,11 @@
 //! accepted steps across the stiff log-barrier at a Δ-boundary (each step
 //! lowers `φ`, the next direction turns by ~90°); the turn condition
 //! shortens the step until the flow no longer reverses within it, as the
-//! continuous flow `q̇ = −∇φ/|∇φ|` would. Far from the boundaries the full
+//! continuous flow `q̇ = −∇φ/|∇φ|` would. Across a valley the directions
+//! at the two ends of the step point to opposite walls and their mean
+//! along the valley floor, so the averaged step keeps the speed where
+//! halving alone slowed the robot and flipped its lateral command from
+//! step to step. Far from the boundaries the full
 //! step satisfies both conditions, so the law is unchanged there; the cost
 //! is one more field sample per step (more only while backtracking).
 //! Measured effect (docs/risk.md, "A controller that does not chatter").
@@ -246,24 +253,37 @@ fn line_search<const N: usize>(
     let direction = sample.descent_direction();
     let mut velocity = command.velocity;
     let mut fallback = None;
+    let descent = |velocity| Command {
+        velocity,
+        mode: CommandMode::Descent,
+    };
     for _ in 0..=MAX_HALVINGS {
         let trial = field.sample(&(q + velocity * time_step))?;
         if trial.free && trial.log_ratio > sample.log_ratio {
-            if trial.descent_direction().dot(&direction) >= MIN_TURN_COSINE {
-                return Ok(Command {
-                    velocity,
-                    mode: CommandMode::Descent,
-                });
+            let turned = trial.descent_direction();
+            if turned.dot(&direction) >= MIN_TURN_COSINE {
+                return Ok(descent(velocity));
+            }
+            // Across a valley: the mean of the directions at both ends of
+            // the step (Heun's step on the normalised flow) points along it.
+            let mean = direction + turned;
+            if mean.norm() > 0.0 {
+                let along = mean.normalize();
+                let averaged = along * velocity.norm();
+                let trial = field.sample(&(q + averaged * time_step))?;
+                if trial.free
+                    && trial.log_ratio > sample.log_ratio
+                    && trial.descent_direction().dot(&along) >= MIN_TURN_COSINE
+                {
+                    return Ok(descent(averaged));
+                }
             }
             fallback = Some(velocity);
         }
         velocity *= 0.5;
     }
     Ok(match fallback {
-        Some(velocity) => Command {
-            velocity,
-            mode: CommandMode::Descent,
-        },
+        Some(velocity) => descent(velocity),
         None => Command::stop(CommandMode::Critical),
     })
 }
