@@ -25,6 +25,7 @@ use std::path::Path;
 /// (or inadmissible).
 pub fn run(path: &Path, json: bool, mut out: impl Write) -> Result<bool> {
     let scenario = Scenario::from_file(path)?;
+    super::refuse_anisotropic(&scenario, "check")?;
     let (mut report, risk) = scenario.visit(Check)?;
     let guaranteed = report.verdict == Verdict::Guaranteed;
     let kind = scenario.controller().kind;

@@ -217,6 +217,7 @@ impl<const N: usize> LogObserver<N> {
             robot_true: point(&truth.robot_position),
             robot_belief: point(&snapshot.belief.robot.mean),
             robot_std: snapshot.belief.robot.variance.sqrt(),
+            robot_covariance: snapshot.belief.robot.covariance.as_ref().map(covariance),
             velocity: point(&snapshot.command.velocity),
             descent: point(&snapshot.field.descent_direction()),
             touching: snapshot.contacts.iter().map(|c| c.touching).collect(),
@@ -228,6 +229,7 @@ impl<const N: usize> LogObserver<N> {
                 .map(|(index, belief)| ObstacleFrame {
                     belief_mean: point(&belief.mean),
                     belief_std: belief.variance.sqrt(),
+                    belief_covariance: belief.covariance.as_ref().map(covariance),
                     delta_region_radius: self.regions.radii().get(index).copied().flatten(),
                     level: self.regions.levels().get(index).copied().flatten(),
                     collision_probability: snapshot
@@ -279,4 +281,15 @@ impl<const N: usize> Observer<N> for LogObserver<N> {
     }
 
     fn on_finish(&mut self, _outcome: &Outcome) {}
+}
+
+/// A covariance of dimension `N` as the log's 3 × 3 (zeros beyond `N`).
+fn covariance<const N: usize>(matrix: &nalgebra::SMatrix<f64, N, N>) -> pnf_log::frame::Covariance {
+    let mut out = [[0.0; 3]; 3];
+    for (i, row) in out.iter_mut().enumerate().take(N.min(3)) {
+        for (j, entry) in row.iter_mut().enumerate().take(N.min(3)) {
+            *entry = matrix[(i, j)];
+        }
+    }
+    out
 }

@@ -163,6 +163,7 @@ fn scene(obstacles: &[([f64; 2], f64)]) -> Scene<2> {
         target: Vector2::new(20.0, 0.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k: 4.0,
     }
 }

@@ -45,6 +45,7 @@ fn scene(obstacles: usize) -> Scene<2> {
         target: Vector2::new(0.0, 0.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k: 5.0,
     }
 }

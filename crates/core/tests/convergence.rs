@@ -51,6 +51,7 @@ fn close_pair(k: f64) -> Scene<2> {
         target: Vector2::new(25.0, 0.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k,
     }
 }
@@ -71,6 +72,7 @@ fn paper_scene() -> Scene<2> {
         target: Vector2::new(28.0, 0.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k: 5.0,
     }
 }
@@ -244,6 +246,7 @@ fn paper_scene_is_guaranteed_in_3d() {
         target: Vector3::new(28.0, 0.0, 0.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k: 5.0,
     };
     let options = CheckOptions {
@@ -313,6 +316,7 @@ fn fig3f_auto(k: f64) -> Scene<2> {
         target: Vector2::new(30.0, 0.0),
         threshold: Threshold::Confidence(0.6),
         obstacle_thresholds: None,
+        covariances: None,
         k,
     }
 }
@@ -369,6 +373,7 @@ fn search_k_certifies_k_one_when_it_passes() {
         obstacles: vec![obstacle([5.0, 20.0], 3.0, 2.0)],
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         ..fig3f_auto(6.0)
     };
     let start = Vector2::new(-30.0, 0.0);

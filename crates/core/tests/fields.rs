@@ -48,6 +48,7 @@ fn paper_scene() -> Scene<2> {
         target: Vector2::new(28.0, 0.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k: 5.0,
     }
 }
@@ -68,6 +69,7 @@ fn paper_scene_3d() -> Scene<3> {
         target: Vector3::new(28.0, 0.0, 0.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k: 5.0,
     }
 }
@@ -101,6 +103,7 @@ fn small_scene<const N: usize>(threshold: Threshold) -> Scene<N> {
         target: at(-3.0, 0.0),
         threshold,
         obstacle_thresholds: None,
+        covariances: None,
         k: 2.0,
     }
 }

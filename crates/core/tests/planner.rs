@@ -41,6 +41,7 @@ fn paper_scene() -> (Scene<2>, Vector2<f64>) {
         target: Vector2::new(28.0, 0.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k: 5.0,
     };
     (scene, Vector2::new(-28.0, 0.0))
@@ -63,6 +64,7 @@ fn paper_scene_3d() -> (Scene<3>, Vector3<f64>) {
         target: Vector3::new(28.0, 0.0, 0.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k: 5.0,
     };
     (scene, Vector3::new(-28.0, 0.0, 0.0))

@@ -92,6 +92,7 @@ proptest! {
             target,
             threshold: Threshold::MaxCollisionProbability(delta),
             obstacle_thresholds: None,
+            covariances: None,
             k,
         };
         // Every scene drawn here is valid (radii and STDs in range, Δ in
@@ -143,6 +144,7 @@ proptest! {
             target: Vector2::new(tx, ty),
             threshold: Threshold::MaxCollisionProbability(0.1),
             obstacle_thresholds: None,
+            covariances: None,
             k,
         };
         let field = PnfField::new(&scene).expect("an admissible scene builds");

@@ -35,6 +35,7 @@ fn scene(robot_std: f64, obstacle_std: f64, threshold: Threshold) -> Scene<2> {
         target: Vector2::new(30.0, 0.0),
         threshold,
         obstacle_thresholds: None,
+        covariances: None,
         k: 5.0,
     }
 }

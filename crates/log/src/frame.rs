@@ -7,6 +7,10 @@ use serde::Serialize;
 /// A point or vector in the log's frame (`world`), metres.
 pub type Point = [f64; 3];
 
+/// A full 3 × 3 covariance, row-major (2-D runs pass zeros in the `z` row
+/// and column).
+pub type Covariance = [[f64; 3]; 3];
+
 /// Facts about a run, fixed before its first step.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunInfo {
@@ -52,8 +56,13 @@ pub struct StepFrame {
     pub robot_true: Point,
     /// Believed robot position (belief mean).
     pub robot_belief: Point,
-    /// Robot belief standard deviation (per axis).
+    /// Robot belief standard deviation (per axis; with a full covariance
+    /// its envelope `√λ_max`).
     pub robot_std: f64,
+    /// The robot belief's full covariance when it is anisotropic (`None`:
+    /// isotropic `robot_std² I`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robot_covariance: Option<Covariance>,
     /// Commanded velocity.
     pub velocity: Point,
     /// Unit direction of `−∇φ` at the believed position (zero where there
@@ -89,8 +98,13 @@ pub struct StepFrame {
 pub struct ObstacleFrame {
     /// Belief mean.
     pub belief_mean: Point,
-    /// Belief standard deviation (per axis).
+    /// Belief standard deviation (per axis; with a full covariance its
+    /// envelope `√λ_max`).
     pub belief_std: f64,
+    /// The belief's full covariance when it is anisotropic (`None`:
+    /// isotropic `belief_std² I`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub belief_covariance: Option<Covariance>,
     /// Radius of the controller's free-set boundary around the believed
     /// centre (the PNF's Δ-region, where the believed collision probability
     /// exceeds the obstacle's level; the NF's inflated disc); `None` if

@@ -31,6 +31,7 @@
 //! let mut recorder = Recorder::create(&path, run, RecorderOptions::default()).unwrap();
 //! let frame = StepFrame {
 //!     time: 0.1, robot_true: [0.0; 3], robot_belief: [0.1, 0.0, 0.0], robot_std: 0.5,
+//!     robot_covariance: None,
 //!     velocity: [1.0, 0.0, 0.0], descent: [1.0, 0.0, 0.0], touching: vec![],
 //!     obstacles: vec![], threshold: 0.1, phi: 0.2, gradient_norm: 0.01, speed: 1.0,
 //!     distance_to_target: 5.0, clearance: 9.0, observations: vec![], plan: None,

@@ -594,6 +594,7 @@ impl Recorder {
                 || drawn.iter().zip(&frame.obstacles).any(|(a, b)| {
                     a.belief_mean != b.belief_mean
                         || a.belief_std != b.belief_std
+                        || a.belief_covariance != b.belief_covariance
                         || a.delta_region_radius != b.delta_region_radius
                 })
         });

@@ -3,7 +3,9 @@
 //! lines. Discs (2-D runs) are drawn as flat cylinders in the z = 0 plane,
 //! spheres (3-D) as spheres; beliefs are translucent, truth is solid.
 
-use crate::frame::{ContactEvent, ContactPhase, Observation, Observed, Point, RunInfo, StepFrame};
+use crate::frame::{
+    ContactEvent, ContactPhase, Covariance, Observation, Observed, Point, RunInfo, StepFrame,
+};
 use foxglove::messages::{
     ArrowPrimitive, Color, CylinderPrimitive, FrameTransform, FrameTransforms, KeyValuePair,
     LinePrimitive, Log, Point3, Pose, PoseInFrame, PosesInFrame, Quaternion, SceneEntity,
@@ -117,6 +119,165 @@ fn add_sigma_shapes(target: &mut SceneEntity, dimension: u32, centre: Point, std
                 .push(circle_with(lifted, radius, 0.08, *stroke, SIGMA_SEGMENTS));
         }
     }
+}
+
+/// The 1σ, 2σ and 3σ shapes of an anisotropic centre belief
+/// `N(centre, Σ)`: the ellipses `{centre + k Σ^{1/2} u : |u| = 1}` just
+/// above the discs (2-D), or spheres scaled to the semi-axes `k√λ_j` and
+/// rotated onto the eigenvectors of `Σ` (3-D), the darkest at 1σ.
+fn add_covariance_shapes(
+    target: &mut SceneEntity,
+    dimension: u32,
+    centre: Point,
+    covariance: &Covariance,
+) {
+    let n = if dimension >= 3 { 3 } else { 2 };
+    let (values, vectors) = symmetric_eigen(covariance, n);
+    let axes: Vec<f64> = values.iter().map(|l| l.max(0.0).sqrt()).collect();
+    if !axes.iter().all(|a| a.is_finite()) || axes.iter().all(|&a| a == 0.0) {
+        return;
+    }
+    for (k, (stroke, shell)) in SIGMA.iter().zip(SIGMA_SHELL).enumerate() {
+        let scale = (k + 1) as f64;
+        if n == 3 {
+            target.spheres.push(SpherePrimitive {
+                pose: Some(Pose {
+                    position: Some(vector(centre)),
+                    orientation: Some(rotation_of(&vectors)),
+                }),
+                size: Some(Vector3 {
+                    x: 2.0 * scale * axes[0],
+                    y: 2.0 * scale * axes[1],
+                    z: 2.0 * scale * axes[2],
+                }),
+                color: Some(shell),
+            });
+        } else {
+            let points = (0..SIGMA_SEGMENTS)
+                .map(|i| {
+                    let angle = std::f64::consts::TAU * i as f64 / SIGMA_SEGMENTS as f64;
+                    let (a, b) = (scale * axes[0] * angle.cos(), scale * axes[1] * angle.sin());
+                    Point3 {
+                        x: centre[0] + a * vectors[0][0] + b * vectors[0][1],
+                        y: centre[1] + a * vectors[1][0] + b * vectors[1][1],
+                        z: centre[2] + 3.0 * DISC_THICKNESS,
+                    }
+                })
+                .collect();
+            target.lines.push(LinePrimitive {
+                r#type: line_primitive::Type::LineLoop as i32,
+                pose: Some(pose([0.0; 3])),
+                thickness: 0.08,
+                scale_invariant: false,
+                points,
+                color: Some(*stroke),
+                ..Default::default()
+            });
+        }
+    }
+}
+
+/// Eigenvalues and eigenvectors (the columns of the returned matrix, a
+/// proper rotation) of the leading `n × n` block of a symmetric matrix,
+/// by cyclic Jacobi rotations (exact to rounding for 2 × 2 and 3 × 3).
+pub fn symmetric_eigen(matrix: &Covariance, n: usize) -> ([f64; 3], [[f64; 3]; 3]) {
+    let mut a = *matrix;
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _sweep in 0..50 {
+        let off: f64 = (0..n)
+            .flat_map(|p| (p + 1..n).map(move |q| (p, q)))
+            .map(|(p, q)| a[p][q] * a[p][q])
+            .sum();
+        let scale: f64 = (0..n).map(|i| a[i][i] * a[i][i]).sum();
+        if off <= 1e-30 * scale || off == 0.0 {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                if a[p][q] == 0.0 {
+                    continue;
+                }
+                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                // The smaller root of t² + 2θt − 1 = 0 (θ = 0: t = 1).
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for row in a.iter_mut().take(n) {
+                    let (akp, akq) = (row[p], row[q]);
+                    row[p] = c * akp - s * akq;
+                    row[q] = s * akp + c * akq;
+                }
+                let (row_p, row_q) = (a[p], a[q]);
+                for k in 0..n {
+                    a[p][k] = c * row_p[k] - s * row_q[k];
+                    a[q][k] = s * row_p[k] + c * row_q[k];
+                }
+                for row in v.iter_mut().take(n) {
+                    let (vp, vq) = (row[p], row[q]);
+                    row[p] = c * vp - s * vq;
+                    row[q] = s * vp + c * vq;
+                }
+            }
+        }
+    }
+    let mut values = [0.0; 3];
+    for (i, value) in values.iter_mut().enumerate().take(n) {
+        *value = a[i][i];
+    }
+    // A proper rotation: flip the last column if the determinant is −1.
+    let det = if n == 3 {
+        v[0][0] * (v[1][1] * v[2][2] - v[1][2] * v[2][1])
+            - v[0][1] * (v[1][0] * v[2][2] - v[1][2] * v[2][0])
+            + v[0][2] * (v[1][0] * v[2][1] - v[1][1] * v[2][0])
+    } else {
+        v[0][0] * v[1][1] - v[0][1] * v[1][0]
+    };
+    if det < 0.0 {
+        for row in v.iter_mut() {
+            row[n - 1] = -row[n - 1];
+        }
+    }
+    (values, v)
+}
+
+/// The quaternion of a proper rotation matrix `r` (columns: the rotated
+/// x, y, z axes), Shepperd's method.
+fn rotation_of(r: &[[f64; 3]; 3]) -> Quaternion {
+    let trace = r[0][0] + r[1][1] + r[2][2];
+    let (x, y, z, w) = if trace > 0.0 {
+        let s = (trace + 1.0).sqrt() * 2.0;
+        (
+            (r[2][1] - r[1][2]) / s,
+            (r[0][2] - r[2][0]) / s,
+            (r[1][0] - r[0][1]) / s,
+            0.25 * s,
+        )
+    } else if r[0][0] > r[1][1] && r[0][0] > r[2][2] {
+        let s = (1.0 + r[0][0] - r[1][1] - r[2][2]).sqrt() * 2.0;
+        (
+            0.25 * s,
+            (r[0][1] + r[1][0]) / s,
+            (r[0][2] + r[2][0]) / s,
+            (r[2][1] - r[1][2]) / s,
+        )
+    } else if r[1][1] > r[2][2] {
+        let s = (1.0 + r[1][1] - r[0][0] - r[2][2]).sqrt() * 2.0;
+        (
+            (r[0][1] + r[1][0]) / s,
+            0.25 * s,
+            (r[1][2] + r[2][1]) / s,
+            (r[0][2] - r[2][0]) / s,
+        )
+    } else {
+        let s = (1.0 + r[2][2] - r[0][0] - r[1][1]).sqrt() * 2.0;
+        (
+            (r[0][2] + r[2][0]) / s,
+            (r[1][2] + r[2][1]) / s,
+            0.25 * s,
+            (r[1][0] - r[0][1]) / s,
+        )
+    };
+    Quaternion { x, y, z, w }
 }
 
 /// The rotation taking +x to the unit vector `d` (identity for zero `d`).
@@ -305,12 +466,17 @@ pub fn belief_scene(run: &RunInfo, frame: &StepFrame) -> SceneUpdate {
             info.radius,
             BELIEF_OBSTACLE,
         );
-        add_sigma_shapes(
-            &mut believed,
-            dimension,
-            obstacle.belief_mean,
-            obstacle.belief_std,
-        );
+        match &obstacle.belief_covariance {
+            Some(covariance) => {
+                add_covariance_shapes(&mut believed, dimension, obstacle.belief_mean, covariance)
+            }
+            None => add_sigma_shapes(
+                &mut believed,
+                dimension,
+                obstacle.belief_mean,
+                obstacle.belief_std,
+            ),
+        }
         believed.metadata = metadata(&[
             ("obstacle", index.to_string()),
             ("radius", format!("{}", info.radius)),
@@ -404,12 +570,17 @@ pub fn robot_scene(run: &RunInfo, frame: &StepFrame) -> SceneUpdate {
         run.robot_radius,
         ROBOT_BELIEF,
     );
-    add_sigma_shapes(
-        &mut robot_belief,
-        dimension,
-        frame.robot_belief,
-        frame.robot_std,
-    );
+    match &frame.robot_covariance {
+        Some(covariance) => {
+            add_covariance_shapes(&mut robot_belief, dimension, frame.robot_belief, covariance)
+        }
+        None => add_sigma_shapes(
+            &mut robot_belief,
+            dimension,
+            frame.robot_belief,
+            frame.robot_std,
+        ),
+    }
     let speed =
         (frame.velocity[0].powi(2) + frame.velocity[1].powi(2) + frame.velocity[2].powi(2)).sqrt();
     let mut lifted = frame.robot_belief;

@@ -43,6 +43,7 @@ fn frame(step: usize) -> StepFrame {
         robot_true: [time, 0.3 * time, 0.0],
         robot_belief: [time + 0.1, 0.3 * time, 0.0],
         robot_std: 0.5,
+        robot_covariance: None,
         velocity: [1.0, 0.3, 0.0],
         descent: [0.957_826_285, 0.287_347_886, 0.0],
         touching: vec![(200..230).contains(&step)],
@@ -50,6 +51,7 @@ fn frame(step: usize) -> StepFrame {
             // The belief moves every second: the belief topic changes too.
             belief_mean: [10.0 + (step / 100) as f64 * 0.1, 1.0, 0.0],
             belief_std: 1.0,
+            belief_covariance: None,
             delta_region_radius: Some(4.0),
             collision_probability: 0.001 * time,
             level: Some(0.1),

@@ -47,6 +47,7 @@ fn frame(step: usize) -> StepFrame {
         robot_true: [time, 0.5 * time, 0.0],
         robot_belief: [time + 0.1, 0.5 * time, 0.0],
         robot_std: 4.0,
+        robot_covariance: None,
         velocity: [1.0, 0.5, 0.0],
         descent: [0.894_427_191, 0.447_213_595, 0.0],
         // Touching obstacle 0 between steps 300 and 320 (the contact
@@ -58,6 +59,7 @@ fn frame(step: usize) -> StepFrame {
                 // topic has more than one state.
                 belief_mean: [if step >= 500 { 11.5 } else { 10.5 }, 1.0, 0.0],
                 belief_std: 6.0,
+                belief_covariance: None,
                 delta_region_radius: Some(9.0),
                 collision_probability: 0.01 * time,
                 level: Some(0.1),
@@ -65,6 +67,7 @@ fn frame(step: usize) -> StepFrame {
             ObstacleFrame {
                 belief_mean: [19.0, -3.0, 0.0],
                 belief_std: 4.0,
+                belief_covariance: None,
                 delta_region_radius: None,
                 collision_probability: 0.001,
                 level: None,

@@ -48,6 +48,7 @@
 //!     target: Vector2::new(12.0, 0.0),
 //!     threshold: Threshold::MaxCollisionProbability(0.1),
 //!     obstacle_thresholds: None,
+//!     covariances: None,
 //!     k: 4.0,
 //! };
 //! let start = Vector2::new(-12.0, 0.5);

@@ -52,6 +52,18 @@ pub enum SimError {
         /// The requested `N`.
         requested: usize,
     },
+    /// A computation that only knows isotropic beliefs was asked about a
+    /// scenario with anisotropic ones (it refuses rather than use
+    /// isotropic numbers).
+    #[error(
+        "{file}: {what} assumes isotropic beliefs, but the scenario has anisotropic ones (cov, or std per axis); not supported yet"
+    )]
+    Anisotropic {
+        /// The scenario file.
+        file: String,
+        /// What refused, e.g. `the path-risk prediction`.
+        what: &'static str,
+    },
     /// The plan behind a risk prediction could not be made.
     #[error("planning for the risk prediction: {0}")]
     Plan(#[from] pnf_core::planner::PlanError),

@@ -13,8 +13,17 @@
 //!   prediction). Obstacles are static (no prediction). An observation `z`
 //!   with noise variance `R` updates `K = P/(P + R)`, `q ← q + K(z − q)`,
 //!   `P ← (1 − K)·P`, so the variance shrinks as evidence accumulates.
+//!
+//!   **Full covariance.** When the body's belief has a full covariance
+//!   (`cov`, or `std` per axis) or the observation does (a per-axis
+//!   sensor), the same filter runs on matrices: `K = P (P + R)⁻¹`,
+//!   `q ← q + K(z − q)`, `P ← (I − K) P (I − K)ᵀ + K R Kᵀ` (Joseph form,
+//!   symmetrised), and the robot's time update adds `w²·Δt·I`. The
+//!   isotropic filter above is its special case and keeps its own scalar
+//!   code path (bit-for-bit as before): a scalar belief with a scalar
+//!   measurement never becomes a matrix.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 use crate::belief::{Belief, BodyBelief};
 use crate::scenario::EstimatorKind;
@@ -64,7 +73,14 @@ impl<const N: usize> Estimator<N> {
                 None => return,
             },
         };
-        kalman_update(target, &observation.position, observation.variance);
+        if target.covariance.is_some() || observation.covariance.is_some() {
+            let r = observation
+                .covariance
+                .unwrap_or_else(|| SMatrix::<f64, N, N>::identity() * observation.variance);
+            kalman_update_full(target, &observation.position, &r);
+        } else {
+            kalman_update(target, &observation.position, observation.variance);
+        }
     }
 
     /// Propagate the robot belief by the commanded velocity over `dt`.
@@ -81,7 +97,14 @@ impl<const N: usize> Estimator<N> {
 
     /// Apply the pending variance growth `w²·Δt`.
     fn propagate_variance(&mut self) {
-        self.belief.robot.variance += self.process_variance_rate * self.pending;
+        let growth = self.process_variance_rate * self.pending;
+        match self.belief.robot.covariance {
+            Some(covariance) => {
+                let grown = covariance + SMatrix::<f64, N, N>::identity() * growth;
+                self.belief.robot = BodyBelief::with_covariance(self.belief.robot.mean, grown);
+            }
+            None => self.belief.robot.variance += growth,
+        }
         self.pending = 0.0;
     }
 }
@@ -99,6 +122,43 @@ fn kalman_update<const N: usize>(belief: &mut BodyBelief<N>, z: &SVector<f64, N>
     let gain = p / total;
     belief.mean += (z - belief.mean) * gain;
     belief.variance = p * r / total;
+}
+
+/// Full-covariance Kalman update of `belief` with measurement `z` of noise
+/// covariance `r` (module docs). The belief keeps its full covariance.
+fn kalman_update_full<const N: usize>(
+    belief: &mut BodyBelief<N>,
+    z: &SVector<f64, N>,
+    r: &SMatrix<f64, N, N>,
+) {
+    let p = belief.covariance_matrix();
+    let total = p + r;
+    let Some(inverse) = total.try_inverse() else {
+        // Singular P + R: exact along some axis. Fall back to the
+        // pseudo-inverse (exact components pinned, others fused).
+        let dynamic = nalgebra::DMatrix::from_column_slice(N, N, total.as_slice());
+        let pseudo = dynamic
+            .pseudo_inverse(1e-300)
+            .map(|m| SMatrix::<f64, N, N>::from_column_slice(m.as_slice()))
+            .unwrap_or_else(|_| SMatrix::zeros());
+        apply_gain(belief, z, &p, r, &(p * pseudo));
+        return;
+    };
+    apply_gain(belief, z, &p, r, &(p * inverse));
+}
+
+fn apply_gain<const N: usize>(
+    belief: &mut BodyBelief<N>,
+    z: &SVector<f64, N>,
+    p: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, N, N>,
+    gain: &SMatrix<f64, N, N>,
+) {
+    let mean = belief.mean + gain * (z - belief.mean);
+    let keep = SMatrix::<f64, N, N>::identity() - gain;
+    let posterior = keep * p * keep.transpose() + gain * r * gain.transpose();
+    let symmetric = (posterior + posterior.transpose()) * 0.5;
+    *belief = BodyBelief::with_covariance(mean, symmetric);
 }
 
 #[cfg(test)]
@@ -121,11 +181,13 @@ mod tests {
             body: Body::Robot,
             position: SVector::<f64, 2>::new(5.0, 5.0),
             variance: 0.1,
+            covariance: None,
         });
         estimator.observe(&Observation {
             body: Body::Obstacle(0),
             position: SVector::<f64, 2>::new(0.0, 0.0),
             variance: 0.1,
+            covariance: None,
         });
         estimator.predict(&SVector::<f64, 2>::new(1.0, -2.0), 0.5);
         let belief = estimator.belief();
@@ -146,6 +208,7 @@ mod tests {
             body: Body::Obstacle(0),
             position: z,
             variance: 9.0,
+            covariance: None,
         });
         let obstacle = estimator.belief().obstacles[0];
         assert!((obstacle.variance - 4.5).abs() < 1e-12);
@@ -155,6 +218,7 @@ mod tests {
                 body: Body::Obstacle(0),
                 position: z,
                 variance: 9.0,
+                covariance: None,
             });
         }
         assert!((estimator.belief().obstacles[0].variance - 0.9).abs() < 1e-12);
@@ -168,6 +232,7 @@ mod tests {
             body: Body::Robot,
             position: z,
             variance: 0.0,
+            covariance: None,
         });
         assert_eq!(estimator.belief().robot.mean, z);
         assert_eq!(estimator.belief().robot.variance, 0.0);

@@ -1,5 +1,6 @@
 //! Gaussian position sensors: each observation is the true position plus
-//! `N(0, std² I_N)` noise, taken at a fixed rate.
+//! `N(0, std² I_N)` noise (a per-axis sensor: `N(0, diag(σ_j²))`), taken
+//! at a fixed rate.
 //!
 //! Observation `j` of a sensor with rate `f` is due at time `j / f`; the
 //! first is at `t = 0`. A step takes at most one observation per sensor, so
@@ -7,7 +8,7 @@
 //! rate of 0 switches the sensor off.
 
 use crate::rng::StreamRng;
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 
@@ -30,8 +31,12 @@ pub struct Observation<const N: usize> {
     pub body: Body,
     /// Measured position (truth + noise).
     pub position: SVector<f64, N>,
-    /// Per-axis noise variance of the measurement.
+    /// Per-axis noise variance of the measurement (for a per-axis sensor
+    /// the largest).
     pub variance: f64,
+    /// The noise covariance of a per-axis sensor, `diag(σ_j²)`; `None`:
+    /// isotropic `variance · I`.
+    pub covariance: Option<SMatrix<f64, N, N>>,
 }
 
 /// One sensor with its own random stream.
@@ -39,6 +44,8 @@ pub struct Observation<const N: usize> {
 pub(crate) struct Sensor {
     noise: Option<Normal<f64>>,
     variance: f64,
+    /// Per-axis noise STDs (a per-axis sensor; `noise` is then `N(0, 1)`).
+    axes: Option<[f64; 3]>,
     rate: f64,
     taken: u64,
     rng: StreamRng,
@@ -53,10 +60,32 @@ impl Sensor {
         Sensor {
             noise,
             variance: spec.std * spec.std,
+            axes: None,
             rate: spec.rate,
             taken: 0,
             rng,
         }
+    }
+
+    /// A sensor following `spec` whose noise STD is `axes[j]` on axis `j`
+    /// when `axes` is given (`spec.std` is then the largest), else
+    /// [`Sensor::new`].
+    pub(crate) fn with_axes(spec: SensorSpec, axes: Option<[f64; 3]>, rng: StreamRng) -> Sensor {
+        let mut sensor = Sensor::new(spec, rng);
+        if axes.is_some() {
+            sensor.noise = Normal::new(0.0, 1.0).ok();
+            sensor.axes = axes;
+        }
+        sensor
+    }
+
+    /// The noise covariance of a per-axis sensor (`None`: isotropic).
+    pub(crate) fn covariance<const N: usize>(&self) -> Option<SMatrix<f64, N, N>> {
+        self.axes.map(|axes| {
+            SMatrix::<f64, N, N>::from_diagonal(&SVector::<f64, N>::from_fn(|j, _| {
+                axes[j] * axes[j]
+            }))
+        })
     }
 
     /// If an observation is due at `time`, measure `truth`.
@@ -73,9 +102,12 @@ impl Sensor {
             return None;
         }
         self.taken += 1;
-        let noise = match &self.noise {
-            Some(normal) => SVector::<f64, N>::from_fn(|_, _| normal.sample(&mut self.rng)),
-            None => SVector::zeros(),
+        let noise = match (&self.noise, &self.axes) {
+            (Some(normal), None) => SVector::<f64, N>::from_fn(|_, _| normal.sample(&mut self.rng)),
+            (Some(normal), Some(axes)) => {
+                SVector::<f64, N>::from_fn(|j, _| axes[j] * normal.sample(&mut self.rng))
+            }
+            (None, _) => SVector::zeros(),
         };
         Some((truth + noise, self.variance))
     }

@@ -214,7 +214,7 @@ fn unknown_key() {
             "speed_limit = 5.0",
             "speed_limit = 5.0\ncolour = \"red\""
         )),
-        "case.toml:11:1: robot.colour: unknown key `colour` (allowed here: `radius`, `mean`, `std`, `speed_limit`)"
+        "case.toml:11:1: robot.colour: unknown key `colour` (allowed here: `radius`, `mean`, `std`, `speed_limit`, `cov`)"
     );
 }
 
@@ -223,7 +223,7 @@ fn unknown_key() {
 fn unknown_key_in_obstacle() {
     assert_eq!(
         message(&edit_third_obstacle("std = 4.0", "std = 4.0\nsigma = 1.0")),
-        "case.toml:26:1: obstacles[2].sigma: unknown key `sigma` (allowed here: `radius`, `mean`, `std`)"
+        "case.toml:26:1: obstacles[2].sigma: unknown key `sigma` (allowed here: `radius`, `mean`, `std`, `cov`)"
     );
 }
 

@@ -11,6 +11,14 @@
 //! (`|q_i| + r_i^Δ < ρ_f`). In both threshold modes `p_i` decreases with
 //! the distance, so these balls are exactly the complement of the free set.
 //! Every violated condition is reported, not only the first.
+//!
+//! **Isotropy.** All of this assumes isotropic beliefs: only then is a
+//! Δ-region a ball (with a full covariance it is a non-convex-in-general,
+//! roughly elliptical set whose boundary has no closed form) and only then
+//! does the paper's `N(ε)` (its gradient lemma is in `s_i²`) apply. A scene
+//! with a full covariance ([`crate::field::Scene::is_isotropic`]) is
+//! refused with [`FieldError::Anisotropic`] rather than given a verdict
+//! computed on balls.
 
 use super::radius_and_variance;
 use crate::field::{FieldError, NavigationField, PnfField};
@@ -84,6 +92,11 @@ pub fn admissibility<const N: usize>(
 ) -> Result<Admissibility, FieldError> {
     crate::field::check_query(start)?;
     let scene = field.scene();
+    if !scene.is_isotropic() {
+        return Err(FieldError::Anisotropic(
+            "the admissibility check (Δ-regions as balls, the paper's N(ε))",
+        ));
+    }
     let dimension = N as u32;
     let robot_variance = scene.robot.std * scene.robot.std;
     let mut issues = Vec::new();

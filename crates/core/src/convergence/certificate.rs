@@ -131,6 +131,12 @@ pub fn certify<const N: usize>(
     domain: f64,
     options: &CheckOptions,
 ) -> Result<Certificate<N>, CheckError> {
+    if !field.scene().is_isotropic() {
+        return Err(crate::field::FieldError::Anisotropic(
+            "the numerical convergence certificate (channel seeds between Δ-balls)",
+        )
+        .into());
+    }
     if !(domain.is_finite() && domain > 0.0) {
         return Err(CheckError::InvalidOption {
             name: "domain",

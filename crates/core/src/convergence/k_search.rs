@@ -65,6 +65,7 @@ pub struct KSearch<const N: usize> {
 ///     target: Vector2::new(5.0, 0.0),
 ///     threshold: Threshold::MaxCollisionProbability(0.1),
 ///     obstacle_thresholds: None,
+///     covariances: None,
 ///     k: 4.0, // ignored by the search
 /// };
 /// let options = CheckOptions { seeds_per_axis: 6, ..CheckOptions::default() };

@@ -33,11 +33,14 @@ mod scene;
 
 pub use nf::{NfField, NfInflation};
 pub use pnf::PnfField;
-pub use scene::{ObstacleBelief, Robot, Scene, SceneError};
+pub use scene::{ObstacleBelief, Robot, Scene, SceneCovariances, SceneError, envelope_std};
 
-use crate::probability::ProbabilityError;
+use crate::probability::{
+    CovarianceError, CovarianceProbability, ProbabilityError, collision_probability_cov2,
+    collision_probability_cov3,
+};
 use crate::threshold::ThresholdError;
-use nalgebra::SVector;
+use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};
 use thiserror::Error;
 
 /// Everything a controller needs at one query point.
@@ -105,6 +108,13 @@ pub enum FieldError {
     /// A collision probability could not be evaluated.
     #[error(transparent)]
     Probability(#[from] ProbabilityError),
+    /// A full-covariance collision probability could not be evaluated.
+    #[error(transparent)]
+    Covariance(#[from] CovarianceError),
+    /// The scene has a full covariance where this computation only knows
+    /// isotropic beliefs (it refuses rather than use isotropic numbers).
+    #[error("{0} assumes isotropic beliefs; this scene has a full covariance")]
+    Anisotropic(&'static str),
     /// The query point has a non-finite component.
     #[error("query point component {index} must be finite, got {value}")]
     NonFiniteQuery {
@@ -118,6 +128,91 @@ pub enum FieldError {
         "the NF free world is empty: world_radius - robot.radius - z*robot.std = {0} must be > 0"
     )]
     EmptyNfWorld(f64),
+}
+
+/// `P(|X| ≤ R)`, `1 − P` and `∂P/∂g` for `X ~ N(offset, Σ)` at the
+/// scene's dimension (2 or 3; other dimensions have no full-covariance
+/// probability and fail with [`FieldError::Anisotropic`]).
+pub(crate) fn covariance_probability<const N: usize>(
+    offset: &SVector<f64, N>,
+    covariance: &SMatrix<f64, N, N>,
+    radius: f64,
+) -> Result<CovarianceProbability<N>, FieldError> {
+    let (probability, complement, gradient) = match N {
+        2 => {
+            let r = collision_probability_cov2(
+                &Vector2::from_column_slice(offset.as_slice()),
+                &Matrix2::from_column_slice(covariance.as_slice()),
+                radius,
+            )?;
+            (
+                r.probability,
+                r.complement,
+                SVector::from_column_slice(r.gradient.as_slice()),
+            )
+        }
+        3 => {
+            let r = collision_probability_cov3(
+                &Vector3::from_column_slice(offset.as_slice()),
+                &Matrix3::from_column_slice(covariance.as_slice()),
+                radius,
+            )?;
+            (
+                r.probability,
+                r.complement,
+                SVector::from_column_slice(r.gradient.as_slice()),
+            )
+        }
+        _ => return Err(FieldError::Anisotropic("a field outside 2-D and 3-D")),
+    };
+    Ok(CovarianceProbability {
+        probability,
+        complement,
+        gradient,
+    })
+}
+
+/// Rigorous tail bounds for `X ~ N(g, Σ)` and a ball of radius `R`: with
+/// `m = ||g| − R|` and `X − g ~ N(0, Σ)`, `|X − g|² ≤ λ_max |Z|²`, so
+///
+/// * outside (`|g| > R`): `p = P(|X| ≤ R) ≤ P(|X − g| ≥ m) ≤ 1 − F_n(0; m, λ_max)`;
+/// * inside (`|g| < R`): `q = P(|X| > R) ≤ P(|X − g| > m) ≤ 1 − F_n(0; m, λ_max)`.
+///
+/// When the bound is at most `negligible` this returns `(p, q) = (bound,
+/// 1)` or `(1, bound)` with a zero gradient; `None` otherwise (then the
+/// exact quadrature is used). The full-covariance terms use it with
+/// `negligible = 1e-30·level`: there `β = ℓ − p` rounds to `ℓ` (or is far
+/// below 0) and `∇β/β` is far below the other terms' rounding, while the
+/// quadrature would spend its panel budget resolving a `p` of 1e-100 to
+/// 14 digits. Reported probabilities there are this upper bound.
+pub(crate) fn negligible_bound<const N: usize>(
+    g: &SVector<f64, N>,
+    covariance: &SMatrix<f64, N, N>,
+    radius: f64,
+    negligible: f64,
+) -> Result<Option<CovarianceProbability<N>>, FieldError> {
+    let distance = g.norm();
+    let margin = (distance - radius).abs();
+    if margin == 0.0 {
+        return Ok(None);
+    }
+    let envelope = envelope_std(covariance);
+    let bound =
+        crate::probability::collision_probability(N as u32, 0.0, margin, envelope * envelope)?
+            .complement;
+    if bound > negligible {
+        return Ok(None);
+    }
+    let (probability, complement) = if distance > radius {
+        (bound, 1.0)
+    } else {
+        (1.0, bound)
+    };
+    Ok(Some(CovarianceProbability {
+        probability,
+        complement,
+        gradient: SVector::zeros(),
+    }))
 }
 
 pub(crate) fn check_query<const N: usize>(q: &SVector<f64, N>) -> Result<(), FieldError> {

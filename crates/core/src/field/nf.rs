@@ -27,13 +27,24 @@
 //! inflated by its own `z_i` from its own threshold; the world keeps the
 //! `z` of [`Scene::threshold`].
 //!
+//! **Beliefs with covariance.** A body with a full covariance `Σ` is
+//! inflated by its scene `std`, which [`Scene::validate`] requires to be at
+//! least `√λ_max(Σ)` (the simulator passes exactly `√λ_max`): the disc
+//! `R_i + z·√(λ_max(Σ_r) + λ_max(Σ_i))` contains the ellipse
+//! `R_i ⊕ z·Σ^{1/2}` of the offset, so the inflation is conservative for
+//! the NF (it blocks more than the anisotropic belief requires). The
+//! reported `p_i` stay exact (full-covariance probabilities).
+//!
 //! Each `β_i` is evaluated as `(d − ρ)(d + ρ)` to avoid cancellation at the
 //! boundary. The samples also report the exact collision probabilities
 //! `p_i(q)` under the beliefs, so NF and PNF paths can be compared.
 
-use super::{FieldError, FieldSample, NavigationField, Scene, check_query, finish_sample};
+use super::{
+    FieldError, FieldSample, NavigationField, Scene, check_query, covariance_probability,
+    finish_sample, negligible_bound,
+};
 use crate::probability::collision_probability;
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 /// Which standard deviation the NF's inflation `z·s` is measured in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -68,6 +79,9 @@ struct Term<const N: usize> {
     radius: f64,
     variance: f64,
     inflated_radius: f64,
+    covariance: Option<SMatrix<f64, N, N>>,
+    /// The obstacle's PNF level (Δ), the scale of a negligible probability.
+    level: f64,
 }
 
 /// The inflated deterministic NF of a [`Scene`].
@@ -119,6 +133,8 @@ impl<const N: usize> NfField<N> {
                     radius,
                     variance,
                     inflated_radius: radius + z * spread,
+                    covariance: scene.offset_covariance(index),
+                    level: scene.obstacle_threshold(index).workspace_level(),
                 })
             })
             .collect::<Result<Vec<_>, FieldError>>()?;
@@ -177,12 +193,27 @@ impl<const N: usize> NavigationField<N> for NfField<N> {
         let mut grad_log_beta = SVector::<f64, N>::zeros();
 
         let distance = q.norm();
-        let inside = collision_probability(
-            dimension,
-            distance,
-            self.world_inner_radius,
-            self.robot_variance,
-        )?;
+        let exit_probability = match self.scene.robot_full_covariance() {
+            Some(covariance) => {
+                // Deep inside, the bound (far below the workspace level).
+                let negligible = 1e-30 * self.scene.threshold.workspace_level();
+                match negligible_bound(q, &covariance, self.world_inner_radius, negligible)? {
+                    Some(bound) => bound.complement,
+                    None => {
+                        covariance_probability(q, &covariance, self.world_inner_radius)?.complement
+                    }
+                }
+            }
+            None => {
+                collision_probability(
+                    dimension,
+                    distance,
+                    self.world_inner_radius,
+                    self.robot_variance,
+                )?
+                .complement
+            }
+        };
         let beta0 =
             (self.inflated_world_radius - distance) * (self.inflated_world_radius + distance);
         if beta0 > 0.0 {
@@ -196,8 +227,20 @@ impl<const N: usize> NavigationField<N> for NfField<N> {
         for term in &self.terms {
             let offset = q - term.center;
             let d = offset.norm();
-            probabilities
-                .push(collision_probability(dimension, d, term.radius, term.variance)?.probability);
+            probabilities.push(match &term.covariance {
+                Some(covariance) => {
+                    let negligible = 1e-30 * term.level;
+                    match negligible_bound(&offset, covariance, term.radius, negligible)? {
+                        Some(bound) => bound.probability,
+                        None => {
+                            covariance_probability(&offset, covariance, term.radius)?.probability
+                        }
+                    }
+                }
+                None => {
+                    collision_probability(dimension, d, term.radius, term.variance)?.probability
+                }
+            });
             let beta = (d - term.inflated_radius) * (d + term.inflated_radius);
             if beta > 0.0 {
                 log_beta += beta.ln();
@@ -211,7 +254,7 @@ impl<const N: usize> NavigationField<N> for NfField<N> {
             &(q - self.scene.target),
             free.then_some((log_beta, grad_log_beta)),
             probabilities,
-            inside.complement,
+            exit_probability,
         ))
     }
 

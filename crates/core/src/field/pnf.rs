@@ -34,15 +34,91 @@
 //! with `w_0 = κ r_r` about the free-world radius. Reported collision
 //! probabilities are always the true `p_i`.
 //!
+//! **Beliefs with covariance (docs/covariance.md).** When the robot or
+//! obstacle `i` has a full covariance ([`Scene::covariances`]) the term
+//! uses the exact `p_i = P(|X| ≤ R_i)` for `X ~ N(q − q_i, Σ_r + Σ_i)`
+//! and its gradient vector `∇β_i = −∂p/∂g`
+//! ([`collision_probability_cov2`](crate::probability::collision_probability_cov2)/`3`);
+//! the workspace term likewise uses `X ~ N(q, Σ_r)`. Only
+//! max-collision-probability levels are defined for such terms (the
+//! confidence construction's `R_Δ` is an isotropic quantity). Thin
+//! directions are floored by raising every eigenvalue below `w_i²` to
+//! `w_i²` (the anisotropic Δ-boundary has no closed-form shift, so the
+//! floored term's boundary is that of the raised covariance, not the exact
+//! one). Isotropic terms never call the covariance routines: a scene
+//! without covariances computes exactly what it did before.
+//!
 //! The value and gradient are assembled in the stable log form of the
 //! [module docs](crate::field). Levels are computed once in
 //! [`PnfField::new`] (in confidence mode that is one quadrature-based root
 //! per obstacle); [`PnfField::with_k`] reuses them.
 
-use super::{FieldError, FieldSample, NavigationField, Scene, check_query, finish_sample};
-use crate::probability::{CollisionProbability, ProbabilityError, collision_probability};
-use crate::threshold::{BARRIER_WIDTH_RATIO, complement_level_radius, level_radius};
-use nalgebra::SVector;
+use super::scene::floor_eigenvalues;
+use super::{
+    FieldError, FieldSample, NavigationField, Scene, check_query, covariance_probability,
+    finish_sample, negligible_bound,
+};
+use crate::probability::{
+    CollisionProbability, CovarianceProbability, ProbabilityError, collision_probability,
+};
+use crate::threshold::{BARRIER_WIDTH_RATIO, Threshold, complement_level_radius, level_radius};
+use nalgebra::{SMatrix, SVector};
+
+/// A term's full covariance: the exact one and, where an eigenvalue is
+/// below the barrier floor `w²`, the floored one the barrier uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FullCovariance<const N: usize> {
+    exact: SMatrix<f64, N, N>,
+    barrier: Option<SMatrix<f64, N, N>>,
+}
+
+impl<const N: usize> FullCovariance<N> {
+    fn new(exact: SMatrix<f64, N, N>, contact_radius: f64) -> Self {
+        let width = BARRIER_WIDTH_RATIO * contact_radius;
+        FullCovariance {
+            exact,
+            barrier: floor_eigenvalues(&exact, width * width),
+        }
+    }
+
+    /// The exact probability and the barrier's (the same when unfloored),
+    /// or both the rigorous bound of [`negligible_bound`] where it is below
+    /// `1e-30·level` (the floored covariance's eigenvalues are at least the
+    /// exact ones, so its bound bounds both).
+    fn evaluate(
+        &self,
+        offset: &SVector<f64, N>,
+        radius: f64,
+        level: f64,
+    ) -> Result<(CovarianceProbability<N>, CovarianceProbability<N>), FieldError> {
+        let widest = self.barrier.as_ref().unwrap_or(&self.exact);
+        if let Some(bound) = negligible_bound(offset, widest, radius, 1e-30 * level)? {
+            return Ok((bound, bound));
+        }
+        let exact = covariance_probability(offset, &self.exact, radius)?;
+        let barrier = match &self.barrier {
+            None => exact,
+            Some(floored) => covariance_probability(offset, floored, radius)?,
+        };
+        Ok((exact, barrier))
+    }
+
+    /// The barrier's largest eigenvalue (for the paper bound's variances).
+    fn barrier_variance(&self) -> f64 {
+        let envelope = super::envelope_std(self.barrier.as_ref().unwrap_or(&self.exact));
+        envelope * envelope
+    }
+}
+
+/// `ℓ_i` of a term with a full covariance: only `Δ` is defined.
+fn anisotropic_level(threshold: Threshold) -> Result<f64, FieldError> {
+    match threshold {
+        Threshold::MaxCollisionProbability(delta) => Ok(delta),
+        Threshold::Confidence(_) => Err(FieldError::Anisotropic(
+            "the confidence threshold (the paper's R_Δ)",
+        )),
+    }
+}
 
 /// A floored barrier: the term is evaluated at `variance` (`w²`) and at the
 /// distance shifted by `shift` (`r^w − r^Δ`) so that it vanishes on the true
@@ -100,6 +176,7 @@ struct Term<const N: usize> {
     variance: f64,
     level: f64,
     barrier: Option<Barrier>,
+    covariance: Option<FullCovariance<N>>,
 }
 
 /// The PNF of a [`Scene`].
@@ -111,6 +188,7 @@ pub struct PnfField<const N: usize> {
     robot_variance: f64,
     workspace_level: f64,
     workspace_barrier: Option<Barrier>,
+    robot_covariance: Option<FullCovariance<N>>,
 }
 
 impl<const N: usize> PnfField<N> {
@@ -124,6 +202,17 @@ impl<const N: usize> PnfField<N> {
         for (index, obstacle) in scene.obstacles.iter().enumerate() {
             let radius = scene.robot.radius + obstacle.radius;
             let variance = robot_variance + obstacle.std * obstacle.std;
+            if let Some(covariance) = scene.offset_covariance(index) {
+                terms.push(Term {
+                    center: obstacle.mean,
+                    radius,
+                    variance,
+                    level: anisotropic_level(scene.obstacle_threshold(index))?,
+                    barrier: None,
+                    covariance: Some(FullCovariance::new(covariance, radius)),
+                });
+                continue;
+            }
             let level = scene
                 .obstacle_threshold(index)
                 .obstacle_level(dimension, radius, variance)?;
@@ -136,20 +225,27 @@ impl<const N: usize> PnfField<N> {
                 variance,
                 level,
                 barrier,
+                covariance: None,
             });
         }
         let world_inner_radius = scene.world_radius - scene.robot.radius;
         let workspace_level = scene.threshold.workspace_level();
         // Q_in is evaluated at |q| + (ρ^w − ρ_f), ρ the free-world radii
         // (`Q_in = Δ_0`), so β_0 still vanishes exactly at |q| = ρ_f.
-        let workspace_barrier = Barrier::of(scene.robot.radius, robot_variance, |v| {
-            Ok(complement_level_radius(
-                dimension,
-                world_inner_radius,
-                v,
-                workspace_level,
-            )?)
-        })?;
+        let robot_covariance = scene
+            .robot_full_covariance()
+            .map(|c| FullCovariance::new(c, scene.robot.radius));
+        let workspace_barrier = match robot_covariance {
+            Some(_) => None,
+            None => Barrier::of(scene.robot.radius, robot_variance, |v| {
+                Ok(complement_level_radius(
+                    dimension,
+                    world_inner_radius,
+                    v,
+                    workspace_level,
+                )?)
+            })?,
+        };
         Ok(PnfField {
             scene: scene.clone(),
             terms,
@@ -157,6 +253,7 @@ impl<const N: usize> PnfField<N> {
             robot_variance,
             workspace_level,
             workspace_barrier,
+            robot_covariance,
         })
     }
 
@@ -187,10 +284,23 @@ impl<const N: usize> PnfField<N> {
     /// these.
     pub fn barrier_variances(&self) -> Vec<f64> {
         let floored =
-            |variance: f64, barrier: Option<Barrier>| barrier.map_or(variance, |b| b.variance);
-        std::iter::once(floored(self.robot_variance, self.workspace_barrier))
-            .chain(self.terms.iter().map(|t| floored(t.variance, t.barrier)))
-            .collect()
+            |variance: f64, barrier: Option<Barrier>, covariance: &Option<FullCovariance<N>>| {
+                match covariance {
+                    Some(c) => c.barrier_variance(),
+                    None => barrier.map_or(variance, |b| b.variance),
+                }
+            };
+        std::iter::once(floored(
+            self.robot_variance,
+            self.workspace_barrier,
+            &self.robot_covariance,
+        ))
+        .chain(
+            self.terms
+                .iter()
+                .map(|t| floored(t.variance, t.barrier, &t.covariance)),
+        )
+        .collect()
     }
 
     /// `β_0, β_1, …, β_N` at `q` (workspace first), for diagnostics and the
@@ -199,24 +309,36 @@ impl<const N: usize> PnfField<N> {
         check_query(q)?;
         let dimension = N as u32;
         let mut out = Vec::with_capacity(self.terms.len() + 1);
-        let inside = collision_probability(
-            dimension,
-            q.norm(),
-            self.world_inner_radius,
-            self.robot_variance,
-        )?;
-        let inside = match self.workspace_barrier {
-            None => inside,
-            barrier => barrier_probability(
+        if let Some(covariance) = &self.robot_covariance {
+            let (_, barrier) =
+                covariance.evaluate(q, self.world_inner_radius, self.workspace_level)?;
+            out.push(self.workspace_level - barrier.complement);
+        } else {
+            let inside = collision_probability(
                 dimension,
                 q.norm(),
                 self.world_inner_radius,
                 self.robot_variance,
-                barrier,
-            )?,
-        };
-        out.push(self.workspace_level - inside.complement);
+            )?;
+            let inside = match self.workspace_barrier {
+                None => inside,
+                barrier => barrier_probability(
+                    dimension,
+                    q.norm(),
+                    self.world_inner_radius,
+                    self.robot_variance,
+                    barrier,
+                )?,
+            };
+            out.push(self.workspace_level - inside.complement);
+        }
         for term in &self.terms {
+            if let Some(covariance) = &term.covariance {
+                let (_, barrier) =
+                    covariance.evaluate(&(q - term.center), term.radius, term.level)?;
+                out.push(term.level - barrier.probability);
+                continue;
+            }
             let p = barrier_probability(
                 dimension,
                 (q - term.center).norm(),
@@ -240,35 +362,63 @@ impl<const N: usize> NavigationField<N> for PnfField<N> {
 
         // Workspace term β_0 = Δ_0 − Q_in.
         let distance = q.norm();
-        let inside = collision_probability(
-            dimension,
-            distance,
-            self.world_inner_radius,
-            self.robot_variance,
-        )?;
-        let barrier0 = match self.workspace_barrier {
-            None => inside,
-            barrier => barrier_probability(
+        let exit_probability = if let Some(covariance) = &self.robot_covariance {
+            // ∇β_0 = ∇P_in = ∂p/∂g at g = q.
+            let (inside, barrier) =
+                covariance.evaluate(q, self.world_inner_radius, self.workspace_level)?;
+            let beta0 = self.workspace_level - barrier.complement;
+            if beta0 > 0.0 {
+                log_beta += beta0.ln();
+                grad_log_beta += barrier.gradient / beta0;
+            } else {
+                free = false;
+            }
+            inside.complement
+        } else {
+            let inside = collision_probability(
                 dimension,
                 distance,
                 self.world_inner_radius,
                 self.robot_variance,
-                barrier,
-            )?,
-        };
-        let beta0 = self.workspace_level - barrier0.complement;
-        if beta0 > 0.0 {
-            log_beta += beta0.ln();
-            if distance > 0.0 {
-                grad_log_beta += q * (barrier0.derivative / (distance * beta0));
+            )?;
+            let barrier0 = match self.workspace_barrier {
+                None => inside,
+                barrier => barrier_probability(
+                    dimension,
+                    distance,
+                    self.world_inner_radius,
+                    self.robot_variance,
+                    barrier,
+                )?,
+            };
+            let beta0 = self.workspace_level - barrier0.complement;
+            if beta0 > 0.0 {
+                log_beta += beta0.ln();
+                if distance > 0.0 {
+                    grad_log_beta += q * (barrier0.derivative / (distance * beta0));
+                }
+            } else {
+                free = false;
             }
-        } else {
-            free = false;
-        }
+            inside.complement
+        };
 
         let mut probabilities = Vec::with_capacity(self.terms.len());
         for term in &self.terms {
             let offset = q - term.center;
+            if let Some(covariance) = &term.covariance {
+                let (exact, barrier) = covariance.evaluate(&offset, term.radius, term.level)?;
+                probabilities.push(exact.probability);
+                let beta = term.level - barrier.probability;
+                if beta > 0.0 {
+                    log_beta += beta.ln();
+                    // ∇β_i = −∂p/∂g (g = q − q_i).
+                    grad_log_beta -= barrier.gradient / beta;
+                } else {
+                    free = false;
+                }
+                continue;
+            }
             let d = offset.norm();
             let exact = collision_probability(dimension, d, term.radius, term.variance)?;
             probabilities.push(exact.probability);
@@ -292,7 +442,7 @@ impl<const N: usize> NavigationField<N> for PnfField<N> {
             &(q - self.scene.target),
             free.then_some((log_beta, grad_log_beta)),
             probabilities,
-            inside.complement,
+            exit_probability,
         ))
     }
 

@@ -10,7 +10,7 @@
 //! `obstacles[2].std must be >= 0, got -1`.
 
 use crate::threshold::Threshold;
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector, SymmetricEigen};
 use thiserror::Error;
 
 /// Gaussian belief about an obstacle: a ball of `radius` whose centre is
@@ -35,6 +35,61 @@ pub struct Robot {
     pub std: f64,
 }
 
+/// Full covariances of the beliefs' centres (docs/covariance.md, "Beliefs
+/// with covariance"). An entry `None` is the isotropic `std² I` of the
+/// body's [`Robot::std`] / [`ObstacleBelief::std`]; an entry `Some(Σ)`
+/// replaces it (then `std` must be at least `√λ_max(Σ)`, the isotropic
+/// envelope that the NF baseline inflates by and that isotropic-only
+/// consumers would read — those refuse such scenes,
+/// [`Scene::is_isotropic`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneCovariances<const N: usize> {
+    /// `Σ_r`, the robot centre's covariance, or `None` (`σ_r² I`).
+    pub robot: Option<SMatrix<f64, N, N>>,
+    /// `Σ_i` per obstacle (scene order), `None` for `σ_i² I`.
+    pub obstacles: Vec<Option<SMatrix<f64, N, N>>>,
+}
+
+/// `√λ_max(Σ)` of a symmetric matrix (0 for a negative λ_max).
+pub fn envelope_std<const N: usize>(covariance: &SMatrix<f64, N, N>) -> f64 {
+    largest_eigenvalue(covariance).max(0.0).sqrt()
+}
+
+fn eigenvalues<const N: usize>(covariance: &SMatrix<f64, N, N>) -> Vec<f64> {
+    let dynamic = nalgebra::DMatrix::from_column_slice(N, N, covariance.as_slice());
+    SymmetricEigen::new(dynamic)
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect()
+}
+
+/// `Σ` with every eigenvalue below `floor` raised to it, or `None` when
+/// none is below (the thin-belief barrier floor of an anisotropic term).
+pub(crate) fn floor_eigenvalues<const N: usize>(
+    covariance: &SMatrix<f64, N, N>,
+    floor: f64,
+) -> Option<SMatrix<f64, N, N>> {
+    let dynamic = nalgebra::DMatrix::from_column_slice(N, N, covariance.as_slice());
+    let eigen = SymmetricEigen::new(dynamic);
+    if eigen.eigenvalues.iter().all(|&l| l >= floor) {
+        return None;
+    }
+    let raised = eigen.eigenvalues.map(|l| l.max(floor));
+    let v = &eigen.eigenvectors;
+    let rebuilt = v * nalgebra::DMatrix::from_diagonal(&raised) * v.transpose();
+    let symmetric = (&rebuilt + rebuilt.transpose()) * 0.5;
+    Some(SMatrix::<f64, N, N>::from_column_slice(
+        symmetric.as_slice(),
+    ))
+}
+
+fn largest_eigenvalue<const N: usize>(covariance: &SMatrix<f64, N, N>) -> f64 {
+    eigenvalues(covariance)
+        .into_iter()
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// A complete planning scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene<const N: usize> {
@@ -57,6 +112,50 @@ pub struct Scene<const N: usize> {
     pub obstacle_thresholds: Option<Vec<Threshold>>,
     /// The PNF/NF exponent `k >= 1` (real; the paper uses integers).
     pub k: f64,
+    /// Full covariances, or `None`: every belief isotropic (the paper's
+    /// scenes; the field then never calls the covariance routines).
+    pub covariances: Option<SceneCovariances<N>>,
+}
+
+/// Finite, symmetric within `1e-12·max|Σ_ij|`, eigenvalues `>= −1e-12·λ_max`.
+fn check_covariance<const N: usize>(
+    field: &str,
+    matrix: &SMatrix<f64, N, N>,
+) -> Result<(), SceneError> {
+    let error = |message: String| SceneError::Covariance {
+        field: field.to_string(),
+        message,
+    };
+    let scale = matrix.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    for row in 0..N {
+        for column in 0..N {
+            let value = matrix[(row, column)];
+            if !value.is_finite() {
+                return Err(error(format!(
+                    "entry [{row}][{column}] must be finite, got {value}"
+                )));
+            }
+        }
+    }
+    for row in 0..N {
+        for column in row + 1..N {
+            let (upper, lower) = (matrix[(row, column)], matrix[(column, row)]);
+            if (upper - lower).abs() > 1e-12 * scale {
+                return Err(error(format!(
+                    "must be symmetric: [{row}][{column}] = {upper} but [{column}][{row}] = {lower}"
+                )));
+            }
+        }
+    }
+    let values = eigenvalues(matrix);
+    let largest = values.iter().copied().fold(0.0_f64, f64::max);
+    let smallest = values.iter().copied().fold(f64::INFINITY, f64::min);
+    if smallest < -1e-12 * largest.max(f64::MIN_POSITIVE) {
+        return Err(error(format!(
+            "must be positive semi-definite: eigenvalue {smallest} (largest {largest})"
+        )));
+    }
+    Ok(())
 }
 
 /// A scene value that is out of its domain.
@@ -71,6 +170,16 @@ pub enum SceneError {
         requirement: String,
         /// The offending value.
         value: f64,
+    },
+    /// A covariance matrix that is not finite, symmetric and positive
+    /// semi-definite, or given where the dimension has no full-covariance
+    /// probability.
+    #[error("{field}: {message}")]
+    Covariance {
+        /// Path of the matrix, e.g. `covariances.obstacles[1]`.
+        field: String,
+        /// What is wrong.
+        message: String,
     },
     /// The dimension `N` must be at least 1.
     #[error("the dimension must be at least 1, got {0}")]
@@ -171,7 +280,97 @@ impl<const N: usize> Scene<N> {
         if self.k < 1.0 {
             return Err(invalid("k", ">= 1", self.k));
         }
+        if let Some(covariances) = &self.covariances {
+            self.validate_covariances(covariances)?;
+        }
         Ok(())
+    }
+
+    fn validate_covariances(&self, covariances: &SceneCovariances<N>) -> Result<(), SceneError> {
+        if covariances.obstacles.len() != self.obstacles.len() {
+            return Err(invalid(
+                "covariances.obstacles.len()",
+                format!("the obstacle count ({})", self.obstacles.len()),
+                covariances.obstacles.len() as f64,
+            ));
+        }
+        let bodies = std::iter::once((
+            "covariances.robot".to_string(),
+            "robot.std".to_string(),
+            &covariances.robot,
+            self.robot.std,
+        ))
+        .chain(
+            covariances
+                .obstacles
+                .iter()
+                .zip(&self.obstacles)
+                .enumerate()
+                .map(|(i, (c, o))| {
+                    (
+                        format!("covariances.obstacles[{i}]"),
+                        format!("obstacles[{i}].std"),
+                        c,
+                        o.std,
+                    )
+                }),
+        );
+        for (field, std_field, matrix, std) in bodies {
+            let Some(matrix) = matrix else { continue };
+            if N != 2 && N != 3 {
+                return Err(SceneError::Covariance {
+                    field,
+                    message: format!("full covariances exist in 2-D and 3-D only, not {N}-D"),
+                });
+            }
+            check_covariance(&field, matrix)?;
+            let envelope = envelope_std(matrix);
+            if std < envelope * (1.0 - 1e-12) {
+                return Err(invalid(
+                    std_field,
+                    format!(">= sqrt(largest eigenvalue of {field}) = {envelope}"),
+                    std,
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether every belief is isotropic (no covariance given). Consumers
+    /// that only know isotropic beliefs (the admissibility check and the
+    /// paper bound, the path-risk tube) refuse scenes where this is false.
+    pub fn is_isotropic(&self) -> bool {
+        self.covariances
+            .as_ref()
+            .is_none_or(|c| c.robot.is_none() && c.obstacles.iter().all(Option::is_none))
+    }
+
+    /// `Σ_r`: the robot's covariance (`σ_r² I` without one).
+    pub fn robot_covariance(&self) -> SMatrix<f64, N, N> {
+        self.covariances
+            .as_ref()
+            .and_then(|c| c.robot)
+            .unwrap_or_else(|| SMatrix::<f64, N, N>::identity() * (self.robot.std * self.robot.std))
+    }
+
+    /// `Σ_r + Σ_i`, the covariance of the robot–obstacle offset of
+    /// obstacle `i`, when either body has a full covariance (`None` for
+    /// two isotropic beliefs, or `i` out of range).
+    pub fn offset_covariance(&self, i: usize) -> Option<SMatrix<f64, N, N>> {
+        let covariances = self.covariances.as_ref()?;
+        let obstacle = self.obstacles.get(i)?;
+        let own = covariances.obstacles.get(i).copied().flatten();
+        if covariances.robot.is_none() && own.is_none() {
+            return None;
+        }
+        let own =
+            own.unwrap_or_else(|| SMatrix::<f64, N, N>::identity() * (obstacle.std * obstacle.std));
+        Some(self.robot_covariance() + own)
+    }
+
+    /// The robot's own full covariance, when it has one.
+    pub fn robot_full_covariance(&self) -> Option<SMatrix<f64, N, N>> {
+        self.covariances.as_ref().and_then(|c| c.robot)
     }
 
     /// The same scene with another exponent `k` (not validated here).

@@ -42,6 +42,7 @@ pub fn scene() -> Scene<2> {
         target: Vector2::new(13.0, 0.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k: 4.0,
     }
 }
@@ -114,6 +115,7 @@ pub fn spatial_scene() -> Scene<3> {
         target: Vector3::new(12.0, 0.0, 1.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k: 4.0,
     }
 }

@@ -96,6 +96,7 @@ fn contours_without_obstacles_are_circles_around_the_target() {
         target: Vector2::new(2.0, -1.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k: 3.0,
     };
     let mut spec = FieldFigure::new(scene);

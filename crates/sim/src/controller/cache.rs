@@ -73,6 +73,8 @@ impl<const N: usize> Field<N> {
 pub(super) struct FieldKey<const N: usize> {
     robot_variance: f64,
     obstacles: Vec<(SVector<f64, N>, f64)>,
+    /// Every full covariance (robot first), `None` where isotropic.
+    covariances: Vec<Option<nalgebra::SMatrix<f64, N, N>>>,
 }
 
 impl<const N: usize> FieldKey<N> {
@@ -84,6 +86,7 @@ impl<const N: usize> FieldKey<N> {
                 .iter()
                 .map(|b| (b.mean, b.variance))
                 .collect(),
+            covariances: covariances_of(belief),
         }
     }
 
@@ -96,7 +99,20 @@ impl<const N: usize> FieldKey<N> {
                 .iter()
                 .zip(&belief.obstacles)
                 .all(|((m, v), b)| *m == b.mean && *v == b.variance)
+            && self.covariances.first().copied().flatten() == belief.robot.covariance
+            && self
+                .covariances
+                .iter()
+                .skip(1)
+                .zip(&belief.obstacles)
+                .all(|(c, b)| *c == b.covariance)
     }
+}
+
+fn covariances_of<const N: usize>(belief: &Belief<N>) -> Vec<Option<nalgebra::SMatrix<f64, N, N>>> {
+    std::iter::once(belief.robot.covariance)
+        .chain(belief.obstacles.iter().map(|o| o.covariance))
+        .collect()
 }
 
 /// Most fields a [`FieldCache`] keeps; further fields are built but not
@@ -200,6 +216,21 @@ pub(super) fn cache_key<const N: usize>(belief: &Belief<N>) -> Vec<u64> {
     for obstacle in &belief.obstacles {
         key.extend(obstacle.mean.iter().map(|x| x.to_bits()));
         key.push(obstacle.variance.to_bits());
+    }
+    // Full covariances only where present (isotropic keys are as before):
+    // a marker per body, then its entries.
+    if belief.is_anisotropic() {
+        for covariance in std::iter::once(&belief.robot.covariance)
+            .chain(belief.obstacles.iter().map(|o| &o.covariance))
+        {
+            match covariance {
+                None => key.push(0),
+                Some(c) => {
+                    key.push(1);
+                    key.extend(c.iter().map(|x| x.to_bits()));
+                }
+            }
+        }
     }
     key
 }

@@ -3,7 +3,7 @@
 //! Δ-regions that its threshold puts around each obstacle.
 
 use nalgebra::SVector;
-use pnf_core::field::{ObstacleBelief, Robot, Scene};
+use pnf_core::field::{ObstacleBelief, Robot, Scene, SceneCovariances};
 use pnf_core::threshold::{Threshold, level_radius};
 
 use crate::belief::Belief;
@@ -85,6 +85,12 @@ impl<const N: usize> ControllerConfig<N> {
             threshold: self.threshold,
             obstacle_thresholds: self.obstacle_thresholds.clone(),
             k: self.k,
+            // Only anisotropic beliefs carry covariances into the scene, so
+            // isotropic runs build exactly the scenes they always did.
+            covariances: belief.is_anisotropic().then(|| SceneCovariances {
+                robot: belief.robot.covariance,
+                obstacles: belief.obstacles.iter().map(|o| o.covariance).collect(),
+            }),
         }
     }
 }
@@ -159,7 +165,9 @@ impl ControllerLevels {
 /// confidence c), recomputed only for obstacles whose combined variance
 /// changed (a root solve each); for the NF it is the inflated disc
 /// `R_i + z_i s_i` (rebuilt when any variance changes: the uniform margin
-/// depends on all of them) and the probability at its edge.
+/// depends on all of them) and the probability at its edge. A PNF
+/// obstacle whose offset has a full covariance has no radius (its
+/// Δ-region is not a ball; the log draws its covariance ellipse instead).
 #[derive(Debug, Clone, Default)]
 pub struct DeltaRegions {
     radii: Vec<Option<f64>>,
@@ -217,7 +225,14 @@ impl DeltaRegions {
                     });
                 }
                 None if changed[index] => {
-                    self.radii[index] = config.delta_region_radius(index, variance);
+                    // A full covariance's Δ-region is no ball: no radius.
+                    let anisotropic =
+                        belief.robot.covariance.is_some() || obstacle.covariance.is_some();
+                    self.radii[index] = if anisotropic {
+                        None
+                    } else {
+                        config.delta_region_radius(index, variance)
+                    };
                     self.levels[index] = config
                         .obstacle_threshold(index)
                         .obstacle_level(N as u32, combined, variance)

@@ -193,6 +193,13 @@ pub(crate) fn predict_on<const N: usize>(
     levels: &ControllerLevels,
     belief: &crate::belief::Belief<N>,
 ) -> Result<RiskPrediction, SimError> {
+    // The tube measure is of N(μ, s²I); a full covariance is refused.
+    if scenario.is_anisotropic() || belief.is_anisotropic() {
+        return Err(SimError::Anisotropic {
+            file: scenario.file().to_string(),
+            what: "the path-risk prediction (tube measure of N(μ, s²I))",
+        });
+    }
     let config = scenario.controller_config(kind, k).with_levels(levels);
     let threshold = levels.threshold;
     let scene = config.scene(belief);

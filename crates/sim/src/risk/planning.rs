@@ -50,6 +50,7 @@ pub fn robot_variance_at<const N: usize>(scenario: &TypedScenario<'_, N>, time: 
                 body: Body::Robot,
                 position: mean,
                 variance: sensor.std * sensor.std,
+                covariance: None,
             });
         }
         estimator.predict(&zero, dt);

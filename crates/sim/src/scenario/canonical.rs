@@ -125,12 +125,23 @@ pub(super) fn text(scenario: &Scenario) -> String {
     let SensorsSpec {
         robot: robot_sensor,
         obstacles: obstacle_sensor,
+        robot_axes,
+        obstacle_axes,
     } = sensors;
-    for (name, SensorSpec { std, rate }) in
-        [("robot", robot_sensor), ("obstacles", obstacle_sensor)]
-    {
+    let dimension = match placement {
+        Placement::Planar(_) => 2,
+        Placement::Spatial(_) => 3,
+    };
+    for (name, SensorSpec { std, rate }, axes) in [
+        ("robot", robot_sensor, robot_axes),
+        ("obstacles", obstacle_sensor, obstacle_axes),
+    ] {
         out.number(&format!("sensors.{name}.std"), *std);
         out.number(&format!("sensors.{name}.rate"), *rate);
+        // Per-axis STDs only where given (isotropic texts unchanged).
+        if let Some(axes) = axes {
+            out.numbers(&format!("sensors.{name}.axes"), &axes[..dimension]);
+        }
     }
     let SimulationSpec {
         estimator,
@@ -164,6 +175,19 @@ fn positions(out: &mut Text, placement: &Placement) {
         out.numbers("robot.mean", p.robot_mean.as_slice());
         for (index, mean) in p.obstacle_means.iter().enumerate() {
             out.numbers(&format!("obstacles[{index}].mean"), mean.as_slice());
+        }
+        // Full covariances (row-major) only where given, so the texts of
+        // isotropic scenarios are unchanged.
+        if let Some(covariance) = &p.robot_covariance {
+            out.numbers("robot.cov", covariance.transpose().as_slice());
+        }
+        for (index, covariance) in p.obstacle_covariances.iter().enumerate() {
+            if let Some(covariance) = covariance {
+                out.numbers(
+                    &format!("obstacles[{index}].cov"),
+                    covariance.transpose().as_slice(),
+                );
+            }
         }
         if let Some(truth) = &p.given_truth {
             out.numbers("truth.robot", truth.robot.as_slice());

@@ -269,6 +269,8 @@ impl Scenario {
     pub fn with_k(mut self, k: KChoice) -> Result<Scenario, ScenarioError> {
         if let KChoice::Value(value) = k {
             validate::check_k(&self.file, value)?;
+        } else if self.is_anisotropic() {
+            validate::check_anisotropic_k(&self.file)?;
         }
         self.controller.k = k;
         Ok(self)
@@ -278,6 +280,9 @@ impl Scenario {
     /// (0, 1)).
     pub fn with_threshold(mut self, threshold: ThresholdSpec) -> Result<Scenario, ScenarioError> {
         validate::check_threshold(&self.file, threshold)?;
+        if self.is_anisotropic() {
+            validate::check_anisotropic_threshold(&self.file, threshold)?;
+        }
         self.controller.threshold = threshold;
         Ok(self)
     }
@@ -292,6 +297,24 @@ impl Scenario {
     pub fn with_file_label(mut self, file: impl Into<String>) -> Scenario {
         self.file = file.into();
         self
+    }
+
+    /// Whether any belief is anisotropic or can become so: a body with a
+    /// full covariance (`cov`, or `std` per axis), or a per-axis sensor
+    /// fused by the Kalman estimator. Consumers that only know isotropic
+    /// beliefs (path risk, the convergence check, plots) refuse such
+    /// scenarios.
+    pub fn is_anisotropic(&self) -> bool {
+        fn any<const N: usize>(p: &Positions<N>) -> bool {
+            p.robot_covariance.is_some() || p.obstacle_covariances.iter().any(Option::is_some)
+        }
+        let bodies = match &self.placement {
+            Placement::Planar(p) => any(p),
+            Placement::Spatial(p) => any(p),
+        };
+        bodies
+            || (self.simulation.estimator == EstimatorKind::Kalman
+                && (self.sensors.robot_axes.is_some() || self.sensors.obstacle_axes.is_some()))
     }
 
     /// A canonical, version-stable text of the scenario's content (its

@@ -31,8 +31,9 @@ pub(crate) struct RawScenario {
 pub(crate) struct RawRobot {
     pub radius: f64,
     pub mean: Vec<f64>,
-    pub std: f64,
+    pub std: Option<RawStd>,
     pub speed_limit: f64,
+    pub cov: Option<Vec<Vec<f64>>>,
 }
 
 /// One `[[obstacles]]` entry.
@@ -41,7 +42,47 @@ pub(crate) struct RawRobot {
 pub(crate) struct RawObstacle {
     pub radius: f64,
     pub mean: Vec<f64>,
-    pub std: f64,
+    pub std: Option<RawStd>,
+    pub cov: Option<Vec<Vec<f64>>>,
+}
+
+/// `std = 1.5` (isotropic) or `std = [σx, σy(, σz)]` (per axis),
+/// type-checked here, range- and length-checked in stage two.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum RawStd {
+    Scalar(f64),
+    Axes(Vec<f64>),
+}
+
+impl<'de> Deserialize<'de> for RawStd {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct StdVisitor;
+        impl<'de> Visitor<'de> for StdVisitor {
+            type Value = RawStd;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                // As for a plain `f64` key (the per-axis list is the other
+                // accepted form, documented in scenarios/README.md).
+                f.write_str("f64")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<RawStd, E> {
+                Ok(RawStd::Scalar(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<RawStd, E> {
+                Ok(RawStd::Scalar(v as f64))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<RawStd, E> {
+                Ok(RawStd::Scalar(v))
+            }
+            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<RawStd, A::Error> {
+                let mut values = Vec::new();
+                while let Some(value) = seq.next_element::<f64>()? {
+                    values.push(value);
+                }
+                Ok(RawStd::Axes(values))
+            }
+        }
+        deserializer.deserialize_any(StdVisitor)
+    }
 }
 
 /// `[controller]`.
@@ -103,7 +144,7 @@ pub(crate) struct RawSensors {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawSensor {
-    pub std: f64,
+    pub std: RawStd,
     pub rate: f64,
 }
 

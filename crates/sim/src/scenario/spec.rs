@@ -9,7 +9,10 @@ use serde::Serialize;
 pub struct RobotSpec {
     /// Radius, > 0.
     pub radius: f64,
-    /// Per-axis standard deviation of the start belief, >= 0.
+    /// Per-axis standard deviation of the start belief, >= 0; for a belief
+    /// with a full covariance (`cov`, or `std` per axis) its envelope
+    /// `√λ_max(Σ)` (the covariance itself is in the typed scenario,
+    /// [`super::TypedScenario::robot_covariance`]).
     pub std: f64,
     /// Largest commanded speed, > 0.
     pub speed_limit: f64,
@@ -20,7 +23,9 @@ pub struct RobotSpec {
 pub struct ObstacleSpec {
     /// Radius, > 0.
     pub radius: f64,
-    /// Per-axis standard deviation of that belief, >= 0.
+    /// Per-axis standard deviation of that belief, >= 0; with a full
+    /// covariance its envelope `√λ_max(Σ)`
+    /// ([`super::TypedScenario::obstacle_covariances`]).
     pub std: f64,
 }
 
@@ -164,7 +169,8 @@ pub enum AdmissibilityPolicy {
 /// One sensor: Gaussian noise on the true position at a fixed rate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SensorSpec {
-    /// Per-axis noise standard deviation, >= 0.
+    /// Per-axis noise standard deviation, >= 0 (for a per-axis sensor,
+    /// [`SensorsSpec::robot_axes`], the largest).
     pub std: f64,
     /// Observations per second; 0 switches the sensor off.
     pub rate: f64,
@@ -185,6 +191,12 @@ pub struct SensorsSpec {
     pub robot: SensorSpec,
     /// Observes each obstacle's true position (default off).
     pub obstacles: SensorSpec,
+    /// `sensors.robot.std = [σx, σy(, σz)]` with unequal entries: the
+    /// robot sensor's noise STD per axis (trailing entries 0 in 2-D);
+    /// `None`: isotropic `std`.
+    pub robot_axes: Option<[f64; 3]>,
+    /// The same for the obstacle sensors.
+    pub obstacle_axes: Option<[f64; 3]>,
 }
 
 /// How beliefs evolve.
@@ -194,7 +206,9 @@ pub enum EstimatorKind {
     /// The paper's fixed beliefs: covariances never change, the robot mean
     /// follows the commanded motion, observations are ignored.
     Static,
-    /// An isotropic Kalman filter per body that fuses the observations.
+    /// A Kalman filter per body that fuses the observations: isotropic
+    /// (scalar variance) while the belief and the sensor are, full
+    /// covariance otherwise.
     Kalman,
 }
 

@@ -7,7 +7,7 @@
 //! else, so its positions always have `N` components and its physics
 //! builder is the adapter for `N`.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 use pnf_core::field::Scene;
 
 use super::{ControllerKind, Scenario};
@@ -22,6 +22,10 @@ pub(crate) struct Positions<const N: usize> {
     pub(crate) robot_mean: SVector<f64, N>,
     pub(crate) obstacle_means: Vec<SVector<f64, N>>,
     pub(crate) given_truth: Option<GivenTruth<N>>,
+    /// The robot's full start covariance (`cov`, or `std` per axis).
+    pub(crate) robot_covariance: Option<SMatrix<f64, N, N>>,
+    /// Each obstacle's full covariance, `None` where isotropic.
+    pub(crate) obstacle_covariances: Vec<Option<SMatrix<f64, N, N>>>,
 }
 
 /// The positions of either dimension (private to the crate).
@@ -119,15 +123,38 @@ impl<'a, const N: usize> TypedScenario<'a, N> {
         self.positions.given_truth.as_ref()
     }
 
-    /// The prior belief: start means and deviations of the file.
+    /// The robot's full start covariance, when the file gives one (`cov`,
+    /// or `std` per axis with unequal entries).
+    pub fn robot_covariance(&self) -> Option<SMatrix<f64, N, N>> {
+        self.positions.robot_covariance
+    }
+
+    /// Each obstacle's full covariance (`None` where isotropic).
+    pub fn obstacle_covariances(&self) -> &'a [Option<SMatrix<f64, N, N>>] {
+        &self.positions.obstacle_covariances
+    }
+
+    /// The prior belief: start means and deviations (or covariances) of
+    /// the file.
     pub fn prior_belief(&self) -> Belief<N> {
+        let body = |mean: SVector<f64, N>, std: f64, covariance: Option<SMatrix<f64, N, N>>| {
+            match covariance {
+                None => BodyBelief::new(mean, std),
+                Some(covariance) => BodyBelief::with_covariance(mean, covariance),
+            }
+        };
         Belief {
-            robot: BodyBelief::new(self.robot_mean(), self.scenario.robot().std),
+            robot: body(
+                self.robot_mean(),
+                self.scenario.robot().std,
+                self.robot_covariance(),
+            ),
             obstacles: self
                 .obstacle_means()
                 .iter()
                 .zip(self.scenario.obstacles())
-                .map(|(mean, spec)| BodyBelief::new(*mean, spec.std))
+                .zip(self.obstacle_covariances())
+                .map(|((mean, spec), covariance)| body(*mean, spec.std, *covariance))
                 .collect(),
         }
     }

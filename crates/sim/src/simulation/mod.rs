@@ -263,9 +263,19 @@ impl<const N: usize> Simulation<N> {
                 actuator: Actuator::new(scenario.simulation().physics, dt),
                 obstacles: true_obstacles,
             },
-            robot_sensor: Sensor::new(sensors.robot, stream(seed, Stream::RobotSensor)),
+            robot_sensor: Sensor::with_axes(
+                sensors.robot,
+                sensors.robot_axes,
+                stream(seed, Stream::RobotSensor),
+            ),
             obstacle_sensors: (0..count)
-                .map(|i| Sensor::new(sensors.obstacles, stream(seed, Stream::ObstacleSensor(i))))
+                .map(|i| {
+                    Sensor::with_axes(
+                        sensors.obstacles,
+                        sensors.obstacle_axes,
+                        stream(seed, Stream::ObstacleSensor(i)),
+                    )
+                })
                 .collect(),
             estimator: Estimator::new(
                 scenario.simulation().estimator,
@@ -326,6 +336,7 @@ impl<const N: usize> Simulation<N> {
                 body: Body::Robot,
                 position,
                 variance,
+                covariance: self.robot_sensor.covariance(),
             });
         }
         for (index, (sensor, truth)) in self
@@ -339,6 +350,7 @@ impl<const N: usize> Simulation<N> {
                     body: Body::Obstacle(index),
                     position,
                     variance,
+                    covariance: sensor.covariance(),
                 });
             }
         }

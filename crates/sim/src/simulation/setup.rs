@@ -123,9 +123,20 @@ pub(crate) fn draw_truth<const N: usize>(
         return (given.robot, given.obstacles.clone());
     }
     let mut rng = stream(seed, Stream::Truth);
-    let mut draw = |b: &BodyBelief<N>| match Normal::new(0.0, b.std()) {
-        Ok(normal) => b.mean + SVector::<f64, N>::from_fn(|_, _| normal.sample(&mut rng)),
-        Err(_) => b.mean,
+    let mut draw = |b: &BodyBelief<N>| match &b.covariance {
+        // A full covariance: mean + V Λ^{1/2} z, z ~ N(0, I) (N draws, as
+        // for an isotropic belief).
+        Some(covariance) => match Normal::new(0.0, 1.0) {
+            Ok(normal) => {
+                let z = SVector::<f64, N>::from_fn(|_, _| normal.sample(&mut rng));
+                b.mean + square_root(covariance) * z
+            }
+            Err(_) => b.mean,
+        },
+        None => match Normal::new(0.0, b.std()) {
+            Ok(normal) => b.mean + SVector::<f64, N>::from_fn(|_, _| normal.sample(&mut rng)),
+            Err(_) => b.mean,
+        },
     };
     let robot_radius = scenario.robot().radius;
     let overlaps = |robot: &SVector<f64, N>, obstacles: &[SVector<f64, N>]| {
@@ -148,6 +159,18 @@ pub(crate) fn draw_truth<const N: usize>(
             return (robot, obstacles);
         }
     }
+}
+
+/// `V Λ^{1/2}` of a symmetric positive semi-definite `Σ = V Λ Vᵀ`
+/// (negative rounding eigenvalues as 0): `Σ = A Aᵀ`.
+fn square_root<const N: usize>(
+    covariance: &nalgebra::SMatrix<f64, N, N>,
+) -> nalgebra::SMatrix<f64, N, N> {
+    let dynamic = nalgebra::DMatrix::from_column_slice(N, N, covariance.as_slice());
+    let eigen = nalgebra::SymmetricEigen::new(dynamic);
+    let roots = eigen.eigenvalues.map(|l| l.max(0.0).sqrt());
+    let factor = &eigen.eigenvectors * nalgebra::DMatrix::from_diagonal(&roots);
+    nalgebra::SMatrix::<f64, N, N>::from_column_slice(factor.as_slice())
 }
 
 /// Most draws of the truth under `reject_start_overlap`.

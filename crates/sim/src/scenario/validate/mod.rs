@@ -9,6 +9,7 @@
 mod bodies;
 mod check;
 mod controller;
+mod covariance;
 mod expect;
 mod geometry;
 mod run;
@@ -118,13 +119,14 @@ fn validate_at<const N: usize>(
 ) -> Result<Scenario, ScenarioError> {
     let check = Check { file };
     let world_radius = check.positive("world_radius", raw.world_radius)?;
-    let (robot, robot_mean) = bodies::robot::<N>(&check, &raw.robot)?;
+    let (robot, robot_mean, robot_covariance) = bodies::robot::<N>(&check, &raw.robot)?;
     let target = check.vector::<N>("target", &raw.target)?;
     let target_tolerance =
         check.positive("target_tolerance", raw.target_tolerance.unwrap_or(0.5))?;
-    let (obstacles, obstacle_means) = bodies::obstacles::<N>(&check, &raw.obstacles)?;
+    let (obstacles, obstacle_means, obstacle_covariances) =
+        bodies::obstacles::<N>(&check, &raw.obstacles)?;
     let controller = controller::controller(&check, &raw.controller, target_tolerance)?;
-    let sensors = run::sensors(&check, raw.sensors.as_ref())?;
+    let sensors = run::sensors::<N>(&check, raw.sensors.as_ref())?;
     let simulation = run::simulation(&check, raw.simulation.as_ref())?;
     let given_truth = truth::truth::<N>(&check, raw.truth.as_ref(), obstacles.len())?;
     let reject_start_overlap = truth::reject_start_overlap(&check, raw.truth.as_ref())?;
@@ -134,6 +136,8 @@ fn validate_at<const N: usize>(
         robot_mean,
         obstacle_means,
         given_truth,
+        robot_covariance,
+        obstacle_covariances,
     };
     geometry::check(&check, world_radius, &robot, &obstacles, &positions)?;
     geometry::f32_resolution(
@@ -142,6 +146,13 @@ fn validate_at<const N: usize>(
         robot.speed_limit,
         simulation.time_step,
     )?;
+    let anisotropic = positions.robot_covariance.is_some()
+        || positions.obstacle_covariances.iter().any(Option::is_some)
+        || (simulation.estimator == super::EstimatorKind::Kalman
+            && (sensors.robot_axes.is_some() || sensors.obstacle_axes.is_some()));
+    if anisotropic {
+        covariance::supported(&check, &controller)?;
+    }
     Ok(Scenario {
         file: file.to_string(),
         description: raw.description,
@@ -167,6 +178,23 @@ fn validate_at<const N: usize>(
 /// `controller.k` as a number: finite and >= 1.
 pub(crate) fn check_k(file: &str, value: f64) -> Result<f64, ScenarioError> {
     controller::k_value(&Check { file }, value)
+}
+
+/// An anisotropic scenario's threshold must be `max_collision_probability`.
+pub(crate) fn check_anisotropic_threshold(
+    file: &str,
+    threshold: ThresholdSpec,
+) -> Result<(), ScenarioError> {
+    covariance::threshold(&Check { file }, threshold)
+}
+
+/// `k = "auto"` is refused for an anisotropic scenario.
+pub(crate) fn check_anisotropic_k(file: &str) -> Result<(), ScenarioError> {
+    Err(Check { file }.invalid(
+        "controller.k",
+        "\"auto\"",
+        "must be a number: the scenario has anisotropic beliefs (cov, or std per axis), and the convergence check behind \"auto\" assumes isotropic beliefs",
+    ))
 }
 
 /// A threshold's value lies in (0, 1).

@@ -2,36 +2,59 @@
 //! physics and timing.
 
 use super::super::error::ScenarioError;
-use super::super::raw::{RawSensor, RawSensors, RawSimulation};
+use super::super::raw::{RawSensor, RawSensors, RawSimulation, RawStd};
 use super::super::{EstimatorKind, PhysicsKind, SensorSpec, SensorsSpec, SimulationSpec};
+use super::bodies::axes;
 use super::check::Check;
 
 /// Most simulation steps a scenario may ask for (`time_limit / time_step`).
 pub(crate) const MAX_STEPS: f64 = 1.0e8;
 
 /// The `[sensors]` table (absent sensors are off).
-pub(super) fn sensors(
+pub(super) fn sensors<const N: usize>(
     check: &Check<'_>,
     raw: Option<&RawSensors>,
 ) -> Result<SensorsSpec, ScenarioError> {
-    let sensor = |path: &str, raw: &Option<RawSensor>| -> Result<SensorSpec, ScenarioError> {
-        match raw {
-            None => Ok(SensorSpec::OFF),
-            Some(raw) => Ok(SensorSpec {
-                std: check.non_negative(&format!("{path}.std"), raw.std)?,
-                rate: check.non_negative(&format!("{path}.rate"), raw.rate)?,
-            }),
-        }
-    };
+    type Axes = Option<[f64; 3]>;
+    let sensor =
+        |path: &str, raw: &Option<RawSensor>| -> Result<(SensorSpec, Axes), ScenarioError> {
+            match raw {
+                None => Ok((SensorSpec::OFF, None)),
+                Some(raw) => {
+                    let (std, covariance) = axes::<N>(check, &format!("{path}.std"), &raw.std)?;
+                    let axes = match (&raw.std, covariance) {
+                        (RawStd::Axes(values), Some(_)) => {
+                            let mut out = [0.0; 3];
+                            out[..N].copy_from_slice(&values[..N]);
+                            Some(out)
+                        }
+                        _ => None,
+                    };
+                    let spec = SensorSpec {
+                        std,
+                        rate: check.non_negative(&format!("{path}.rate"), raw.rate)?,
+                    };
+                    Ok((spec, axes))
+                }
+            }
+        };
     Ok(match raw {
         None => SensorsSpec {
             robot: SensorSpec::OFF,
             obstacles: SensorSpec::OFF,
+            robot_axes: None,
+            obstacle_axes: None,
         },
-        Some(raw) => SensorsSpec {
-            robot: sensor("sensors.robot", &raw.robot)?,
-            obstacles: sensor("sensors.obstacles", &raw.obstacles)?,
-        },
+        Some(raw) => {
+            let (robot, robot_axes) = sensor("sensors.robot", &raw.robot)?;
+            let (obstacles, obstacle_axes) = sensor("sensors.obstacles", &raw.obstacles)?;
+            SensorsSpec {
+                robot,
+                obstacles,
+                robot_axes,
+                obstacle_axes,
+            }
+        }
     })
 }
 

@@ -1,0 +1,58 @@
+//! What a scenario with anisotropic beliefs (a `cov`, a per-axis `std` of
+//! a body, or a per-axis sensor with the Kalman estimator) may ask for:
+//! only what handles a full covariance. The confidence threshold (the
+//! paper's `R_Δ`), a path-risk budget (the isotropic tube measure), `k =
+//! "auto"` and the admissibility gate (both the convergence check on
+//! Δ-balls and the paper's `N(ε)`) assume isotropic beliefs, so they are
+//! refused here rather than computed on isotropic numbers.
+
+use super::super::error::ScenarioError;
+use super::super::{AdmissibilityPolicy, ControllerSpec, KChoice, ThresholdSpec};
+use super::check::Check;
+
+/// Why an anisotropic scenario cannot use a key.
+const REASON: &str = "the scenario has anisotropic beliefs (cov, or std per axis)";
+
+/// Refuses the controller settings that assume isotropic beliefs.
+pub(super) fn supported(
+    check: &Check<'_>,
+    controller: &ControllerSpec,
+) -> Result<(), ScenarioError> {
+    threshold(check, controller.threshold)?;
+    if controller.k == KChoice::Auto {
+        return Err(check.invalid(
+            "controller.k",
+            "\"auto\"",
+            &format!(
+                "must be a number: {REASON}, and the convergence check behind \"auto\" assumes isotropic beliefs"
+            ),
+        ));
+    }
+    if controller.admissibility != AdmissibilityPolicy::Ignore {
+        return Err(check.invalid(
+            "controller.admissibility",
+            "\"require\"",
+            &format!(
+                "must be \"ignore\": {REASON}, and the admissibility check (Δ-regions as balls, the paper's N(ε)) assumes isotropic beliefs"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Only `max_collision_probability` is defined for anisotropic beliefs.
+pub(crate) fn threshold(check: &Check<'_>, threshold: ThresholdSpec) -> Result<(), ScenarioError> {
+    match threshold {
+        ThresholdSpec::MaxCollisionProbability(_) => Ok(()),
+        ThresholdSpec::Confidence(c) => Err(check.invalid(
+            "controller.confidence",
+            c,
+            &format!("is not supported: {REASON}; the paper's R_Δ assumes an isotropic belief (use max_collision_probability)"),
+        )),
+        ThresholdSpec::PathRisk { budget, .. } => Err(check.invalid(
+            "controller.path_risk",
+            budget,
+            &format!("is not supported: {REASON}; the path-risk tube measure assumes isotropic beliefs (use max_collision_probability)"),
+        )),
+    }
+}
