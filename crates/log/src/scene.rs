@@ -907,3 +907,77 @@ pub fn contact_log(event: &ContactEvent) -> Log {
         line: 0,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Guards the eigen-decomposition behind the covariance shapes: A V =
+    // V Λ with V a proper rotation, for a tilted 2 × 2 and a full 3 × 3.
+    #[test]
+    fn symmetric_eigen_diagonalises() {
+        for (matrix, n) in [
+            ([[4.0, 1.5, 0.0], [1.5, 1.0, 0.0], [0.0, 0.0, 0.0]], 2),
+            ([[2.0, 0.3, -0.4], [0.3, 1.0, 0.2], [-0.4, 0.2, 0.5]], 3),
+        ] {
+            let (values, v) = symmetric_eigen(&matrix, n);
+            for j in 0..n {
+                for i in 0..n {
+                    let av: f64 = (0..n).map(|k| matrix[i][k] * v[k][j]).sum();
+                    assert!((av - values[j] * v[i][j]).abs() < 1e-12, "A v = λ v");
+                }
+            }
+            let det = if n == 3 {
+                v[0][0] * (v[1][1] * v[2][2] - v[1][2] * v[2][1])
+                    - v[0][1] * (v[1][0] * v[2][2] - v[1][2] * v[2][0])
+                    + v[0][2] * (v[1][0] * v[2][1] - v[1][1] * v[2][0])
+            } else {
+                v[0][0] * v[1][1] - v[0][1] * v[1][0]
+            };
+            assert!((det - 1.0).abs() < 1e-12, "a proper rotation");
+        }
+    }
+
+    // Guards the shapes: 2-D ellipses whose points satisfy
+    // (x − c)ᵀ Σ⁻¹ (x − c) = k² for k = 1, 2, 3; 3-D scaled spheres whose
+    // quaternion rotates +x onto the first eigenvector.
+    #[test]
+    fn covariance_shapes_are_the_k_sigma_ellipses() {
+        let sigma = [[4.0, 1.5, 0.0], [1.5, 1.0, 0.0], [0.0, 0.0, 0.0]];
+        let mut target = entity(0.0, "e".into());
+        add_covariance_shapes(&mut target, 2, [1.0, 2.0, 0.0], &sigma);
+        assert_eq!(target.lines.len(), 3);
+        let det = 4.0 * 1.0 - 1.5 * 1.5;
+        for (k, line) in target.lines.iter().enumerate() {
+            for p in &line.points {
+                let (x, y) = (p.x - 1.0, p.y - 2.0);
+                let q = (1.0 * x * x - 2.0 * 1.5 * x * y + 4.0 * y * y) / det;
+                let expected = ((k + 1) * (k + 1)) as f64;
+                assert!((q - expected).abs() < 1e-9, "{q} vs {expected}");
+            }
+        }
+        let sigma3 = [[2.0, 0.3, -0.4], [0.3, 1.0, 0.2], [-0.4, 0.2, 0.5]];
+        let mut target = entity(0.0, "e".into());
+        add_covariance_shapes(&mut target, 3, [0.0; 3], &sigma3);
+        assert_eq!(target.spheres.len(), 3);
+        let (values, v) = symmetric_eigen(&sigma3, 3);
+        let sphere = &target.spheres[0];
+        let size = sphere.size.as_ref().expect("size");
+        assert!((size.x - 2.0 * values[0].sqrt()).abs() < 1e-12);
+        let quaternion = sphere
+            .pose
+            .as_ref()
+            .and_then(|p| p.orientation.as_ref())
+            .expect("orientation");
+        let (w, x, y, z) = (quaternion.w, quaternion.x, quaternion.y, quaternion.z);
+        // The rotated +x axis: the first column of the rotation matrix.
+        let axis = [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y + w * z),
+            2.0 * (x * z - w * y),
+        ];
+        for i in 0..3 {
+            assert!((axis[i] - v[i][0]).abs() < 1e-12, "{axis:?} vs column 0");
+        }
+    }
+}

@@ -237,4 +237,58 @@ mod tests {
         assert_eq!(estimator.belief().robot.mean, z);
         assert_eq!(estimator.belief().robot.variance, 0.0);
     }
+
+    // Guards the full-covariance filter: a per-axis measurement R =
+    // diag(1, 100) of an isotropic prior 4·I gives P = diag(4/5, 400/104)
+    // and gains 4/5, 4/104 (to 1e-12); a tilted prior stays symmetric and
+    // shrinks in every direction; process noise adds w²Δt·I.
+    #[test]
+    fn full_covariance_kalman() {
+        let mut estimator = Estimator::new(EstimatorKind::Kalman, 0.5, prior());
+        let r = SMatrix::<f64, 2, 2>::from_diagonal(&SVector::<f64, 2>::new(1.0, 100.0));
+        estimator.observe(&Observation {
+            body: Body::Robot,
+            position: SVector::<f64, 2>::new(1.0, 1.0),
+            variance: 100.0,
+            covariance: Some(r),
+        });
+        let robot = estimator.belief().robot;
+        let p = robot.covariance.expect("now anisotropic");
+        assert!((p[(0, 0)] - 0.8).abs() < 1e-12);
+        assert!((p[(1, 1)] - 400.0 / 104.0).abs() < 1e-12);
+        assert!(p[(0, 1)].abs() < 1e-15 && p[(1, 0)].abs() < 1e-15);
+        assert!((robot.mean.x - 0.8).abs() < 1e-12);
+        assert!((robot.mean.y - 4.0 / 104.0).abs() < 1e-12);
+        assert!((robot.variance - 400.0 / 104.0).abs() < 1e-12);
+
+        let tilted = SMatrix::<f64, 2, 2>::new(4.0, 1.5, 1.5, 1.0);
+        let mut belief = prior();
+        belief.obstacles[0] = BodyBelief::with_covariance(belief.obstacles[0].mean, tilted);
+        let mut estimator = Estimator::new(EstimatorKind::Kalman, 0.5, belief);
+        estimator.observe(&Observation {
+            body: Body::Obstacle(0),
+            position: SVector::<f64, 2>::new(10.0, 0.0),
+            variance: 1.0,
+            covariance: None,
+        });
+        let posterior = estimator.belief().obstacles[0]
+            .covariance
+            .expect("stays full");
+        assert_eq!(posterior[(0, 1)], posterior[(1, 0)]);
+        // P⁻¹ grows by R⁻¹ = I: P_post = (P⁻¹ + I)⁻¹.
+        let expected = (tilted.try_inverse().expect("regular") + SMatrix::<f64, 2, 2>::identity())
+            .try_inverse()
+            .expect("regular");
+        assert!(
+            (posterior - expected).norm() < 1e-12,
+            "{posterior} vs {expected}"
+        );
+
+        // Process noise on a full robot covariance: + 0.25 · 2 s on the diagonal.
+        let mut estimator = Estimator::new(EstimatorKind::Kalman, 0.5, prior());
+        estimator.belief.robot = BodyBelief::with_covariance(SVector::zeros(), tilted);
+        estimator.predict(&SVector::<f64, 2>::zeros(), 2.0);
+        let grown = estimator.belief().robot.covariance.expect("full");
+        assert!((grown - (tilted + SMatrix::<f64, 2, 2>::identity() * 0.5)).norm() < 1e-12);
+    }
 }

@@ -1,0 +1,331 @@
+//! Scenarios with anisotropic beliefs (docs/covariance.md, "Beliefs with
+//! covariance"): one test per validation error kind with the exact
+//! message (file, field path, value), the parsed covariances and the
+//! canonical text, the refusals of the isotropic-only settings, and the
+//! closed loop (full-covariance prior, Kalman filter, truth draw).
+
+use nalgebra::Matrix2;
+use pnf_sim::scenario::{
+    KChoice, Scenario, ScenarioError, ScenarioVisitor, ThresholdSpec, TypedScenario,
+};
+use pnf_sim::{SimError, Termination, run_scenario};
+
+const FILE: &str = "case.toml";
+
+/// A valid 2-D scenario with an anisotropic obstacle; tests edit it.
+const VALID: &str = r#"
+dimension = 2
+world_radius = 30.0
+target = [20.0, 0.0]
+
+[robot]
+radius = 1.0
+mean = [-20.0, 0.0]
+std = 0.5
+speed_limit = 4.0
+
+[[obstacles]]
+radius = 2.0
+mean = [0.0, 6.0]
+cov = [[4.0, 1.0], [1.0, 1.0]]
+
+[[obstacles]]
+radius = 2.0
+mean = [0.0, -6.0]
+std = 0.8
+
+[controller]
+k = 4
+max_collision_probability = 0.05
+admissibility = "ignore"
+
+[simulation]
+time_limit = 20.0
+"#;
+
+fn parse(text: &str) -> Result<Scenario, ScenarioError> {
+    Scenario::from_toml_str(text, FILE)
+}
+
+fn message(text: &str) -> String {
+    match parse(text) {
+        Ok(_) => panic!("expected an error for:\n{text}"),
+        Err(error) => error.to_string(),
+    }
+}
+
+fn edit(from: &str, to: &str) -> String {
+    assert!(VALID.contains(from), "{from:?} not in the base scenario");
+    VALID.replacen(from, to, 1)
+}
+
+struct Covariances;
+impl ScenarioVisitor for Covariances {
+    type Output = (Option<Vec<f64>>, Vec<Option<Vec<f64>>>);
+    fn visit<const N: usize>(self, s: TypedScenario<'_, N>) -> Self::Output {
+        (
+            s.robot_covariance().map(|c| c.as_slice().to_vec()),
+            s.obstacle_covariances()
+                .iter()
+                .map(|c| c.map(|c| c.as_slice().to_vec()))
+                .collect(),
+        )
+    }
+}
+
+// Guards the happy path: `cov` is kept as given, the spec's std is the
+// envelope √λ_max, an isotropic std stays without covariance, and the
+// scenario reports itself anisotropic.
+#[test]
+fn covariance_is_parsed_and_the_std_is_its_envelope() {
+    let scenario = parse(VALID).expect("valid");
+    assert!(scenario.is_anisotropic());
+    let (robot, obstacles) = scenario.visit(Covariances);
+    assert_eq!(robot, None);
+    assert_eq!(obstacles[0], Some(vec![4.0, 1.0, 1.0, 1.0]));
+    assert_eq!(obstacles[1], None);
+    let lambda_max = (5.0 + 13.0_f64.sqrt()) / 2.0;
+    assert!((scenario.obstacles()[0].std - lambda_max.sqrt()).abs() < 1e-12);
+    assert_eq!(scenario.obstacles()[1].std, 0.8);
+}
+
+// Guards per-axis std: unequal entries are the diagonal covariance, equal
+// ones the scalar std (no covariance: the isotropic path, bit for bit).
+#[test]
+fn per_axis_std_is_a_diagonal_covariance() {
+    let scenario = parse(&edit("std = 0.5", "std = [0.3, 0.6]")).expect("valid");
+    let (robot, _) = scenario.visit(Covariances);
+    assert_eq!(robot, Some(vec![0.09, 0.0, 0.0, 0.36]));
+    assert_eq!(scenario.robot().std, 0.6);
+    let equal = parse(&edit("std = 0.5", "std = [0.5, 0.5]")).expect("valid");
+    assert_eq!(equal.visit(Covariances).0, None);
+    assert_eq!(equal.robot().std, 0.5);
+    let isotropic = VALID
+        .replace("cov = [[4.0, 1.0], [1.0, 1.0]]", "std = [2.0, 2.0]")
+        .replace("admissibility = \"ignore\"\n", "");
+    let isotropic = parse(&isotropic).expect("valid");
+    assert!(!isotropic.is_anisotropic());
+}
+
+// Guards the canonical text: covariance and per-axis sensor lines appear
+// only where given (isotropic texts are unchanged), exactly.
+#[test]
+fn canonical_text_carries_the_covariance() {
+    let text = parse(VALID).expect("valid").canonical_text();
+    let bits = |v: f64| format!("{:016x}", v.to_bits());
+    let line = format!(
+        "obstacles[0].cov = [{},{},{},{}]",
+        bits(4.0),
+        bits(1.0),
+        bits(1.0),
+        bits(1.0)
+    );
+    assert!(text.contains(&line), "{text}");
+    assert!(!text.contains("robot.cov"));
+    assert!(!text.contains(".axes"));
+    let sensed = parse(&VALID.replace(
+        "[simulation]\n",
+        "[sensors]\nrobot = { std = [0.2, 0.4], rate = 5.0 }\n\n[simulation]\nestimator = \"kalman\"\n",
+    ))
+    .expect("valid")
+    .canonical_text();
+    assert!(
+        sensed.contains(&format!(
+            "sensors.robot.axes = [{},{}]",
+            bits(0.2),
+            bits(0.4)
+        )),
+        "{sensed}"
+    );
+    // The same belief written as cov or as per-axis std has one text.
+    let a = parse(&edit("std = 0.5", "std = [0.5, 1.0]")).expect("valid");
+    let b = parse(&edit("std = 0.5", "cov = [[0.25, 0.0], [0.0, 1.0]]")).expect("valid");
+    assert_eq!(a.canonical_text(), b.canonical_text());
+}
+
+// Guards giving both std and cov.
+#[test]
+fn std_and_cov_together() {
+    assert_eq!(
+        message(&edit(
+            "std = 0.5",
+            "std = 0.5\ncov = [[1.0, 0.0], [0.0, 1.0]]"
+        )),
+        "case.toml: robot.cov: give either std or cov, not both, got [[1, 0], [0, 1]]"
+    );
+}
+
+// Guards giving neither.
+#[test]
+fn neither_std_nor_cov() {
+    assert_eq!(
+        message(&edit("std = 0.8\n", "")),
+        "case.toml: obstacles[1].std: missing required key"
+    );
+}
+
+// Guards the matrix shape: rows, then entries per row.
+#[test]
+fn covariance_of_the_wrong_shape() {
+    assert_eq!(
+        message(&edit("[[4.0, 1.0], [1.0, 1.0]]", "[[4.0, 1.0]]")),
+        "case.toml: obstacles[0].cov: expected 2 components (the dimension), got 1: [[4, 1]]"
+    );
+    assert_eq!(
+        message(&edit("[[4.0, 1.0], [1.0, 1.0]]", "[[4.0, 1.0], [1.0]]")),
+        "case.toml: obstacles[0].cov[1]: expected 2 components (the dimension), got 1: [1]"
+    );
+}
+
+// Guards a non-finite entry.
+#[test]
+fn covariance_entry_not_finite() {
+    assert_eq!(
+        message(&edit(
+            "[[4.0, 1.0], [1.0, 1.0]]",
+            "[[4.0, 1.0], [1.0, nan]]"
+        )),
+        "case.toml: obstacles[0].cov[1][1]: must be a finite number, got NaN"
+    );
+}
+
+// Guards symmetry: the lower entry is named, with the upper one.
+#[test]
+fn covariance_not_symmetric() {
+    assert_eq!(
+        message(&edit(
+            "[[4.0, 1.0], [1.0, 1.0]]",
+            "[[4.0, 1.0], [0.5, 1.0]]"
+        )),
+        "case.toml: obstacles[0].cov[1][0]: the covariance must be symmetric, but obstacles[0].cov[0][1] = 1, got 0.5"
+    );
+}
+
+// Guards positive semi-definiteness.
+#[test]
+fn covariance_not_positive_semi_definite() {
+    assert_eq!(
+        message(&edit(
+            "[[4.0, 1.0], [1.0, 1.0]]",
+            "[[1.0, 2.0], [2.0, 1.0]]"
+        )),
+        "case.toml: obstacles[0].cov: the covariance must be positive semi-definite, but it has the eigenvalue -1, got [[1, 2], [2, 1]]"
+    );
+}
+
+// Guards per-axis std values: the length and each entry.
+#[test]
+fn per_axis_std_errors() {
+    assert_eq!(
+        message(&edit("std = 0.5", "std = [0.5, 0.5, 0.5]")),
+        "case.toml: robot.std: expected 2 components (the dimension), got 3: [0.5, 0.5, 0.5]"
+    );
+    assert_eq!(
+        message(&edit("std = 0.5", "std = [0.5, -0.5]")),
+        "case.toml: robot.std[1]: must be >= 0, got -0.5"
+    );
+    assert_eq!(
+        message(&edit(
+            "[simulation]\n",
+            "[sensors]\nobstacles = { std = [1.0], rate = 1.0 }\n\n[simulation]\n"
+        )),
+        "case.toml: sensors.obstacles.std: expected 2 components (the dimension), got 1: [1]"
+    );
+}
+
+// Guards the settings that assume isotropic beliefs: each is refused by
+// name, with the reason.
+#[test]
+fn isotropic_only_settings_are_refused() {
+    assert_eq!(
+        message(&edit(
+            "max_collision_probability = 0.05",
+            "confidence = 0.9"
+        )),
+        "case.toml: controller.confidence: is not supported: the scenario has anisotropic beliefs (cov, or std per axis); the paper's R_Δ assumes an isotropic belief (use max_collision_probability), got 0.9"
+    );
+    assert_eq!(
+        message(&edit(
+            "max_collision_probability = 0.05",
+            "path_risk = 0.05"
+        )),
+        "case.toml: controller.path_risk: is not supported: the scenario has anisotropic beliefs (cov, or std per axis); the path-risk tube measure assumes isotropic beliefs (use max_collision_probability), got 0.05"
+    );
+    assert_eq!(
+        message(&edit("k = 4", "k = \"auto\"")),
+        "case.toml: controller.k: must be a number: the scenario has anisotropic beliefs (cov, or std per axis), and the convergence check behind \"auto\" assumes isotropic beliefs, got \"auto\""
+    );
+    assert_eq!(
+        message(&edit("admissibility = \"ignore\"\n", "")),
+        "case.toml: controller.admissibility: must be \"ignore\": the scenario has anisotropic beliefs (cov, or std per axis), and the admissibility check (Δ-regions as balls, the paper's N(ε)) assumes isotropic beliefs, got \"require\""
+    );
+    // A per-axis sensor makes Kalman beliefs anisotropic: the same rules.
+    let sensed = VALID
+        .replace("cov = [[4.0, 1.0], [1.0, 1.0]]", "std = 2.0")
+        .replace(
+            "[simulation]\n",
+            "[sensors]\nrobot = { std = [0.2, 0.4], rate = 5.0 }\n\n[simulation]\nestimator = \"kalman\"\n",
+        )
+        .replace("max_collision_probability = 0.05", "confidence = 0.9");
+    assert!(message(&sensed).starts_with("case.toml: controller.confidence: is not supported"));
+    // The checked edits apply them too.
+    let scenario = parse(VALID).expect("valid");
+    assert!(scenario.clone().with_k(KChoice::Auto).is_err());
+    assert!(
+        scenario
+            .with_threshold(ThresholdSpec::Confidence(0.9))
+            .is_err()
+    );
+}
+
+// Guards the closed loop on anisotropic beliefs: the prior scene carries
+// the covariance, the run reaches the target between the two beliefs,
+// and two runs with the same seed give the same digest.
+#[test]
+fn anisotropic_scenario_runs_deterministically() {
+    let scenario = parse(VALID).expect("valid");
+    match pnf_sim::prior_scene(&scenario, pnf_sim::scenario::ControllerKind::Pnf, 4.0) {
+        pnf_sim::PriorScene::Two(scene, _) => {
+            assert!(!scene.is_isotropic());
+            let covariances = scene.covariances.expect("anisotropic scene");
+            assert_eq!(
+                covariances.obstacles[0],
+                Some(Matrix2::new(4.0, 1.0, 1.0, 1.0))
+            );
+        }
+        pnf_sim::PriorScene::Three(..) => panic!("2-D"),
+    }
+    let first = run_scenario(&scenario, 1, None).expect("runs");
+    assert_eq!(first.termination, Termination::Reached, "{first:?}");
+    let second = run_scenario(&scenario, 1, None).expect("runs");
+    assert_eq!(first.digest, second.digest);
+    let nf = run_scenario(&scenario, 1, Some(pnf_sim::scenario::ControllerKind::Nf)).expect("runs");
+    assert!(nf.path_length > 0.0);
+}
+
+// Guards the full-covariance Kalman filter in the loop: a per-axis robot
+// sensor (x precise, y coarse) under "kalman" runs and the risk
+// prediction refuses the anisotropic scenario rather than use isotropic
+// numbers.
+#[test]
+fn per_axis_sensor_with_kalman_runs_and_prediction_refuses() {
+    let text = VALID.replace(
+        "[simulation]\n",
+        "[sensors]\nrobot = { std = [0.1, 0.6], rate = 5.0 }\nobstacles = { std = [0.5, 0.2], rate = 2.0 }\n\n[simulation]\nestimator = \"kalman\"\nprocess_noise = 0.2\n",
+    );
+    let scenario = parse(&text).expect("valid");
+    let outcome = run_scenario(&scenario, 2, None).expect("runs");
+    assert_eq!(outcome.termination, Termination::Reached, "{outcome:?}");
+    struct Predict;
+    impl ScenarioVisitor for Predict {
+        type Output = Result<(), SimError>;
+        fn visit<const N: usize>(self, s: TypedScenario<'_, N>) -> Self::Output {
+            let levels = s.resolve_levels(pnf_sim::scenario::ControllerKind::Pnf, 4.0)?;
+            pnf_sim::risk::predict(&s, pnf_sim::scenario::ControllerKind::Pnf, 4.0, &levels)
+                .map(|_| ())
+        }
+    }
+    let error = scenario.visit(Predict).expect_err("refused");
+    assert!(matches!(error, SimError::Anisotropic { .. }), "{error}");
+    assert!(error.to_string().contains("assumes isotropic beliefs"));
+}
