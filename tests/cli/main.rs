@@ -7,6 +7,7 @@
 //!   in its insta snapshot (`snapshots/`), one generated test per file.
 //! - [`regression`]: every `scenarios/*.toml` meets its `[expect]` under
 //!   `pnf regress FILE`, one generated test per file.
+//! - [`covariance`]: anisotropic scenarios: refusals and ellipses in the log.
 //! - [`check`], [`errors`], [`inspect`], [`json`], [`plot`],
 //!   [`probability`], [`run`], [`trials`]: the subcommands, their exit
 //!   codes, outputs and logs.
@@ -27,6 +28,7 @@ mod harness;
 
 mod broken;
 mod check;
+mod covariance;
 mod docs;
 mod errors;
 mod inspect;

@@ -215,6 +215,41 @@ pub(crate) fn negligible_bound<const N: usize>(
     }))
 }
 
+/// Below this fraction of a term's level its probability is negligible:
+/// the rigorous bound of [`negligible_bound`] replaces the quadrature.
+pub(crate) const NEGLIGIBLE: f64 = 1e-30;
+
+/// The fallback where the covariance quadrature reports
+/// [`CovarianceError::NoConvergence`] (observed in far tails, `p ≲ 1e-10`,
+/// at eigenvalue ratios ≳ 10): the bound is used when it is below this
+/// fraction of the level (β then within 1e-6 relative of `ℓ`); otherwise
+/// the error stands.
+pub(crate) const FALLBACK: f64 = 1e-6;
+
+/// The term probability of a full-covariance term with level `level`: the
+/// rigorous bound where it is below `NEGLIGIBLE·level`, else the exact
+/// quadrature, falling back to the bound (below `FALLBACK·level`) where the
+/// quadrature does not converge.
+pub(crate) fn term_probability<const N: usize>(
+    g: &SVector<f64, N>,
+    covariance: &SMatrix<f64, N, N>,
+    radius: f64,
+    level: f64,
+) -> Result<CovarianceProbability<N>, FieldError> {
+    if let Some(bound) = negligible_bound(g, covariance, radius, NEGLIGIBLE * level)? {
+        return Ok(bound);
+    }
+    match covariance_probability(g, covariance, radius) {
+        Err(FieldError::Covariance(CovarianceError::NoConvergence { .. })) => {
+            match negligible_bound(g, covariance, radius, FALLBACK * level)? {
+                Some(bound) => Ok(bound),
+                None => covariance_probability(g, covariance, radius),
+            }
+        }
+        other => other,
+    }
+}
+
 pub(crate) fn check_query<const N: usize>(q: &SVector<f64, N>) -> Result<(), FieldError> {
     for (index, &value) in q.iter().enumerate() {
         if !value.is_finite() {

@@ -40,8 +40,7 @@
 //! `p_i(q)` under the beliefs, so NF and PNF paths can be compared.
 
 use super::{
-    FieldError, FieldSample, NavigationField, Scene, check_query, covariance_probability,
-    finish_sample, negligible_bound,
+    FieldError, FieldSample, NavigationField, Scene, check_query, finish_sample, term_probability,
 };
 use crate::probability::collision_probability;
 use nalgebra::{SMatrix, SVector};
@@ -195,14 +194,8 @@ impl<const N: usize> NavigationField<N> for NfField<N> {
         let distance = q.norm();
         let exit_probability = match self.scene.robot_full_covariance() {
             Some(covariance) => {
-                // Deep inside, the bound (far below the workspace level).
-                let negligible = 1e-30 * self.scene.threshold.workspace_level();
-                match negligible_bound(q, &covariance, self.world_inner_radius, negligible)? {
-                    Some(bound) => bound.complement,
-                    None => {
-                        covariance_probability(q, &covariance, self.world_inner_radius)?.complement
-                    }
-                }
+                let level = self.scene.threshold.workspace_level();
+                term_probability(q, &covariance, self.world_inner_radius, level)?.complement
             }
             None => {
                 collision_probability(
@@ -229,13 +222,7 @@ impl<const N: usize> NavigationField<N> for NfField<N> {
             let d = offset.norm();
             probabilities.push(match &term.covariance {
                 Some(covariance) => {
-                    let negligible = 1e-30 * term.level;
-                    match negligible_bound(&offset, covariance, term.radius, negligible)? {
-                        Some(bound) => bound.probability,
-                        None => {
-                            covariance_probability(&offset, covariance, term.radius)?.probability
-                        }
-                    }
+                    term_probability(&offset, covariance, term.radius, term.level)?.probability
                 }
                 None => {
                     collision_probability(dimension, d, term.radius, term.variance)?.probability

@@ -55,8 +55,8 @@
 
 use super::scene::floor_eigenvalues;
 use super::{
-    FieldError, FieldSample, NavigationField, Scene, check_query, covariance_probability,
-    finish_sample, negligible_bound,
+    FieldError, FieldSample, NEGLIGIBLE, NavigationField, Scene, check_query, finish_sample,
+    negligible_bound, term_probability,
 };
 use crate::probability::{
     CollisionProbability, CovarianceProbability, ProbabilityError, collision_probability,
@@ -84,7 +84,8 @@ impl<const N: usize> FullCovariance<N> {
     /// The exact probability and the barrier's (the same when unfloored),
     /// or both the rigorous bound of [`negligible_bound`] where it is below
     /// `1e-30·level` (the floored covariance's eigenvalues are at least the
-    /// exact ones, so its bound bounds both).
+    /// exact ones, so its bound bounds both); [`term_probability`] falls
+    /// back to the bound where the quadrature does not converge.
     fn evaluate(
         &self,
         offset: &SVector<f64, N>,
@@ -92,13 +93,13 @@ impl<const N: usize> FullCovariance<N> {
         level: f64,
     ) -> Result<(CovarianceProbability<N>, CovarianceProbability<N>), FieldError> {
         let widest = self.barrier.as_ref().unwrap_or(&self.exact);
-        if let Some(bound) = negligible_bound(offset, widest, radius, 1e-30 * level)? {
+        if let Some(bound) = negligible_bound(offset, widest, radius, NEGLIGIBLE * level)? {
             return Ok((bound, bound));
         }
-        let exact = covariance_probability(offset, &self.exact, radius)?;
+        let exact = term_probability(offset, &self.exact, radius, level)?;
         let barrier = match &self.barrier {
             None => exact,
-            Some(floored) => covariance_probability(offset, floored, radius)?,
+            Some(floored) => term_probability(offset, floored, radius, level)?,
         };
         Ok((exact, barrier))
     }

@@ -1,0 +1,70 @@
+//! Scenarios with anisotropic beliefs (docs/covariance.md, "Beliefs with
+//! covariance"): the subcommands that only know isotropic beliefs refuse
+//! them (exit 2, naming the reason), and a run's log draws the covariance
+//! ellipses.
+
+use crate::harness::{TempDir, assert_exit, pnf, scenario, stderr, utf8};
+use pnf_log::viewer::SceneTimeline;
+
+// Guards the refusals: `pnf risk`, `pnf check` and `pnf plot` must not
+// silently use isotropic numbers for an anisotropic scenario.
+#[test]
+fn isotropic_only_subcommands_refuse_anisotropic_scenarios() {
+    let file = scenario("anisotropic-corridor.toml");
+    let dir = TempDir::new("covariance-refusals");
+    let figure = dir.join("plot.svg");
+    for args in [
+        vec!["risk", file.as_str()],
+        vec!["check", file.as_str()],
+        vec!["plot", file.as_str(), "-o", utf8(&figure)],
+    ] {
+        let output = pnf(&args);
+        assert_exit(&output, 2, "assumes isotropic beliefs");
+        assert!(
+            stderr(&output).contains("anisotropic-corridor.toml"),
+            "{}",
+            stderr(&output)
+        );
+    }
+}
+
+// Guards the log: the belief scene of an anisotropic obstacle holds three
+// ellipses (1σ, 2σ, 3σ) whose points are not on a circle — obstacle 0's
+// belief is N(μ, diag(9, 0.25)), so its 1σ ellipse spans 3 along x and
+// 0.5 along y — and the scene stays seek-proof.
+#[test]
+fn the_log_draws_covariance_ellipses() {
+    let dir = TempDir::new("covariance-log");
+    let log = dir.join("corridor.mcap");
+    let output = pnf(&[
+        "run",
+        &scenario("anisotropic-corridor.toml"),
+        "--log",
+        utf8(&log),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let bytes = std::fs::read(&log).expect("log");
+    let timeline = SceneTimeline::from_mcap(&log, &bytes).expect("scene decodes");
+    let first = timeline.times_of(pnf_log::topics::SCENE_BELIEFS)[0];
+    let start = timeline.after_seek(first);
+    assert_eq!(start, timeline.forward(first));
+    let belief = start
+        .iter()
+        .find(|((_, id), _)| id == "obstacle-0-belief")
+        .map(|(_, entity)| entity)
+        .expect("obstacle 0's belief");
+    assert_eq!(belief.lines.len(), 3, "1σ, 2σ, 3σ");
+    let one_sigma = &belief.lines[0];
+    let extent = |f: &dyn Fn(f64, f64) -> f64| {
+        one_sigma
+            .points
+            .iter()
+            .map(|p| f(p.x, p.y).abs())
+            .fold(0.0, f64::max)
+    };
+    let (x, y) = (extent(&|x, _| x), extent(&|_, y| y - 5.5));
+    assert!((x - 3.0).abs() < 1e-9, "x semi-axis {x}");
+    assert!((y - 0.5).abs() < 1e-9, "y semi-axis {y}");
+    let end = timeline.end_time();
+    assert_eq!(timeline.after_seek(end), timeline.forward(end));
+}
