@@ -22,12 +22,19 @@
 //!   isotropic filter above is its special case and keeps its own scalar
 //!   code path (bit-for-bit as before): a scalar belief with a scalar
 //!   measurement never becomes a matrix.
+//!
+//!   **Range–bearing (2-D obstacles).** A measurement `(r, θ)` of an
+//!   obstacle from the robot is fused by an EKF linearised at the
+//!   obstacle's mean about the robot's believed position, with the robot's
+//!   covariance added to the measurement noise (per-body filters, no cross
+//!   covariance); the belief becomes anisotropic — tight across the line
+//!   of sight when the bearing is precise, along it when the range is.
 
 use nalgebra::{SMatrix, SVector};
 
 use crate::belief::{Belief, BodyBelief};
 use crate::scenario::EstimatorKind;
-use crate::sensor::{Body, Observation};
+use crate::sensor::{Body, Observation, RangeBearing, wrap_angle};
 
 /// Seconds between two time updates of the robot variance (Kalman).
 pub const COVARIANCE_PERIOD: f64 = 0.1;
@@ -63,6 +70,15 @@ impl<const N: usize> Estimator<N> {
         if self.kind == EstimatorKind::Static {
             return;
         }
+        if let (Some(measured), Body::Obstacle(index)) =
+            (&observation.range_bearing, observation.body)
+        {
+            let robot = self.belief.robot;
+            if let Some(belief) = self.belief.obstacles.get_mut(index) {
+                ekf_range_bearing(belief, &robot, measured);
+            }
+            return;
+        }
         let target = match observation.body {
             Body::Robot => {
                 self.propagate_variance();
@@ -73,6 +89,7 @@ impl<const N: usize> Estimator<N> {
                 None => return,
             },
         };
+
         if target.covariance.is_some() || observation.covariance.is_some() {
             let r = observation
                 .covariance
@@ -147,6 +164,60 @@ fn kalman_update_full<const N: usize>(
     apply_gain(belief, z, &p, r, &(p * inverse));
 }
 
+/// EKF update of an obstacle `belief` with a range–bearing measurement
+/// taken from the robot, whose belief is `robot` (module docs): `h(x) =
+/// (|x − q̂|, atan2(x − q̂))` linearised at the obstacle mean,
+/// `S = H (P + P_r) Hᵀ + R` (the robot's uncertainty enters as extra
+/// measurement noise; the filters are per body, without cross
+/// covariance), `K = P Hᵀ S⁻¹`, Joseph-form update with `R + H P_r Hᵀ`.
+/// Within 1e-9 of the robot mean the bearing is undefined: the measurement
+/// is skipped.
+fn ekf_range_bearing<const N: usize>(
+    belief: &mut BodyBelief<N>,
+    robot: &BodyBelief<N>,
+    measured: &RangeBearing,
+) {
+    if N != 2 {
+        return;
+    }
+    let p = belief.covariance_matrix();
+    let p = nalgebra::Matrix2::from_column_slice(p.as_slice());
+    let p_robot = nalgebra::Matrix2::from_column_slice(robot.covariance_matrix().as_slice());
+    let (dx, dy) = (
+        belief.mean[0] - robot.mean[0],
+        belief.mean[1] - robot.mean[1],
+    );
+    let rho2 = dx * dx + dy * dy;
+    let rho = rho2.sqrt();
+    if rho < 1e-9 {
+        return;
+    }
+    let h = nalgebra::Matrix2::new(dx / rho, dy / rho, -dy / rho2, dx / rho2);
+    let noise =
+        nalgebra::Matrix2::new(measured.range_variance, 0.0, 0.0, measured.bearing_variance)
+            + h * p_robot * h.transpose();
+    let s = h * p * h.transpose() + noise;
+    let Some(inverse) = s.try_inverse() else {
+        return;
+    };
+    let gain = p * h.transpose() * inverse;
+    let innovation = nalgebra::Vector2::new(
+        measured.range - rho,
+        wrap_angle(measured.bearing - dy.atan2(dx)),
+    );
+    let step = gain * innovation;
+    let keep = nalgebra::Matrix2::identity() - gain * h;
+    let posterior = keep * p * keep.transpose() + gain * noise * gain.transpose();
+    let posterior = (posterior + posterior.transpose()) * 0.5;
+    let mut mean = belief.mean;
+    mean[0] += step[0];
+    mean[1] += step[1];
+    *belief = BodyBelief::with_covariance(
+        mean,
+        SMatrix::<f64, N, N>::from_column_slice(posterior.as_slice()),
+    );
+}
+
 fn apply_gain<const N: usize>(
     belief: &mut BodyBelief<N>,
     z: &SVector<f64, N>,
@@ -182,12 +253,14 @@ mod tests {
             position: SVector::<f64, 2>::new(5.0, 5.0),
             variance: 0.1,
             covariance: None,
+            range_bearing: None,
         });
         estimator.observe(&Observation {
             body: Body::Obstacle(0),
             position: SVector::<f64, 2>::new(0.0, 0.0),
             variance: 0.1,
             covariance: None,
+            range_bearing: None,
         });
         estimator.predict(&SVector::<f64, 2>::new(1.0, -2.0), 0.5);
         let belief = estimator.belief();
@@ -209,6 +282,7 @@ mod tests {
             position: z,
             variance: 9.0,
             covariance: None,
+            range_bearing: None,
         });
         let obstacle = estimator.belief().obstacles[0];
         assert!((obstacle.variance - 4.5).abs() < 1e-12);
@@ -219,6 +293,7 @@ mod tests {
                 position: z,
                 variance: 9.0,
                 covariance: None,
+                range_bearing: None,
             });
         }
         assert!((estimator.belief().obstacles[0].variance - 0.9).abs() < 1e-12);
@@ -233,6 +308,7 @@ mod tests {
             position: z,
             variance: 0.0,
             covariance: None,
+            range_bearing: None,
         });
         assert_eq!(estimator.belief().robot.mean, z);
         assert_eq!(estimator.belief().robot.variance, 0.0);
@@ -251,6 +327,7 @@ mod tests {
             position: SVector::<f64, 2>::new(1.0, 1.0),
             variance: 100.0,
             covariance: Some(r),
+            range_bearing: None,
         });
         let robot = estimator.belief().robot;
         let p = robot.covariance.expect("now anisotropic");
@@ -270,6 +347,7 @@ mod tests {
             position: SVector::<f64, 2>::new(10.0, 0.0),
             variance: 1.0,
             covariance: None,
+            range_bearing: None,
         });
         let posterior = estimator.belief().obstacles[0]
             .covariance

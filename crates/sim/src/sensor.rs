@@ -37,6 +37,24 @@ pub struct Observation<const N: usize> {
     /// The noise covariance of a per-axis sensor, `diag(σ_j²)`; `None`:
     /// isotropic `variance · I`.
     pub covariance: Option<SMatrix<f64, N, N>>,
+    /// A range–bearing measurement of an obstacle from the robot (2-D):
+    /// the estimator fuses it by an EKF instead of `position` (which is
+    /// then the implied centre at the believed robot position, for logs).
+    pub range_bearing: Option<RangeBearing>,
+}
+
+/// One range–bearing measurement `z = (|d|, atan2(d_y, d_x)) + noise` of
+/// the offset `d` from the robot's true centre to an obstacle's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RangeBearing {
+    /// Measured range, metres.
+    pub range: f64,
+    /// Measured bearing, radians in (−π, π].
+    pub bearing: f64,
+    /// Range noise variance.
+    pub range_variance: f64,
+    /// Bearing noise variance (rad²).
+    pub bearing_variance: f64,
 }
 
 /// One sensor with its own random stream.
@@ -46,6 +64,8 @@ pub(crate) struct Sensor {
     variance: f64,
     /// Per-axis noise STDs (a per-axis sensor; `noise` is then `N(0, 1)`).
     axes: Option<[f64; 3]>,
+    /// `[σ_range, σ_bearing]` of a range–bearing sensor (`noise` `N(0, 1)`).
+    range_bearing: Option<[f64; 2]>,
     rate: f64,
     taken: u64,
     rng: StreamRng,
@@ -61,6 +81,7 @@ impl Sensor {
             noise,
             variance: spec.std * spec.std,
             axes: None,
+            range_bearing: None,
             rate: spec.rate,
             taken: 0,
             rng,
@@ -77,6 +98,62 @@ impl Sensor {
             sensor.axes = axes;
         }
         sensor
+    }
+
+    /// A range–bearing sensor with noise STDs `[σ_range, σ_bearing]`.
+    pub(crate) fn with_range_bearing(
+        spec: SensorSpec,
+        range_bearing: [f64; 2],
+        rng: StreamRng,
+    ) -> Sensor {
+        let mut sensor = Sensor::new(spec, rng);
+        sensor.noise = Normal::new(0.0, 1.0).ok();
+        sensor.range_bearing = Some(range_bearing);
+        sensor
+    }
+
+    /// Whether this is a range–bearing sensor.
+    pub(crate) fn is_range_bearing(&self) -> bool {
+        self.range_bearing.is_some()
+    }
+
+    /// If a measurement is due at `time`, the range and bearing of
+    /// `target − origin` (2-D; the first two components) with noise.
+    pub(crate) fn poll_range_bearing<const N: usize>(
+        &mut self,
+        time: f64,
+        origin: &SVector<f64, N>,
+        target: &SVector<f64, N>,
+    ) -> Option<RangeBearing> {
+        let [range_std, bearing_std] = self.range_bearing?;
+        if !self.due(time) {
+            return None;
+        }
+        let offset = target - origin;
+        let (dx, dy) = (offset[0], if N > 1 { offset[1] } else { 0.0 });
+        let (n_range, n_bearing) = match &self.noise {
+            Some(normal) => (normal.sample(&mut self.rng), normal.sample(&mut self.rng)),
+            None => (0.0, 0.0),
+        };
+        let bearing = dy.atan2(dx) + bearing_std * n_bearing;
+        Some(RangeBearing {
+            range: (dx.hypot(dy) + range_std * n_range).max(0.0),
+            bearing: wrap_angle(bearing),
+            range_variance: range_std * range_std,
+            bearing_variance: bearing_std * bearing_std,
+        })
+    }
+
+    /// Whether an observation is due at `time` (then it counts as taken).
+    fn due(&mut self, time: f64) -> bool {
+        if self.rate <= 0.0 {
+            return false;
+        }
+        if time * self.rate + 1e-9 < self.taken as f64 {
+            return false;
+        }
+        self.taken += 1;
+        true
     }
 
     /// The noise covariance of a per-axis sensor (`None`: isotropic).
@@ -110,6 +187,17 @@ impl Sensor {
             (None, _) => SVector::zeros(),
         };
         Some((truth + noise, self.variance))
+    }
+}
+
+/// `angle` wrapped into (−π, π].
+pub(crate) fn wrap_angle(angle: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let wrapped = angle - tau * ((angle + std::f64::consts::PI) / tau).floor();
+    if wrapped <= -std::f64::consts::PI {
+        wrapped + tau
+    } else {
+        wrapped
     }
 }
 
@@ -166,5 +254,41 @@ mod tests {
         );
         assert!(sensor.poll(0.0, &SVector::<f64, 3>::zeros()).is_none());
         assert!(sensor.poll(100.0, &SVector::<f64, 3>::zeros()).is_none());
+    }
+
+    // Guards the angle wrap of bearings into (−π, π] and the range–bearing
+    // schedule and noise: 20 000 draws at range 10, bearing π/2 give
+    // sample STDs within 3 % of (0.2, 0.05).
+    #[test]
+    fn range_bearing_measurements() {
+        use std::f64::consts::PI;
+        assert_eq!(wrap_angle(PI), PI);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-15);
+        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
+        assert!((wrap_angle(0.25) - 0.25).abs() < 1e-15);
+        let spec = SensorSpec {
+            std: 0.2,
+            rate: 1.0e9,
+        };
+        let mut sensor =
+            Sensor::with_range_bearing(spec, [0.2, 0.05], stream(3, Stream::RobotSensor));
+        assert!(sensor.is_range_bearing());
+        let origin = SVector::<f64, 2>::new(1.0, 1.0);
+        let target = SVector::<f64, 2>::new(1.0, 11.0);
+        let (mut range, mut bearing) = (0.0, 0.0);
+        let count = 20_000;
+        for n in 0..count {
+            let m = sensor
+                .poll_range_bearing(n as f64, &origin, &target)
+                .expect("always due");
+            range += (m.range - 10.0).powi(2);
+            bearing += (m.bearing - PI / 2.0).powi(2);
+        }
+        let (range, bearing) = (
+            (range / count as f64).sqrt(),
+            (bearing / count as f64).sqrt(),
+        );
+        assert!((range - 0.2).abs() < 0.006, "range std {range}");
+        assert!((bearing - 0.05).abs() < 0.0015, "bearing std {bearing}");
     }
 }

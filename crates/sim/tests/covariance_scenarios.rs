@@ -329,3 +329,88 @@ fn per_axis_sensor_with_kalman_runs_and_prediction_refuses() {
     assert!(matches!(error, SimError::Anisotropic { .. }), "{error}");
     assert!(error.to_string().contains("assumes isotropic beliefs"));
 }
+
+/// `VALID` with a range–bearing obstacle sensor and the Kalman estimator.
+fn range_bearing(sensor: &str) -> String {
+    VALID.replace(
+        "[simulation]\n",
+        &format!("[sensors]\nobstacles = {sensor}\n\n[simulation]\nestimator = \"kalman\"\n"),
+    )
+}
+
+// Guards the range–bearing sensor's keys: both STDs, obstacles only, not
+// with std; and the canonical text names it.
+#[test]
+fn range_bearing_sensor_keys() {
+    let scenario = parse(&range_bearing(
+        "{ range_std = 0.2, bearing_std = 0.05, rate = 2.0 }",
+    ))
+    .expect("valid");
+    assert_eq!(scenario.sensors().obstacle_range_bearing, Some([0.2, 0.05]));
+    assert_eq!(scenario.sensors().obstacles.std, 0.2);
+    let bits = |v: f64| format!("{:016x}", v.to_bits());
+    assert!(scenario.canonical_text().contains(&format!(
+        "sensors.obstacles.range_bearing = [{},{}]",
+        bits(0.2),
+        bits(0.05)
+    )));
+    assert_eq!(
+        message(&range_bearing("{ range_std = 0.2, rate = 2.0 }")),
+        "case.toml: sensors.obstacles.range_std: needs bearing_std as well (a range-bearing sensor), got 0.2"
+    );
+    assert_eq!(
+        message(&range_bearing(
+            "{ std = 1.0, range_std = 0.2, bearing_std = 0.05, rate = 2.0 }"
+        )),
+        "case.toml: sensors.obstacles.std: give either std or range_std and bearing_std, not both, got 1"
+    );
+    assert_eq!(
+        message(&range_bearing(
+            "{ range_std = 0.2, bearing_std = 0.0, rate = 2.0 }"
+        )),
+        "case.toml: sensors.obstacles.bearing_std: must be > 0, got 0"
+    );
+    assert_eq!(
+        message(&VALID.replace(
+            "[simulation]\n",
+            "[sensors]\nrobot = { range_std = 0.2, bearing_std = 0.05, rate = 2.0 }\n\n[simulation]\n"
+        )),
+        "case.toml: sensors.robot.range_std: a range-bearing sensor exists for the obstacles of a 2-D scenario only, got 0.2"
+    );
+    assert_eq!(
+        message(&range_bearing("{ rate = 2.0 }")),
+        "case.toml: sensors.obstacles.std: missing required key"
+    );
+}
+
+// Guards the EKF in the loop: an isotropic prior (std 0.8) observed by a
+// precise range and a coarse bearing becomes anisotropic, tighter along
+// the line of sight from the robot than across it (the robot's own
+// uncertainty entering as measurement noise), and the run reaches the
+// target.
+#[test]
+fn range_bearing_beliefs_become_anisotropic() {
+    let text = range_bearing("{ range_std = 0.05, bearing_std = 0.1, rate = 2.0 }");
+    let scenario = parse(&text).expect("valid");
+    let mut simulation =
+        pnf_sim::Simulation::<2>::from_scenario(&scenario, 4, None).expect("builds");
+    simulation.step().expect("step");
+    let belief = simulation.belief().obstacles[1];
+    let sigma = belief
+        .covariance
+        .expect("anisotropic after one measurement");
+    let robot = simulation.belief().robot.mean;
+    let sight = (belief.mean - robot).normalize();
+    let across = nalgebra::Vector2::new(-sight.y, sight.x);
+    let along_variance = (sight.transpose() * sigma * sight)[0];
+    let across_variance = (across.transpose() * sigma * across)[0];
+    // Along the line of sight the range (0.05²) plus the robot's own
+    // variance (0.5²) is fused with the prior 0.8²: 0.64·0.2525/0.8925 =
+    // 0.1811; across it the bearing at ~13 m is far coarser.
+    assert!(
+        (along_variance - 0.1811).abs() < 0.005 && across_variance > 2.5 * along_variance,
+        "along {along_variance}, across {across_variance}"
+    );
+    let outcome = run_scenario(&scenario, 4, None).expect("runs");
+    assert_eq!(outcome.termination, Termination::Reached, "{outcome:?}");
+}

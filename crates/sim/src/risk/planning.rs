@@ -51,6 +51,7 @@ pub fn robot_variance_at<const N: usize>(scenario: &TypedScenario<'_, N>, time: 
                 position: mean,
                 variance: sensor.std * sensor.std,
                 covariance: None,
+                range_bearing: None,
             });
         }
         estimator.predict(&zero, dt);

@@ -127,6 +127,7 @@ pub(super) fn text(scenario: &Scenario) -> String {
         obstacles: obstacle_sensor,
         robot_axes,
         obstacle_axes,
+        obstacle_range_bearing,
     } = sensors;
     let dimension = match placement {
         Placement::Planar(_) => 2,
@@ -142,6 +143,9 @@ pub(super) fn text(scenario: &Scenario) -> String {
         if let Some(axes) = axes {
             out.numbers(&format!("sensors.{name}.axes"), &axes[..dimension]);
         }
+    }
+    if let Some(range_bearing) = obstacle_range_bearing {
+        out.numbers("sensors.obstacles.range_bearing", range_bearing);
     }
     let SimulationSpec {
         estimator,

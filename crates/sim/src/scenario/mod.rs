@@ -314,7 +314,9 @@ impl Scenario {
         };
         bodies
             || (self.simulation.estimator == EstimatorKind::Kalman
-                && (self.sensors.robot_axes.is_some() || self.sensors.obstacle_axes.is_some()))
+                && (self.sensors.robot_axes.is_some()
+                    || self.sensors.obstacle_axes.is_some()
+                    || self.sensors.obstacle_range_bearing.is_some()))
     }
 
     /// A canonical, version-stable text of the scenario's content (its

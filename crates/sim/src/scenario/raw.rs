@@ -144,8 +144,10 @@ pub(crate) struct RawSensors {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawSensor {
-    pub std: RawStd,
+    pub std: Option<RawStd>,
     pub rate: f64,
+    pub range_std: Option<f64>,
+    pub bearing_std: Option<f64>,
 }
 
 /// `[simulation]`.

@@ -197,6 +197,11 @@ pub struct SensorsSpec {
     pub robot_axes: Option<[f64; 3]>,
     /// The same for the obstacle sensors.
     pub obstacle_axes: Option<[f64; 3]>,
+    /// `sensors.obstacles = { range_std, bearing_std, rate }` (2-D): a
+    /// range–bearing sensor on the robot observing each obstacle's centre
+    /// (`[σ_range, σ_bearing]`, metres and radians), fused by an EKF;
+    /// `obstacles.std` is then `σ_range`.
+    pub obstacle_range_bearing: Option<[f64; 2]>,
 }
 
 /// How beliefs evolve.

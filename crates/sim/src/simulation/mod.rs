@@ -270,11 +270,13 @@ impl<const N: usize> Simulation<N> {
             ),
             obstacle_sensors: (0..count)
                 .map(|i| {
-                    Sensor::with_axes(
-                        sensors.obstacles,
-                        sensors.obstacle_axes,
-                        stream(seed, Stream::ObstacleSensor(i)),
-                    )
+                    let rng = stream(seed, Stream::ObstacleSensor(i));
+                    match sensors.obstacle_range_bearing {
+                        Some(range_bearing) => {
+                            Sensor::with_range_bearing(sensors.obstacles, range_bearing, rng)
+                        }
+                        None => Sensor::with_axes(sensors.obstacles, sensors.obstacle_axes, rng),
+                    }
                 })
                 .collect(),
             estimator: Estimator::new(
@@ -337,20 +339,42 @@ impl<const N: usize> Simulation<N> {
                 position,
                 variance,
                 covariance: self.robot_sensor.covariance(),
+                range_bearing: None,
             });
         }
+        let believed_robot = self.estimator.belief().robot.mean;
         for (index, (sensor, truth)) in self
             .obstacle_sensors
             .iter_mut()
             .zip(&self.world.obstacles)
             .enumerate()
         {
+            if sensor.is_range_bearing() {
+                // Measured from the robot's true centre; the position shown
+                // is the implied centre at the believed robot position.
+                if let Some(measured) = sensor.poll_range_bearing(time, &self.position, truth) {
+                    let mut position = believed_robot;
+                    position[0] += measured.range * measured.bearing.cos();
+                    if N > 1 {
+                        position[1] += measured.range * measured.bearing.sin();
+                    }
+                    self.observations.push(Observation {
+                        body: Body::Obstacle(index),
+                        position,
+                        variance: measured.range_variance,
+                        covariance: None,
+                        range_bearing: Some(measured),
+                    });
+                }
+                continue;
+            }
             if let Some((position, variance)) = sensor.poll(time, truth) {
                 self.observations.push(Observation {
                     body: Body::Obstacle(index),
                     position,
                     variance,
                     covariance: sensor.covariance(),
+                    range_bearing: None,
                 });
             }
         }

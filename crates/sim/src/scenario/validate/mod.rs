@@ -149,7 +149,9 @@ fn validate_at<const N: usize>(
     let anisotropic = positions.robot_covariance.is_some()
         || positions.obstacle_covariances.iter().any(Option::is_some)
         || (simulation.estimator == super::EstimatorKind::Kalman
-            && (sensors.robot_axes.is_some() || sensors.obstacle_axes.is_some()));
+            && (sensors.robot_axes.is_some()
+                || sensors.obstacle_axes.is_some()
+                || sensors.obstacle_range_bearing.is_some()));
     if anisotropic {
         covariance::supported(&check, &controller)?;
     }

@@ -16,43 +16,94 @@ pub(super) fn sensors<const N: usize>(
     raw: Option<&RawSensors>,
 ) -> Result<SensorsSpec, ScenarioError> {
     type Axes = Option<[f64; 3]>;
-    let sensor =
-        |path: &str, raw: &Option<RawSensor>| -> Result<(SensorSpec, Axes), ScenarioError> {
-            match raw {
-                None => Ok((SensorSpec::OFF, None)),
-                Some(raw) => {
-                    let (std, covariance) = axes::<N>(check, &format!("{path}.std"), &raw.std)?;
-                    let axes = match (&raw.std, covariance) {
-                        (RawStd::Axes(values), Some(_)) => {
-                            let mut out = [0.0; 3];
-                            out[..N].copy_from_slice(&values[..N]);
-                            Some(out)
-                        }
-                        _ => None,
+    let sensor = |path: &str,
+                  raw: &Option<RawSensor>|
+     -> Result<(SensorSpec, Axes, Option<[f64; 2]>), ScenarioError> {
+        let Some(raw) = raw else {
+            return Ok((SensorSpec::OFF, None, None));
+        };
+        let rate = check.non_negative(&format!("{path}.rate"), raw.rate)?;
+        let range_bearing = match (raw.range_std, raw.bearing_std) {
+            (None, None) => None,
+            (Some(range), Some(bearing)) => {
+                if let Some(std) = &raw.std {
+                    let value = match std {
+                        RawStd::Scalar(v) => v.to_string(),
+                        RawStd::Axes(values) => super::check::format_vector(values),
                     };
-                    let spec = SensorSpec {
-                        std,
-                        rate: check.non_negative(&format!("{path}.rate"), raw.rate)?,
-                    };
-                    Ok((spec, axes))
+                    return Err(check.invalid(
+                        &format!("{path}.std"),
+                        value,
+                        "give either std or range_std and bearing_std, not both",
+                    ));
                 }
+                if path != "sensors.obstacles" || N != 2 {
+                    return Err(check.invalid(
+                        &format!("{path}.range_std"),
+                        range,
+                        "a range-bearing sensor exists for the obstacles of a 2-D scenario only",
+                    ));
+                }
+                Some([
+                    check.non_negative(&format!("{path}.range_std"), range)?,
+                    check.positive(&format!("{path}.bearing_std"), bearing)?,
+                ])
+            }
+            (Some(range), None) => {
+                return Err(check.invalid(
+                    &format!("{path}.range_std"),
+                    range,
+                    "needs bearing_std as well (a range-bearing sensor)",
+                ));
+            }
+            (None, Some(bearing)) => {
+                return Err(check.invalid(
+                    &format!("{path}.bearing_std"),
+                    bearing,
+                    "needs range_std as well (a range-bearing sensor)",
+                ));
             }
         };
+        if let Some([range, _]) = range_bearing {
+            // `std` is the range STD (the largest position noise along the
+            // line of sight is at least that).
+            return Ok((SensorSpec { std: range, rate }, None, range_bearing));
+        }
+        let Some(raw_std) = &raw.std else {
+            return Err(ScenarioError::MissingKey {
+                file: check.file.to_string(),
+                path: format!("{path}.std"),
+            });
+        };
+        let (std, covariance) = axes::<N>(check, &format!("{path}.std"), raw_std)?;
+        let axes = match (raw_std, covariance) {
+            (RawStd::Axes(values), Some(_)) => {
+                let mut out = [0.0; 3];
+                out[..N].copy_from_slice(&values[..N]);
+                Some(out)
+            }
+            _ => None,
+        };
+        Ok((SensorSpec { std, rate }, axes, None))
+    };
     Ok(match raw {
         None => SensorsSpec {
             robot: SensorSpec::OFF,
             obstacles: SensorSpec::OFF,
             robot_axes: None,
             obstacle_axes: None,
+            obstacle_range_bearing: None,
         },
         Some(raw) => {
-            let (robot, robot_axes) = sensor("sensors.robot", &raw.robot)?;
-            let (obstacles, obstacle_axes) = sensor("sensors.obstacles", &raw.obstacles)?;
+            let (robot, robot_axes, _) = sensor("sensors.robot", &raw.robot)?;
+            let (obstacles, obstacle_axes, obstacle_range_bearing) =
+                sensor("sensors.obstacles", &raw.obstacles)?;
             SensorsSpec {
                 robot,
                 obstacles,
                 robot_axes,
                 obstacle_axes,
+                obstacle_range_bearing,
             }
         }
     })
