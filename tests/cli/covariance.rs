@@ -68,3 +68,25 @@ fn the_log_draws_covariance_ellipses() {
     let end = timeline.end_time();
     assert_eq!(timeline.after_seek(end), timeline.forward(end));
 }
+
+// Guards `pnf trials` on an anisotropic scenario: it runs both
+// controllers, and reports no path-risk prediction (the isotropic tube
+// measure is refused) instead of an isotropic number.
+#[test]
+fn trials_run_and_report_no_prediction() {
+    let output = pnf(&[
+        "trials",
+        &scenario("anisotropic-corridor.toml"),
+        "--trials",
+        "2",
+        "--json",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let json = crate::harness::json_of(&output);
+    for level in json["levels"].as_array().expect("levels") {
+        assert!(level["predicted_path_risk"].is_null(), "{level}");
+    }
+    let summary = json["summary"].as_array().expect("summary");
+    assert_eq!(summary.len(), 2);
+    assert_eq!(summary[0]["reached"], 2, "{}", summary[0]);
+}

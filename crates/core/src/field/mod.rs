@@ -236,7 +236,21 @@ pub(crate) fn term_probability<const N: usize>(
     radius: f64,
     level: f64,
 ) -> Result<CovarianceProbability<N>, FieldError> {
-    if let Some(bound) = negligible_bound(g, covariance, radius, NEGLIGIBLE * level)? {
+    term_probability_below(g, covariance, radius, level, NEGLIGIBLE)
+}
+
+/// [`term_probability`] with the bound used below `negligible·level`
+/// (the NF's reported probabilities, which enter no `β`, use
+/// [`FALLBACK`]: a reported `p` is then exact or an upper bound below
+/// `1e-6·Δ`, and the NF does not pay for the quadrature in the tails).
+pub(crate) fn term_probability_below<const N: usize>(
+    g: &SVector<f64, N>,
+    covariance: &SMatrix<f64, N, N>,
+    radius: f64,
+    level: f64,
+    negligible: f64,
+) -> Result<CovarianceProbability<N>, FieldError> {
+    if let Some(bound) = negligible_bound(g, covariance, radius, negligible * level)? {
         return Ok(bound);
     }
     match covariance_probability(g, covariance, radius) {

@@ -33,14 +33,17 @@
 //! `R_i + z·√(λ_max(Σ_r) + λ_max(Σ_i))` contains the ellipse
 //! `R_i ⊕ z·Σ^{1/2}` of the offset, so the inflation is conservative for
 //! the NF (it blocks more than the anisotropic belief requires). The
-//! reported `p_i` stay exact (full-covariance probabilities).
+//! reported `p_i` are the exact full-covariance probabilities, or where
+//! a rigorous tail bound is below `1e-6·Δ` that bound (they enter no
+//! `β_i`; this spares the NF the quadrature in the far tails).
 //!
 //! Each `β_i` is evaluated as `(d − ρ)(d + ρ)` to avoid cancellation at the
 //! boundary. The samples also report the exact collision probabilities
 //! `p_i(q)` under the beliefs, so NF and PNF paths can be compared.
 
 use super::{
-    FieldError, FieldSample, NavigationField, Scene, check_query, finish_sample, term_probability,
+    FALLBACK, FieldError, FieldSample, NavigationField, Scene, check_query, finish_sample,
+    term_probability_below,
 };
 use crate::probability::collision_probability;
 use nalgebra::{SMatrix, SVector};
@@ -195,7 +198,8 @@ impl<const N: usize> NavigationField<N> for NfField<N> {
         let exit_probability = match self.scene.robot_full_covariance() {
             Some(covariance) => {
                 let level = self.scene.threshold.workspace_level();
-                term_probability(q, &covariance, self.world_inner_radius, level)?.complement
+                term_probability_below(q, &covariance, self.world_inner_radius, level, FALLBACK)?
+                    .complement
             }
             None => {
                 collision_probability(
@@ -222,7 +226,8 @@ impl<const N: usize> NavigationField<N> for NfField<N> {
             let d = offset.norm();
             probabilities.push(match &term.covariance {
                 Some(covariance) => {
-                    term_probability(&offset, covariance, term.radius, term.level)?.probability
+                    term_probability_below(&offset, covariance, term.radius, term.level, FALLBACK)?
+                        .probability
                 }
                 None => {
                     collision_probability(dimension, d, term.radius, term.variance)?.probability
