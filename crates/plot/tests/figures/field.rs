@@ -212,3 +212,30 @@ fn bad_specs_are_errors_naming_the_field() {
     assert!(matches!(error, PlotError::Field(_)));
     assert!(error.to_string().contains("obstacles[2].std"), "{error}");
 }
+
+// Guards the refusal of scenes with a full covariance: the figure draws
+// Δ-boundaries as circles of the isotropic radii, so it must not draw an
+// anisotropic scene (docs/covariance.md).
+#[test]
+fn anisotropic_scenes_are_refused() {
+    let mut scene = crate::common::scene();
+    scene.covariances = Some(pnf_core::field::SceneCovariances {
+        robot: None,
+        obstacles: scene
+            .obstacles
+            .iter()
+            .map(|o| {
+                Some(nalgebra::Matrix2::new(
+                    o.std * o.std,
+                    0.0,
+                    0.0,
+                    0.25 * o.std * o.std,
+                ))
+            })
+            .collect(),
+    });
+    let error = pnf_plot::field_figure(&pnf_plot::FieldFigure::new(scene))
+        .expect_err("refused")
+        .to_string();
+    assert!(error.contains("assumes isotropic beliefs"), "{error}");
+}
