@@ -13,12 +13,28 @@
 //!   prediction). Obstacles are static (no prediction). An observation `z`
 //!   with noise variance `R` updates `K = P/(P + R)`, `q ← q + K(z − q)`,
 //!   `P ← (1 − K)·P`, so the variance shrinks as evidence accumulates.
+//!
+//!   **Full covariance.** When the body's belief has a full covariance
+//!   (`cov`, or `std` per axis) or the observation does (a per-axis
+//!   sensor), the same filter runs on matrices: `K = P (P + R)⁻¹`,
+//!   `q ← q + K(z − q)`, `P ← (I − K) P (I − K)ᵀ + K R Kᵀ` (Joseph form,
+//!   symmetrised), and the robot's time update adds `w²·Δt·I`. The
+//!   isotropic filter above is its special case and keeps its own scalar
+//!   code path (bit-for-bit as before): a scalar belief with a scalar
+//!   measurement never becomes a matrix.
+//!
+//!   **Range–bearing (2-D obstacles).** A measurement `(r, θ)` of an
+//!   obstacle from the robot is fused by an EKF linearised at the
+//!   obstacle's mean about the robot's believed position, with the robot's
+//!   covariance added to the measurement noise (per-body filters, no cross
+//!   covariance); the belief becomes anisotropic — tight across the line
+//!   of sight when the bearing is precise, along it when the range is.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 use crate::belief::{Belief, BodyBelief};
 use crate::scenario::EstimatorKind;
-use crate::sensor::{Body, Observation};
+use crate::sensor::{Body, Observation, RangeBearing, wrap_angle};
 
 /// Seconds between two time updates of the robot variance (Kalman).
 pub const COVARIANCE_PERIOD: f64 = 0.1;
@@ -54,6 +70,15 @@ impl<const N: usize> Estimator<N> {
         if self.kind == EstimatorKind::Static {
             return;
         }
+        if let (Some(measured), Body::Obstacle(index)) =
+            (&observation.range_bearing, observation.body)
+        {
+            let robot = self.belief.robot;
+            if let Some(belief) = self.belief.obstacles.get_mut(index) {
+                ekf_range_bearing(belief, &robot, measured);
+            }
+            return;
+        }
         let target = match observation.body {
             Body::Robot => {
                 self.propagate_variance();
@@ -64,7 +89,15 @@ impl<const N: usize> Estimator<N> {
                 None => return,
             },
         };
-        kalman_update(target, &observation.position, observation.variance);
+
+        if target.covariance.is_some() || observation.covariance.is_some() {
+            let r = observation
+                .covariance
+                .unwrap_or_else(|| SMatrix::<f64, N, N>::identity() * observation.variance);
+            kalman_update_full(target, &observation.position, &r);
+        } else {
+            kalman_update(target, &observation.position, observation.variance);
+        }
     }
 
     /// Propagate the robot belief by the commanded velocity over `dt`.
@@ -81,7 +114,14 @@ impl<const N: usize> Estimator<N> {
 
     /// Apply the pending variance growth `w²·Δt`.
     fn propagate_variance(&mut self) {
-        self.belief.robot.variance += self.process_variance_rate * self.pending;
+        let growth = self.process_variance_rate * self.pending;
+        match self.belief.robot.covariance {
+            Some(covariance) => {
+                let grown = covariance + SMatrix::<f64, N, N>::identity() * growth;
+                self.belief.robot = BodyBelief::with_covariance(self.belief.robot.mean, grown);
+            }
+            None => self.belief.robot.variance += growth,
+        }
         self.pending = 0.0;
     }
 }
@@ -99,6 +139,97 @@ fn kalman_update<const N: usize>(belief: &mut BodyBelief<N>, z: &SVector<f64, N>
     let gain = p / total;
     belief.mean += (z - belief.mean) * gain;
     belief.variance = p * r / total;
+}
+
+/// Full-covariance Kalman update of `belief` with measurement `z` of noise
+/// covariance `r` (module docs). The belief keeps its full covariance.
+fn kalman_update_full<const N: usize>(
+    belief: &mut BodyBelief<N>,
+    z: &SVector<f64, N>,
+    r: &SMatrix<f64, N, N>,
+) {
+    let p = belief.covariance_matrix();
+    let total = p + r;
+    let Some(inverse) = total.try_inverse() else {
+        // Singular P + R: exact along some axis. Fall back to the
+        // pseudo-inverse (exact components pinned, others fused).
+        let dynamic = nalgebra::DMatrix::from_column_slice(N, N, total.as_slice());
+        let pseudo = dynamic
+            .pseudo_inverse(1e-300)
+            .map(|m| SMatrix::<f64, N, N>::from_column_slice(m.as_slice()))
+            .unwrap_or_else(|_| SMatrix::zeros());
+        apply_gain(belief, z, &p, r, &(p * pseudo));
+        return;
+    };
+    apply_gain(belief, z, &p, r, &(p * inverse));
+}
+
+/// EKF update of an obstacle `belief` with a range–bearing measurement
+/// taken from the robot, whose belief is `robot` (module docs): `h(x) =
+/// (|x − q̂|, atan2(x − q̂))` linearised at the obstacle mean,
+/// `S = H (P + P_r) Hᵀ + R` (the robot's uncertainty enters as extra
+/// measurement noise; the filters are per body, without cross
+/// covariance), `K = P Hᵀ S⁻¹`, Joseph-form update with `R + H P_r Hᵀ`.
+/// Within 1e-9 of the robot mean the bearing is undefined: the measurement
+/// is skipped.
+fn ekf_range_bearing<const N: usize>(
+    belief: &mut BodyBelief<N>,
+    robot: &BodyBelief<N>,
+    measured: &RangeBearing,
+) {
+    if N != 2 {
+        return;
+    }
+    let p = belief.covariance_matrix();
+    let p = nalgebra::Matrix2::from_column_slice(p.as_slice());
+    let p_robot = nalgebra::Matrix2::from_column_slice(robot.covariance_matrix().as_slice());
+    let (dx, dy) = (
+        belief.mean[0] - robot.mean[0],
+        belief.mean[1] - robot.mean[1],
+    );
+    let rho2 = dx * dx + dy * dy;
+    let rho = rho2.sqrt();
+    if rho < 1e-9 {
+        return;
+    }
+    let h = nalgebra::Matrix2::new(dx / rho, dy / rho, -dy / rho2, dx / rho2);
+    let noise =
+        nalgebra::Matrix2::new(measured.range_variance, 0.0, 0.0, measured.bearing_variance)
+            + h * p_robot * h.transpose();
+    let s = h * p * h.transpose() + noise;
+    let Some(inverse) = s.try_inverse() else {
+        return;
+    };
+    let gain = p * h.transpose() * inverse;
+    let innovation = nalgebra::Vector2::new(
+        measured.range - rho,
+        wrap_angle(measured.bearing - dy.atan2(dx)),
+    );
+    let step = gain * innovation;
+    let keep = nalgebra::Matrix2::identity() - gain * h;
+    let posterior = keep * p * keep.transpose() + gain * noise * gain.transpose();
+    let posterior = (posterior + posterior.transpose()) * 0.5;
+    let mut mean = belief.mean;
+    mean[0] += step[0];
+    mean[1] += step[1];
+    *belief = BodyBelief::with_covariance(
+        mean,
+        SMatrix::<f64, N, N>::from_column_slice(posterior.as_slice()),
+    );
+}
+
+fn apply_gain<const N: usize>(
+    belief: &mut BodyBelief<N>,
+    z: &SVector<f64, N>,
+    p: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, N, N>,
+    gain: &SMatrix<f64, N, N>,
+) {
+    let mean = belief.mean + gain * (z - belief.mean);
+    let keep = SMatrix::<f64, N, N>::identity() - gain;
+    let posterior = keep * p * keep.transpose() + gain * r * gain.transpose();
+    let symmetric = (posterior + posterior.transpose()) * 0.5;
+    *belief = BodyBelief::with_covariance(mean, symmetric);
 }
 
 #[cfg(test)]
@@ -121,11 +252,15 @@ mod tests {
             body: Body::Robot,
             position: SVector::<f64, 2>::new(5.0, 5.0),
             variance: 0.1,
+            covariance: None,
+            range_bearing: None,
         });
         estimator.observe(&Observation {
             body: Body::Obstacle(0),
             position: SVector::<f64, 2>::new(0.0, 0.0),
             variance: 0.1,
+            covariance: None,
+            range_bearing: None,
         });
         estimator.predict(&SVector::<f64, 2>::new(1.0, -2.0), 0.5);
         let belief = estimator.belief();
@@ -146,6 +281,8 @@ mod tests {
             body: Body::Obstacle(0),
             position: z,
             variance: 9.0,
+            covariance: None,
+            range_bearing: None,
         });
         let obstacle = estimator.belief().obstacles[0];
         assert!((obstacle.variance - 4.5).abs() < 1e-12);
@@ -155,6 +292,8 @@ mod tests {
                 body: Body::Obstacle(0),
                 position: z,
                 variance: 9.0,
+                covariance: None,
+                range_bearing: None,
             });
         }
         assert!((estimator.belief().obstacles[0].variance - 0.9).abs() < 1e-12);
@@ -168,8 +307,66 @@ mod tests {
             body: Body::Robot,
             position: z,
             variance: 0.0,
+            covariance: None,
+            range_bearing: None,
         });
         assert_eq!(estimator.belief().robot.mean, z);
         assert_eq!(estimator.belief().robot.variance, 0.0);
+    }
+
+    // Guards the full-covariance filter: a per-axis measurement R =
+    // diag(1, 100) of an isotropic prior 4·I gives P = diag(4/5, 400/104)
+    // and gains 4/5, 4/104 (to 1e-12); a tilted prior stays symmetric and
+    // shrinks in every direction; process noise adds w²Δt·I.
+    #[test]
+    fn full_covariance_kalman() {
+        let mut estimator = Estimator::new(EstimatorKind::Kalman, 0.5, prior());
+        let r = SMatrix::<f64, 2, 2>::from_diagonal(&SVector::<f64, 2>::new(1.0, 100.0));
+        estimator.observe(&Observation {
+            body: Body::Robot,
+            position: SVector::<f64, 2>::new(1.0, 1.0),
+            variance: 100.0,
+            covariance: Some(r),
+            range_bearing: None,
+        });
+        let robot = estimator.belief().robot;
+        let p = robot.covariance.expect("now anisotropic");
+        assert!((p[(0, 0)] - 0.8).abs() < 1e-12);
+        assert!((p[(1, 1)] - 400.0 / 104.0).abs() < 1e-12);
+        assert!(p[(0, 1)].abs() < 1e-15 && p[(1, 0)].abs() < 1e-15);
+        assert!((robot.mean.x - 0.8).abs() < 1e-12);
+        assert!((robot.mean.y - 4.0 / 104.0).abs() < 1e-12);
+        assert!((robot.variance - 400.0 / 104.0).abs() < 1e-12);
+
+        let tilted = SMatrix::<f64, 2, 2>::new(4.0, 1.5, 1.5, 1.0);
+        let mut belief = prior();
+        belief.obstacles[0] = BodyBelief::with_covariance(belief.obstacles[0].mean, tilted);
+        let mut estimator = Estimator::new(EstimatorKind::Kalman, 0.5, belief);
+        estimator.observe(&Observation {
+            body: Body::Obstacle(0),
+            position: SVector::<f64, 2>::new(10.0, 0.0),
+            variance: 1.0,
+            covariance: None,
+            range_bearing: None,
+        });
+        let posterior = estimator.belief().obstacles[0]
+            .covariance
+            .expect("stays full");
+        assert_eq!(posterior[(0, 1)], posterior[(1, 0)]);
+        // P⁻¹ grows by R⁻¹ = I: P_post = (P⁻¹ + I)⁻¹.
+        let expected = (tilted.try_inverse().expect("regular") + SMatrix::<f64, 2, 2>::identity())
+            .try_inverse()
+            .expect("regular");
+        assert!(
+            (posterior - expected).norm() < 1e-12,
+            "{posterior} vs {expected}"
+        );
+
+        // Process noise on a full robot covariance: + 0.25 · 2 s on the diagonal.
+        let mut estimator = Estimator::new(EstimatorKind::Kalman, 0.5, prior());
+        estimator.belief.robot = BodyBelief::with_covariance(SVector::zeros(), tilted);
+        estimator.predict(&SVector::<f64, 2>::zeros(), 2.0);
+        let grown = estimator.belief().robot.covariance.expect("full");
+        assert!((grown - (tilted + SMatrix::<f64, 2, 2>::identity() * 0.5)).norm() < 1e-12);
     }
 }

@@ -96,6 +96,7 @@ fn contours_without_obstacles_are_circles_around_the_target() {
         target: Vector2::new(2.0, -1.0),
         threshold: Threshold::MaxCollisionProbability(0.1),
         obstacle_thresholds: None,
+        covariances: None,
         k: 3.0,
     };
     let mut spec = FieldFigure::new(scene);
@@ -210,4 +211,31 @@ fn bad_specs_are_errors_naming_the_field() {
     let error = field_figure(&spec).expect_err("must fail");
     assert!(matches!(error, PlotError::Field(_)));
     assert!(error.to_string().contains("obstacles[2].std"), "{error}");
+}
+
+// Guards the refusal of scenes with a full covariance: the figure draws
+// Δ-boundaries as circles of the isotropic radii, so it must not draw an
+// anisotropic scene (docs/covariance.md).
+#[test]
+fn anisotropic_scenes_are_refused() {
+    let mut scene = crate::common::scene();
+    scene.covariances = Some(pnf_core::field::SceneCovariances {
+        robot: None,
+        obstacles: scene
+            .obstacles
+            .iter()
+            .map(|o| {
+                Some(nalgebra::Matrix2::new(
+                    o.std * o.std,
+                    0.0,
+                    0.0,
+                    0.25 * o.std * o.std,
+                ))
+            })
+            .collect(),
+    });
+    let error = pnf_plot::field_figure(&pnf_plot::FieldFigure::new(scene))
+        .expect_err("refused")
+        .to_string();
+    assert!(error.contains("assumes isotropic beliefs"), "{error}");
 }
