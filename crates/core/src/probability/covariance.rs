@@ -55,6 +55,7 @@
 //! Cost: a few hundred integrand samples in 2-D (tens of µs); the 3-D
 //! routine nests the 2-D one (milliseconds). See `BENCHMARKS.md`.
 
+use super::covariance_fast::{self as fast, unscale};
 use super::{ProbabilityError, collision_probability};
 use nalgebra::{Matrix2, Matrix3, SVector, SymmetricEigen, Vector2, Vector3};
 use thiserror::Error;
@@ -168,18 +169,48 @@ pub fn collision_probability_cov2(
     covariance: &Matrix2<f64>,
     radius: f64,
 ) -> Result<CovarianceProbability<2>, CovarianceError> {
+    cov2(offset, covariance, radius, true)
+}
+
+/// [`collision_probability_cov2`] without the fixed-grid fast path: always
+/// the adaptive Gauss–Kronrod routine (the reference the fast path is tested
+/// against; ~100× slower).
+pub fn collision_probability_cov2_adaptive(
+    offset: &Vector2<f64>,
+    covariance: &Matrix2<f64>,
+    radius: f64,
+) -> Result<CovarianceProbability<2>, CovarianceError> {
+    cov2(offset, covariance, radius, false)
+}
+
+fn cov2(
+    offset: &Vector2<f64>,
+    covariance: &Matrix2<f64>,
+    radius: f64,
+    fast: bool,
+) -> Result<CovarianceProbability<2>, CovarianceError> {
     let sigma = validate(offset.as_slice(), covariance.as_slice(), 2, radius)?;
     let sigma = Matrix2::from_column_slice(&sigma);
     if let Some(result) = isotropic::<2>(offset, &sigma, radius)? {
         return Ok(result);
     }
-    let eigen = SymmetricEigen::new(sigma);
-    let (order, lambda) = sorted_eigenvalues(eigen.eigenvalues.as_slice())?;
-    let vectors: [Vector2<f64>; 2] = order.map(|j| eigen.eigenvectors.column(j).into_owned());
+    let (values, columns) = symmetric_eigen2(&sigma);
+    let (order, lambda) = sorted_eigenvalues(&values)?;
+    let vectors: [Vector2<f64>; 2] = order.map(|j| columns[j]);
     let m = vectors.map(|v| v.dot(offset));
     let s = lambda.map(f64::sqrt);
     if let Some(result) = far_tail::<2>(offset.norm(), radius, s[1]) {
         return Ok(result);
+    }
+    if fast && s[0] > 0.0 {
+        if let Some(v) = fast::disc(m[0], m[1], s[0], s[1], radius) {
+            let d_m = v.d_m.map(|d| unscale(d, v.shift_g));
+            return Ok(CovarianceProbability {
+                probability: unscale(v.p, v.shift_p).clamp(0.0, 1.0),
+                complement: unscale(v.q, v.shift_q).clamp(0.0, 1.0),
+                gradient: vectors[0] * d_m[0] + vectors[1] * d_m[1],
+            });
+        }
     }
     let disc = disc(m[0], m[1], s[0], s[1], radius)?;
     let gradient = vectors[0] * disc.d_m1 + vectors[1] * disc.d_m2;
@@ -190,6 +221,27 @@ pub fn collision_probability_cov2(
     })
 }
 
+/// Eigenvalues and unit eigenvectors of a symmetric 2×2 matrix
+/// `[[a, b], [b, c]]` by one exact Jacobi rotation: `τ = (c − a)/(2b)`,
+/// `t = sgn(τ)/(|τ| + √(1 + τ²))` (the root of `t² + 2τt − 1 = 0` of
+/// modulus ≤ 1, free of cancellation), `cs = 1/√(1 + t²)`, `sn = t·cs`; the
+/// eigenvalues are `a − t b` with vector `(cs, −sn)` and `c + t b` with
+/// `(sn, cs)` (orthonormal to rounding).
+fn symmetric_eigen2(sigma: &Matrix2<f64>) -> ([f64; 2], [Vector2<f64>; 2]) {
+    let (a, b, c) = (sigma[(0, 0)], sigma[(0, 1)], sigma[(1, 1)]);
+    if b == 0.0 {
+        return ([a, c], [Vector2::x(), Vector2::y()]);
+    }
+    let tau = (c - a) / (2.0 * b);
+    let t = tau.signum() / (tau.abs() + 1f64.hypot(tau));
+    let cs = 1.0 / 1f64.hypot(t);
+    let sn = t * cs;
+    (
+        [a - t * b, c + t * b],
+        [Vector2::new(cs, -sn), Vector2::new(sn, cs)],
+    )
+}
+
 /// `P(|X| ≤ R)`, `1 − P` and `∂P/∂g` for `X ~ N(g, Σ)` in 3-D; inputs,
 /// limits and failures as [`collision_probability_cov2`]. The outer
 /// integral over the smallest-variance axis nests the 2-D routine for each
@@ -198,6 +250,26 @@ pub fn collision_probability_cov3(
     offset: &Vector3<f64>,
     covariance: &Matrix3<f64>,
     radius: f64,
+) -> Result<CovarianceProbability<3>, CovarianceError> {
+    cov3(offset, covariance, radius, true)
+}
+
+/// [`collision_probability_cov3`] without the fixed-grid fast path: always
+/// the nested adaptive routine (the reference the fast path is tested
+/// against; milliseconds).
+pub fn collision_probability_cov3_adaptive(
+    offset: &Vector3<f64>,
+    covariance: &Matrix3<f64>,
+    radius: f64,
+) -> Result<CovarianceProbability<3>, CovarianceError> {
+    cov3(offset, covariance, radius, false)
+}
+
+fn cov3(
+    offset: &Vector3<f64>,
+    covariance: &Matrix3<f64>,
+    radius: f64,
+    fast: bool,
 ) -> Result<CovarianceProbability<3>, CovarianceError> {
     let sigma = validate(offset.as_slice(), covariance.as_slice(), 3, radius)?;
     let sigma = Matrix3::from_column_slice(&sigma);
@@ -211,6 +283,15 @@ pub fn collision_probability_cov3(
     let s = lambda.map(f64::sqrt);
     if let Some(result) = far_tail::<3>(offset.norm(), radius, s[2]) {
         return Ok(result);
+    }
+    if fast && s[0] > 0.0 {
+        if let Some(v) = fast::ball(m, s, radius) {
+            return Ok(CovarianceProbability {
+                probability: v.p.clamp(0.0, 1.0),
+                complement: v.q.clamp(0.0, 1.0),
+                gradient: vectors[0] * v.d_m[0] + vectors[1] * v.d_m[1] + vectors[2] * v.d_m[2],
+            });
+        }
     }
     let ball = ball(m, s, radius)?;
     let gradient = vectors[0] * ball.d_m[0] + vectors[1] * ball.d_m[1] + vectors[2] * ball.d_m[2];

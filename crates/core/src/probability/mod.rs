@@ -38,6 +38,7 @@
 
 mod asymptotic;
 mod covariance;
+mod covariance_fast;
 #[cfg(test)]
 mod cross_checks;
 mod neumann;
@@ -47,7 +48,9 @@ pub mod special;
 mod sphere;
 
 pub use covariance::{
-    CovarianceError, CovarianceProbability, collision_probability_cov2, collision_probability_cov3,
+    CovarianceError, CovarianceProbability, collision_probability_cov2,
+    collision_probability_cov2_adaptive, collision_probability_cov3,
+    collision_probability_cov3_adaptive,
 };
 use special::normal_cdf_pair;
 use thiserror::Error;

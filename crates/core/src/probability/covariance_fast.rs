@@ -1,0 +1,521 @@
+//! Fixed-grid fast paths for the full-covariance collision probability.
+//!
+//! All routines work in the eigenbasis of `Σ` (independent coordinates
+//! `y_j ~ N(m_j, s_j²)`, every `s_j > 0`) and return `None` whenever they
+//! cannot certify their result, in which case the caller falls back to the
+//! adaptive routine of the parent module. The formulas are documented in
+//! the `covariance` module doc ("Fast path"); the constants here:
+//!
+//! * nodes come from one table of `cos, sin (2πj/1024)`, so every level is a
+//!   power of two and no node costs a trigonometric call;
+//! * a level with `N` intervals is accepted when it and the level `N/2`
+//!   (every other node of the same evaluation) agree to [`CHECK`] = 1e-7 of
+//!   each quantity's scale. The rules converge at least geometrically on
+//!   these analytic integrands, so the error of the finer level is about the
+//!   square of that difference, ≲ 1e-14;
+//! * the starting level puts [`NODES_PER_WIDTH`] nodes per `π` over the
+//!   narrowest Gaussian width `w` that the integrand's exponent can have
+//!   (a bound from its second derivative), so no feature sits unseen
+//!   between the nodes of both levels; at `N/2` the spacing is then `1.1 w`,
+//!   where the trapezoid error on a Gaussian, `exp(−2π²w²/Δ²)`, is ≈ 1e-7.
+
+use super::special::erfcx;
+use std::f64::consts::{FRAC_1_SQRT_2, PI};
+use std::sync::OnceLock;
+
+/// Points of the node table on the full circle.
+const GRID: usize = 1024;
+/// The finest level on `[0, π]` (intervals).
+const MAX_HALF: usize = GRID / 2;
+/// Largest difference between a level and its half level, relative, for
+/// the geometric error estimate to be trusted.
+const CHECK: f64 = 1e-7;
+/// Target relative error of an accepted level.
+const TOLERANCE: f64 = 1e-14;
+/// Starting level: `N ≥ NODES_PER_WIDTH / w` intervals on `[0, π]`.
+const NODES_PER_WIDTH: f64 = 5.7;
+/// Below this `q` the complement `1 − p` of the chord rule is not used when
+/// the polar rule is available (it loses `eps/q` relative).
+const COMPLEMENT_PREFERRED: f64 = 1.0 / 64.0;
+/// Below this `q` the complement `1 − p` is never used (`eps/q ≈ 1e-13`).
+const COMPLEMENT_LIMIT: f64 = 1e-3;
+/// The polar rule is tried first when the mean is this many largest
+/// standard deviations inside the disc.
+const POLAR_FIRST_DEPTH: f64 = 1.5;
+const SQRT_2PI: f64 = 2.506_628_274_631_000_5;
+
+struct Tables {
+    /// `(cos, sin)(2πj/GRID)`, `j = 0..GRID`.
+    circle: Vec<(f64, f64)>,
+    /// Fejér's second rule on `[−1, 1]` for `N = 2^L` intervals
+    /// (`fejer[L]`, nodes `cos(kπ/N)`, `k = 1..N−1`).
+    fejer: Vec<Vec<f64>>,
+}
+
+fn tables() -> &'static Tables {
+    static TABLES: OnceLock<Tables> = OnceLock::new();
+    TABLES.get_or_init(|| {
+        let circle: Vec<(f64, f64)> = (0..GRID)
+            .map(|j| {
+                let (s, c) = (2.0 * PI * j as f64 / GRID as f64).sin_cos();
+                (c, s)
+            })
+            .collect();
+        let mut fejer = vec![Vec::new()];
+        let mut n = 2usize;
+        while n <= MAX_HALF {
+            // w_k = (4 sin θ_k / N) Σ_{j=1}^{N/2} sin((2j−1)θ_k)/(2j−1),
+            // θ_k = kπ/N; sin((2j−1)kπ/N) from the table (exact index).
+            let step = GRID / (2 * n);
+            let weights = (1..n)
+                .map(|k| {
+                    let sum: f64 = (1..=n / 2)
+                        .map(|j| {
+                            let index = ((2 * j - 1) * k * step) % GRID;
+                            circle[index].1 / (2 * j - 1) as f64
+                        })
+                        .sum();
+                    4.0 * circle[k * step].1 / n as f64 * sum
+                })
+                .collect();
+            fejer.push(weights);
+            n *= 2;
+        }
+        Tables { circle, fejer }
+    })
+}
+
+/// Results in the eigenbasis as mantissas and logarithmic shifts: a value
+/// is `mantissa · e^{shift}`, so tails far below the double range of the
+/// single factors are carried without underflow.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Scaled {
+    /// `p` mantissa (shift `shift_p`).
+    pub p: f64,
+    /// `ln` scale of `p`.
+    pub shift_p: f64,
+    /// `q` mantissa (shift `shift_q`).
+    pub q: f64,
+    /// `ln` scale of `q`.
+    pub shift_q: f64,
+    /// `∂p/∂m₁`, `∂p/∂m₂` mantissas (shift `shift_g`).
+    pub d_m: [f64; 2],
+    /// `(∂p/∂R)/R` mantissa (shift `shift_g`).
+    pub d_r_over_r: f64,
+    /// `ln` scale of the derivatives.
+    pub shift_g: f64,
+}
+
+/// `mantissa · e^{shift}` without intermediate underflow.
+#[inline]
+pub(crate) fn unscale(mantissa: f64, shift: f64) -> f64 {
+    if mantissa == 0.0 || shift == 0.0 {
+        mantissa
+    } else {
+        mantissa.signum() * (mantissa.abs().ln() + shift).exp()
+    }
+}
+
+/// Whether a level is certified from its value and those of the half and
+/// quarter levels (every second and fourth node of the same evaluation):
+/// with `e₁ = |T_N − T_{N/2}|`, `e₂ = |T_{N/2} − T_{N/4}|` the error of
+/// `T_N` under geometric convergence is about `e₁²/e₂` (faster convergence
+/// makes this an overestimate); accepted when that is below
+/// [`TOLERANCE`]·scale and `e₁ ≤` [`CHECK`]·scale (the asymptotic regime),
+/// or when `e₁` alone is below `TOLERANCE`·scale.
+#[inline]
+fn certified(full: f64, half: f64, quarter: f64, scale: f64) -> bool {
+    let e1 = (full - half).abs();
+    let e2 = (half - quarter).abs();
+    e1 <= TOLERANCE * scale || (e1 <= CHECK * scale && e1 * e1 <= TOLERANCE * scale * e2)
+}
+
+/// Smallest power of two `≥ NODES_PER_WIDTH/w`, at least `minimum`.
+fn start_level(width: f64, minimum: usize) -> Option<usize> {
+    let want = NODES_PER_WIDTH / width;
+    if !(want <= MAX_HALF as f64) {
+        return None;
+    }
+    Some((want.ceil() as usize).next_power_of_two().max(minimum))
+}
+
+/// The narrowest Gaussian width, in `θ`, of `exp(−(R cos θ − c₁)²/(2s₁²)
+/// − (R sin θ − c₂)²/(2s₂²))`: `1/√max|e''|` with `|e''| ≤ R(R + |c₁|)/s₁²
+/// + R(R + |c₂|)/s₂²`.
+fn narrowest_width(radius: f64, c1: f64, s1: f64, c2: f64, s2: f64) -> f64 {
+    1.0 / (radius * (radius + c1.abs()) / (s1 * s1) + radius * (radius + c2.abs()) / (s2 * s2))
+        .sqrt()
+}
+
+/// The 2-D disc `P(y₁² + y₂² ≤ R²)`, `0 < s₁ ≤ s₂`: the polar rule when the
+/// mean is deep inside, else the chord rule (with `q = 1 − p` where that is
+/// accurate, else the polar rule for `q`). `None` when neither certifies.
+pub(crate) fn disc(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64) -> Option<Scaled> {
+    let distance = m1.hypot(m2);
+    let inside = distance < radius;
+    if inside && (radius - distance) / s2 >= POLAR_FIRST_DEPTH {
+        if let Some(v) = polar(m1, m2, s1, s2, radius) {
+            return Some(v);
+        }
+    }
+    let mut c = chord(m1, m2, s1, s2, radius)?;
+    let p = unscale(c.p, c.shift_p);
+    if p <= 1.0 - COMPLEMENT_PREFERRED {
+        c.q = 1.0 - p;
+        return Some(c);
+    }
+    if inside {
+        if let Some(v) = polar(m1, m2, s1, s2, radius) {
+            return Some(v);
+        }
+    }
+    if 1.0 - p >= COMPLEMENT_LIMIT {
+        c.q = 1.0 - p;
+        return Some(c);
+    }
+    None
+}
+
+/// Chord rule: the trapezoid rule in `θ` on the integrals of the parent
+/// module (`y₁ = R cos θ`, `h = R sin θ`), which extend to even
+/// `2π`-periodic analytic functions. `q` is left 0 (the caller sets it).
+fn chord(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64) -> Option<Scaled> {
+    let width = narrowest_width(radius, m1, s1, m2, s2);
+    let mut n = start_level(width, 8)?;
+    while n <= MAX_HALF {
+        if let Some(v) = chord_level(m1, m2, s1, s2, radius, n)? {
+            return Some(v);
+        }
+        n *= 2;
+    }
+    None
+}
+
+/// One chord level with `n` intervals: `Some(Some(v))` if certified,
+/// `Some(None)` if the halves disagree, `None` if the sums are unusable.
+fn chord_level(
+    m1: f64,
+    m2: f64,
+    s1: f64,
+    s2: f64,
+    radius: f64,
+    n: usize,
+) -> Option<Option<Scaled>> {
+    let circle = &tables().circle;
+    let step = GRID / (2 * n);
+    let mu = m2.abs();
+    let (inv1, inv2) = (1.0 / s1, 1.0 / s2);
+    let kappa = 2.0 * mu * inv2 * inv2;
+    // Pass 1: the largest exponent on the nodes becomes the shift.
+    let mut shift = f64::NEG_INFINITY;
+    for k in 0..=n {
+        let (c, s) = circle[k * step];
+        let a = (radius * c - m1) * inv1;
+        let u = (radius * s - mu) * inv2;
+        let e = if u > 0.0 {
+            -0.5 * a * a
+        } else {
+            -0.5 * (a * a + u * u)
+        };
+        shift = shift.max(e);
+    }
+    if !shift.is_finite() {
+        return None;
+    }
+    // Pass 2: [h·D̃, −(E_u + E_b) cos θ, h·(E_b − E_u), E_u + E_b] at the
+    // level (index 0) and the half level (index 1).
+    let mut sums = [[0.0f64; 4]; 3];
+    let mut modulus = [0.0f64; 2];
+    for k in 0..=n {
+        let (c, s) = circle[k * step];
+        let h = radius * s;
+        let a = (radius * c - m1) * inv1;
+        let u = (h - mu) * inv2;
+        let beta = (h + mu) * inv2;
+        let ea = -0.5 * a * a - shift;
+        let eu = (ea - 0.5 * u * u).exp();
+        let x = (-kappa * h).exp_m1();
+        let eb = eu * (1.0 + x);
+        let d = if u > 0.0 {
+            ea.exp() * 0.5 * (libm::erf(u * FRAC_1_SQRT_2) + libm::erf(beta * FRAC_1_SQRT_2))
+        } else {
+            0.5 * eu * (erfcx(-u * FRAC_1_SQRT_2) - erfcx(beta * FRAC_1_SQRT_2) * (1.0 + x))
+        };
+        let flux = eu + eb;
+        let terms = [h * d, -flux * c, h * eu * x, flux];
+        let weight = if k == 0 || k == n { 0.5 } else { 1.0 };
+        for (sum, term) in sums[0].iter_mut().zip(terms) {
+            *sum += weight * term;
+        }
+        modulus[0] += weight * terms[1].abs();
+        modulus[1] += weight * terms[2].abs();
+        for level in 1..3 {
+            if k % (1 << level) == 0 {
+                for (sum, term) in sums[level].iter_mut().zip(terms) {
+                    *sum += weight * term;
+                }
+            }
+        }
+    }
+    if !sums[0].iter().all(|v| v.is_finite()) || !(sums[0][0] > 0.0) {
+        return None;
+    }
+    // T_N, T_{N/2}, T_{N/4} in units of π/N.
+    let t = |i: usize| (sums[0][i], 2.0 * sums[1][i], 4.0 * sums[2][i]);
+    let ok = |i: usize, scale: f64| {
+        let (a, b, c) = t(i);
+        certified(a, b, c, scale)
+    };
+    let grad_scale = modulus[0].hypot(modulus[1] / radius);
+    let converged =
+        ok(0, sums[0][0]) && ok(1, grad_scale) && ok(2, radius * grad_scale) && ok(3, sums[0][3]);
+    if !converged {
+        return Some(None);
+    }
+    let delta = PI / n as f64;
+    let c_p = delta / (s1 * SQRT_2PI);
+    let c_g = delta / (2.0 * PI * s1 * s2);
+    Some(Some(Scaled {
+        p: c_p * sums[0][0],
+        shift_p: shift,
+        q: 0.0,
+        shift_q: 0.0,
+        d_m: [c_g * radius * sums[0][1], m2.signum() * c_g * sums[0][2]],
+        d_r_over_r: c_g * sums[0][3],
+        shift_g: shift,
+    }))
+}
+
+/// Polar rule about the mean (`|m| < R`): with `y = m + r (s₁ cos α,
+/// s₂ sin α)` the whitened radius `r` is `χ₂`-distributed independently of
+/// `α`, so `q = ⟨e^{−r₊²/2}⟩_α`, `p = ⟨1 − e^{−r₊²/2}⟩_α` with `r₊(α)` the
+/// exit radius; the trapezoid rule on the periodic integrands.
+fn polar(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64) -> Option<Scaled> {
+    let mut n = 32;
+    while n <= GRID {
+        if let Some(v) = polar_level(m1, m2, s1, s2, radius, n)? {
+            return Some(v);
+        }
+        n *= 2;
+    }
+    None
+}
+
+/// The exit radius and `Y·S e = √(B² − AC)` for direction `(c, s)`.
+#[inline]
+fn exit(m1: f64, m2: f64, s1: f64, s2: f64, depth: f64, c: f64, s: f64) -> (f64, f64) {
+    let (x, y) = (s1 * c, s2 * s);
+    let a = x * x + y * y;
+    let b = m1 * x + m2 * y;
+    let root = (b * b + a * depth).sqrt();
+    let r = if b >= 0.0 {
+        depth / (b + root)
+    } else {
+        (root - b) / a
+    };
+    (r, root)
+}
+
+/// One polar level with `n` directions (see [`chord_level`] for the
+/// return convention).
+fn polar_level(
+    m1: f64,
+    m2: f64,
+    s1: f64,
+    s2: f64,
+    radius: f64,
+    n: usize,
+) -> Option<Option<Scaled>> {
+    let circle = &tables().circle;
+    let step = GRID / n;
+    let distance = m1.hypot(m2);
+    // −C = R² − |m|² > 0.
+    let depth = (radius - distance) * (radius + distance);
+    if !(depth > 0.0) {
+        return None;
+    }
+    let mut shift = f64::NEG_INFINITY;
+    for j in 0..n {
+        let (c, s) = circle[j * step];
+        let (r, _) = exit(m1, m2, s1, s2, depth, c, s);
+        shift = shift.max(-0.5 * r * r);
+    }
+    if !shift.is_finite() {
+        return None;
+    }
+    // [1 − e^{−r²/2}, e^{−r²/2−S}, −r e Y₁/√…, −r e Y₂/√…, r e/√…].
+    let mut sums = [[0.0f64; 5]; 3];
+    let mut modulus = [0.0f64; 2];
+    for j in 0..n {
+        let (c, s) = circle[j * step];
+        let (r, root) = exit(m1, m2, s1, s2, depth, c, s);
+        let half_square = 0.5 * r * r;
+        let inside = -(-half_square).exp_m1();
+        let e = (-half_square - shift).exp();
+        let flux = r * e / root;
+        let (y1, y2) = (m1 + r * s1 * c, m2 + r * s2 * s);
+        let terms = [inside, e, -flux * y1, -flux * y2, flux];
+        for (sum, term) in sums[0].iter_mut().zip(terms) {
+            *sum += term;
+        }
+        modulus[0] += terms[2].abs();
+        modulus[1] += terms[3].abs();
+        for level in 1..3 {
+            if j % (1 << level) == 0 {
+                for (sum, term) in sums[level].iter_mut().zip(terms) {
+                    *sum += term;
+                }
+            }
+        }
+    }
+    if !sums[0].iter().all(|v| v.is_finite()) || !(sums[0][0] > 0.0 && sums[0][1] > 0.0) {
+        return None;
+    }
+    // The three levels' means in units of 1/N.
+    let ok =
+        |i: usize, scale: f64| certified(sums[0][i], 2.0 * sums[1][i], 4.0 * sums[2][i], scale);
+    let grad_scale = modulus[0].hypot(modulus[1]);
+    let converged = ok(0, sums[0][0])
+        && ok(1, sums[0][1])
+        && ok(2, grad_scale)
+        && ok(3, grad_scale)
+        && ok(4, sums[0][4]);
+    if !converged {
+        return Some(None);
+    }
+    let mean = 1.0 / n as f64;
+    Some(Some(Scaled {
+        p: mean * sums[0][0],
+        shift_p: 0.0,
+        q: mean * sums[0][1],
+        shift_q: shift,
+        d_m: [mean * sums[0][2], mean * sums[0][3]],
+        d_r_over_r: mean * sums[0][4],
+        shift_g: shift,
+    }))
+}
+
+/// 3-D results in the eigenbasis, linear.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Ball {
+    /// `p`.
+    pub p: f64,
+    /// `q`.
+    pub q: f64,
+    /// `∂p/∂m`.
+    pub d_m: [f64; 3],
+}
+
+/// The 3-D ball, `0 < s₁ ≤ s₂ ≤ s₃`: Fejér's second rule in `y₁` on
+/// `p = ∫ φ₁ P₂(ρ) dy₁`, `q = P(|y₁| > R) + ∫ φ₁ Q₂(ρ) dy₁`, `∂p/∂m₁ =
+/// −∫ φ₁ y₁ (∂P₂/∂ρ)/ρ dy₁`, `∂p/∂m₂,₃ = ∫ φ₁ ∂P₂/∂m₂,₃ dy₁` with
+/// `ρ = √(R² − y₁²)` and the slice values from [`disc`] (all analytic in
+/// `y₁`: `P₂` is even in `ρ`).
+pub(crate) fn ball(m: [f64; 3], s: [f64; 3], radius: f64) -> Option<Ball> {
+    let width = narrowest_width(radius, m[0], s[0], m[1].hypot(m[2]), s[1]);
+    let mut n = start_level(width, 8)?;
+    let mut nodes = Vec::with_capacity(MAX_HALF);
+    while n <= MAX_HALF {
+        if let Some(v) = ball_level(m, s, radius, n, &mut nodes)? {
+            return Some(v);
+        }
+        n *= 2;
+    }
+    None
+}
+
+fn ball_level(
+    m: [f64; 3],
+    s: [f64; 3],
+    radius: f64,
+    n: usize,
+    nodes: &mut Vec<[f64; 8]>,
+) -> Option<Option<Ball>> {
+    let t = tables();
+    let step = GRID / (2 * n);
+    let inv1 = 1.0 / s[0];
+    nodes.clear();
+    let (mut sp, mut sq, mut sg) = (f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for k in 1..n {
+        let (c, sn) = t.circle[k * step];
+        let y1 = radius * c;
+        let rho = radius * sn;
+        let slice = disc(m[1], m[2], s[1], s[2], rho)?;
+        let a = (y1 - m[0]) * inv1;
+        let e = -0.5 * a * a;
+        let node = [
+            e + slice.shift_p,
+            slice.p,
+            e + slice.shift_q,
+            slice.q,
+            e + slice.shift_g,
+            -y1 * slice.d_r_over_r,
+            slice.d_m[0],
+            slice.d_m[1],
+        ];
+        sp = sp.max(node[0]);
+        sq = sq.max(node[2]);
+        sg = sg.max(node[4]);
+        nodes.push(node);
+    }
+    if !(sp.is_finite() && sq.is_finite() && sg.is_finite()) {
+        return None;
+    }
+    let level = n.trailing_zeros() as usize;
+    let weights = [&t.fejer[level], &t.fejer[level - 1], &t.fejer[level - 2]];
+    // [p, q, g₁, g₂, g₃] at the level, the half and the quarter level.
+    let mut sums = [[0.0f64; 5]; 3];
+    let mut modulus = [0.0f64; 3];
+    for (i, node) in nodes.iter().enumerate() {
+        let k = i + 1;
+        let wp = (node[0] - sp).exp();
+        let wq = (node[2] - sq).exp();
+        let wg = (node[4] - sg).exp();
+        let terms = [
+            wp * node[1],
+            wq * node[3],
+            wg * node[5],
+            wg * node[6],
+            wg * node[7],
+        ];
+        let w = weights[0][i];
+        for (acc, term) in modulus.iter_mut().zip(&terms[2..]) {
+            *acc += w * term.abs();
+        }
+        for (l, level_weights) in weights.iter().enumerate() {
+            if k % (1 << l) == 0 {
+                let w = level_weights[(k >> l) - 1];
+                for (sum, term) in sums[l].iter_mut().zip(terms) {
+                    *sum += w * term;
+                }
+            }
+        }
+    }
+    if !sums[0].iter().all(|v| v.is_finite()) || !(sums[0][0] > 0.0 && sums[0][1] > 0.0) {
+        return None;
+    }
+    let constant = radius * inv1 / SQRT_2PI;
+    let outside = 0.5
+        * (libm::erfc((radius - m[0]) * inv1 * FRAC_1_SQRT_2)
+            + libm::erfc((radius + m[0]) * inv1 * FRAC_1_SQRT_2));
+    let q_integral = unscale(constant * sums[0][1], sq);
+    let q = outside + q_integral;
+    let ok = |i: usize, scale: f64| certified(sums[0][i], sums[1][i], sums[2][i], scale);
+    let grad_scale = modulus[0].hypot(modulus[1]).hypot(modulus[2]);
+    // q's integral is judged against q itself (the closed-form part
+    // included): scale = q / (constant · e^{S_q}).
+    let q_scale = (q.ln() - sq).exp() / constant;
+    let converged = ok(0, sums[0][0]) && ok(1, q_scale) && (2..5).all(|i| ok(i, grad_scale));
+    if !converged {
+        return Some(None);
+    }
+    Some(Some(Ball {
+        p: unscale(constant * sums[0][0], sp),
+        q,
+        d_m: [
+            unscale(constant * sums[0][2], sg),
+            unscale(constant * sums[0][3], sg),
+            unscale(constant * sums[0][4], sg),
+        ],
+    }))
+}
