@@ -294,9 +294,10 @@ fn public2(g: Vector2<f64>, a: f64, b: f64) -> (f64, f64, Vector2<f64>) {
     (v.probability, v.complement, v.gradient)
 }
 
-/// Asserts that two evaluations `δ` apart along `direction` differ by no
-/// more than the first-order change `|∇p·direction| δ` (times 2) plus
-/// `1e-12` relative: no jump where the route changes between them.
+/// Asserts that two evaluations `δ` apart differ by no more than twice the
+/// first-order change `|∇p| δ` plus `1e-12` relative (the gradient: `1e-12`
+/// of its scale plus `100 δ` of it, a curvature allowance): no jump where
+/// the route changes between them.
 fn assert_continuous(
     label: &str,
     lo: (f64, f64, Vector2<f64>),
@@ -319,7 +320,7 @@ fn assert_continuous(
     );
     let scale = lo.2.norm().max(lo.0);
     assert!(
-        (lo.2 - hi.2).norm() <= 1e-12 * scale + 1e-6 * delta * scale,
+        (lo.2 - hi.2).norm() <= 1e-12 * scale + 1e2 * delta * scale,
         "{label}: grad {:?} vs {:?}",
         lo.2,
         hi.2
@@ -327,7 +328,7 @@ fn assert_continuous(
 }
 
 // Guards continuity where the route changes: (i) the polar rule is tried
-// first once the mean is 1.5 largest stds inside; (ii) the chord rule's
+// first once the mean is 2.884 largest stds inside (q < 1/64 certain); (ii) the chord rule's
 // complement gives way to the polar rule at q = 1/64; (iii) the fast path
 // gives way to the adaptive routine when its start level would exceed 512
 // (smallest std ≈ 0.011 R at the centre). Each boundary is straddled at
@@ -336,22 +337,22 @@ fn assert_continuous(
 #[test]
 fn routing_boundaries_are_continuous() {
     let (a, b) = (0.04f64, 0.09f64);
-    // (i) |g| = R − 1.5 σ_max along the second axis.
-    let edge = 1.0 - 1.5 * b.sqrt();
+    // (i) |g| = R − 2.884 σ_max along the second axis.
+    let edge = 1.0 - 2.884 * b.sqrt();
     let delta = 1e-10;
     let lo = public2(Vector2::new(0.0, edge - delta), a, b);
     let hi = public2(Vector2::new(0.0, edge + delta), a, b);
     assert_continuous("polar-first depth", lo, hi, lo.2.norm(), delta);
     // (ii) sweep |g| so that q crosses 1/64 with the mean less than 1.5
-    // σ_max deep (σ = 0.3, 0.1 along the first axis).
+    // σ_max deep (σ = 0.1 along the offset, 0.3 across it).
     let (a2, b2) = (0.01f64, 0.09f64);
     let mut previous: Option<(f64, (f64, f64, Vector2<f64>))> = None;
     let mut crossed = false;
     for i in 0..=400 {
-        let x = 0.35 + 0.4 * i as f64 / 400.0;
-        let v = public2(Vector2::new(0.0, x), a2, b2);
+        let x = 0.5 + 0.4 * i as f64 / 400.0;
+        let v = public2(Vector2::new(x, 0.0), a2, b2);
         let exact = collision_probability_cov2_adaptive(
-            &Vector2::new(0.0, x),
+            &Vector2::new(x, 0.0),
             &Matrix2::new(a2, 0.0, 0.0, b2),
             1.0,
         )
@@ -369,18 +370,18 @@ fn routing_boundaries_are_continuous() {
         previous = Some((x, v));
     }
     assert!(crossed, "the sweep must cross q = 1/64");
-    let mut lo_x = 0.35;
-    let mut hi_x = 0.75;
+    let mut lo_x = 0.5;
+    let mut hi_x = 0.9;
     for _ in 0..60 {
         let mid = 0.5 * (lo_x + hi_x);
-        if public2(Vector2::new(0.0, mid), a2, b2).1 < 1.0 / 64.0 {
+        if public2(Vector2::new(mid, 0.0), a2, b2).1 < 1.0 / 64.0 {
             lo_x = mid;
         } else {
             hi_x = mid;
         }
     }
-    let lo = public2(Vector2::new(0.0, lo_x - delta), a2, b2);
-    let hi = public2(Vector2::new(0.0, lo_x + delta), a2, b2);
+    let lo = public2(Vector2::new(lo_x - delta, 0.0), a2, b2);
+    let hi = public2(Vector2::new(lo_x + delta, 0.0), a2, b2);
     assert_continuous("q = 1/64", lo, hi, lo.2.norm(), delta);
     // (iii) sweep the smallest std across the fast/adaptive boundary.
     for i in 0..=40 {

@@ -7,7 +7,8 @@
 //! # Method
 //!
 //! The ball is rotation invariant, so in the eigenbasis of `Σ = V Λ Vᵀ`
-//! (`λ₁ ≤ λ₂ ≤ λ₃`, nalgebra's `SymmetricEigen`) the coordinates
+//! (`λ₁ ≤ λ₂ ≤ λ₃`; 2-D: one exact Jacobi rotation, `symmetric_eigen2`;
+//! 3-D: nalgebra's `SymmetricEigen`) the coordinates
 //! `Y = Vᵀ X` are independent normals with means `m = Vᵀ g` and variances
 //! `λ_j`. Conditioning on the coordinate with the **smallest** variance,
 //! `y₁`, leaves the others' probability of the slice in closed form (2-D:
@@ -52,8 +53,66 @@
 //! is routed to [`collision_probability`]; far tails
 //! (`|(|g| − R)|/σ_max > √n + 37.2`) return exact 0/1 as there.
 //!
-//! Cost: a few hundred integrand samples in 2-D (tens of µs); the 3-D
-//! routine nests the 2-D one (milliseconds). See `BENCHMARKS.md`.
+//! # Fast path
+//!
+//! With every eigenvalue positive, fixed-grid rules (`covariance_fast`) are
+//! tried first and the adaptive rule above is the fallback wherever they
+//! cannot certify their accuracy. Nodes come from one table of
+//! `cos, sin (2πj/3072)`; a level of `N` intervals (`2^k` or `3·2^k`) is
+//! evaluated together with its half and quarter levels (every second and
+//! fourth node), and accepted when the error estimated from those three
+//! (see `certified`: Bailey's `exp(d₁²/d₂)` with its rate capped, or the
+//! geometric `e₁²/e₂` for the polar rule) is below `1e-15` (polar `1e-14`)
+//! of the same scales as the adaptive rule (`p`, `q`, `∂p/∂R`, `∫|∇p|`);
+//! else `N` doubles, up to a cap, then the adaptive rule. The start level
+//! is `4.8/w` with `w = 1/√(R(R + |m₁|)/s₁² + R(R + |m₂|)/s₂²)` the
+//! narrowest Gaussian width the integrand's exponent can have in `θ`, so no
+//! feature hides between the nodes. Factors are formed in linear space,
+//! scaled by `e^{−S}` with `S` the largest node exponent (a first pass), so
+//! tails keep their relative accuracy without logarithms; nodes whose
+//! exponent is `55` below `S` are skipped.
+//!
+//! * **2-D chord rule** — the θ-integrals above, whose integrands extend to
+//!   even `2π`-periodic analytic functions (`D` is odd in `h`), by the
+//!   trapezoid rule `(π/N) Σ'`: with `μ = |m₂|`, `u = (h − μ)/s₂`,
+//!   `β = (h + μ)/s₂`, `E_u = e^{−a²/2 − u²/2 − S}`, `E_b = E_u(1 + x)`,
+//!   `x = expm1(−2hμ/s₂²)`: `p = e^S (π/N)/(s₁√(2π)) Σ' h D̃` with
+//!   `D̃ = ½(erfcx(−u/√2) E_u − erfcx(β/√2) E_b)` for `u ≤ 0` and
+//!   `D̃ = ½(E_a erf(u/√2) + E_a erf(β/√2))` for `u > 0` (`E_a erf(z) =
+//!   E_a − erfcx(z)·E` from the node's own exponentials, Cody's rational
+//!   `erf` below 0.47); `∂p/∂m₁ = −e^S R (π/N)/(2πs₁s₂) Σ' (E_u + E_b) cos θ`,
+//!   `∂p/∂m₂ = sgn(m₂) e^S (π/N)/(2πs₁s₂) Σ' h E_u x`, `∂p/∂R = e^S R (π/N)
+//!   /(2πs₁s₂) Σ' (E_u + E_b)`. `q = 1 − p` where `q ≥ 1/64` (relative
+//!   error ≤ 64·eps·p); below that the polar rule; `1 − p` again as a last
+//!   resort down to `q = 1e-3`.
+//! * **2-D polar rule** about the mean (`|m| < R`): with `y = m + r (s₁ cos α,
+//!   s₂ sin α)`, `r` has density `r e^{−r²/2}` independently of the uniform
+//!   `α`, so exactly `q = ⟨e^{−r₊²/2}⟩_α` and `p = ⟨−expm1(−r₊²/2)⟩_α`
+//!   (both positive-term), `r₊ = (√(B² − AC) − B)/A` (as `−C/(B + √…)` for
+//!   `B ≥ 0`), `A = s₁²cos²α + s₂²sin²α`, `B = m₁s₁cos α + m₂s₂sin α`,
+//!   `C = |m|² − R²`; from `∂r₊/∂m = −Y/(Y·Se) = −Y/√(B² − AC)` (`Y` the
+//!   exit point), `∂p/∂m = −⟨r₊e^{−r₊²/2} Y/√(B² − AC)⟩` and `∂p/∂R =
+//!   ⟨r₊e^{−r₊²/2} R/√(B² − AC)⟩`. The integrands have poles at
+//!   `Im α = ±atanh(s₁/s₂)`, so the trapezoid rule starts at `36/atanh(s₁/s₂)`
+//!   directions. Used when the chord rule finds `q < 1/64`, and first when
+//!   the depth `(R − |m|)/s₂ ≥ √(2 ln 64)` makes that certain.
+//! * **3-D** — Fejér's second rule in `y₁ ∈ (−R, R)` (nodes `R cos(kπ/N)`):
+//!   `p = ∫ φ₁ P₂(ρ) dy₁`, `q = Q((R − m₁)/s₁) + Q((R + m₁)/s₁) + ∫ φ₁ Q₂(ρ)
+//!   dy₁`, `∂p/∂m₁ = −∫ φ₁ y₁ (∂P₂/∂ρ)/ρ dy₁` (by parts), `∂p/∂m₂,₃ = ∫ φ₁
+//!   ∂P₂/∂m₂,₃ dy₁`, `ρ = √(R² − y₁²)`; `P₂` is even in `ρ`, so all are
+//!   analytic in `y₁` and need no substitution. The slice values `P₂, Q₂,
+//!   ∂P₂` come from the 2-D fast rules (their scaled mantissas combined with
+//!   the outer exponent, so both tails keep relative accuracy); slices whose
+//!   bound `φ₁·(1, 1, R/(s₂s₃) + 1/s₂)` is `e^{−55}` below the largest core
+//!   term are skipped. `q` is direct here, never `1 − p`.
+//!
+//! `tests/covariance_fast.rs` compares the fast path with the adaptive
+//! routine (`collision_probability_cov2/3_adaptive`) on 6000 random inputs
+//! in and beyond the benchmark range and checks the routing boundaries.
+//!
+//! Cost (`BENCHMARKS.md`): about 1 µs in 2-D and tens of µs in 3-D on the
+//! benchmark range; the adaptive fallback, a few hundred integrand samples
+//! in 2-D (~100 µs), milliseconds in 3-D (it nests the 2-D routine).
 
 use super::covariance_fast::{self as fast, unscale};
 use super::{ProbabilityError, collision_probability};
@@ -227,7 +286,7 @@ fn cov2(
 /// modulus ≤ 1, free of cancellation), `cs = 1/√(1 + t²)`, `sn = t·cs`; the
 /// eigenvalues are `a − t b` with vector `(cs, −sn)` and `c + t b` with
 /// `(sn, cs)` (orthonormal to rounding).
-fn symmetric_eigen2(sigma: &Matrix2<f64>) -> ([f64; 2], [Vector2<f64>; 2]) {
+pub(crate) fn symmetric_eigen2(sigma: &Matrix2<f64>) -> ([f64; 2], [Vector2<f64>; 2]) {
     let (a, b, c) = (sigma[(0, 0)], sigma[(0, 1)], sigma[(1, 1)]);
     if b == 0.0 {
         return ([a, c], [Vector2::x(), Vector2::y()]);

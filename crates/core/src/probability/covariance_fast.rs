@@ -3,45 +3,48 @@
 //! All routines work in the eigenbasis of `Σ` (independent coordinates
 //! `y_j ~ N(m_j, s_j²)`, every `s_j > 0`) and return `None` whenever they
 //! cannot certify their result, in which case the caller falls back to the
-//! adaptive routine of the parent module. The formulas are documented in
-//! the `covariance` module doc ("Fast path"); the constants here:
-//!
-//! * nodes come from one table of `cos, sin (2πj/1024)`, so every level is a
-//!   power of two and no node costs a trigonometric call;
-//! * a level with `N` intervals is accepted when it and the level `N/2`
-//!   (every other node of the same evaluation) agree to [`CHECK`] = 1e-7 of
-//!   each quantity's scale. The rules converge at least geometrically on
-//!   these analytic integrands, so the error of the finer level is about the
-//!   square of that difference, ≲ 1e-14;
-//! * the starting level puts [`NODES_PER_WIDTH`] nodes per `π` over the
-//!   narrowest Gaussian width `w` that the integrand's exponent can have
-//!   (a bound from its second derivative), so no feature sits unseen
-//!   between the nodes of both levels; at `N/2` the spacing is then `1.1 w`,
-//!   where the trapezoid error on a Gaussian, `exp(−2π²w²/Δ²)`, is ≈ 1e-7.
+//! adaptive routine of the parent module. The formulas, the certification
+//! and the routing are documented in the `covariance` module doc
+//! ("Fast path"); the constants are here.
 
-use super::special::erfcx;
+use super::special::{ERF_SMALL_LIMIT, erf_small, erfcx};
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
 use std::sync::OnceLock;
 
-/// Points of the node table on the full circle.
-const GRID: usize = 1024;
-/// The finest level on `[0, π]` (intervals).
-const MAX_HALF: usize = GRID / 2;
+/// Points of the node table on the full circle (`3·2¹⁰`, so that levels
+/// `2^k` and `3·2^k` both fall on it).
+const GRID: usize = 3072;
+/// The finest chord level on `[0, π]` (intervals).
+const MAX_CHORD: usize = 768;
+/// The finest Fejér level of the 3-D outer rule (a power of two).
+const MAX_HALF: usize = 512;
+/// The finest polar level (directions on the circle).
+const MAX_POLAR: usize = 1536;
 /// Largest difference between a level and its half level, relative, for
-/// the geometric error estimate to be trusted.
-const CHECK: f64 = 1e-7;
+/// the error estimate to be trusted.
+const CHECK: f64 = 1e-3;
+/// Cap on the estimated convergence exponent `d₁/d₂` (4 for the ideal
+/// Gaussian-type rate; larger values mean a pre-asymptotic quarter level).
+const MAX_RATE: f64 = 3.0;
+/// [`CHECK`] for the polar rule's geometric estimate.
+const CHECK_GEOMETRIC: f64 = 1e-7;
+/// [`TOLERANCE`] for the polar rule's geometric estimate.
+const TOLERANCE_GEOMETRIC: f64 = 1e-14;
 /// Target relative error of an accepted level.
-const TOLERANCE: f64 = 1e-14;
+const TOLERANCE: f64 = 1e-15;
 /// Starting level: `N ≥ NODES_PER_WIDTH / w` intervals on `[0, π]`.
-const NODES_PER_WIDTH: f64 = 5.7;
+const NODES_PER_WIDTH: f64 = 4.8;
 /// Below this `q` the complement `1 − p` of the chord rule is not used when
 /// the polar rule is available (it loses `eps/q` relative).
 const COMPLEMENT_PREFERRED: f64 = 1.0 / 64.0;
+/// Nodes whose exponential is below `e^{−55}` (≈ 1e-24) of the largest are
+/// skipped: with at most 1536 of them, each bounded by a few times that
+/// exponential, they change no sum by more than ~1e-20 relative.
+const NEGLIGIBLE: f64 = 55.0;
+/// `√(2 ln 64)`: a mean this many largest stds inside has `q < 1/64`.
+const POLAR_FIRST_DEPTH: f64 = 2.884;
 /// Below this `q` the complement `1 − p` is never used (`eps/q ≈ 1e-13`).
 const COMPLEMENT_LIMIT: f64 = 1e-3;
-/// The polar rule is tried first when the mean is this many largest
-/// standard deviations inside the disc.
-const POLAR_FIRST_DEPTH: f64 = 1.5;
 const SQRT_2PI: f64 = 2.506_628_274_631_000_5;
 
 struct Tables {
@@ -117,17 +120,40 @@ pub(crate) fn unscale(mantissa: f64, shift: f64) -> f64 {
 }
 
 /// Whether a level is certified from its value and those of the half and
-/// quarter levels (every second and fourth node of the same evaluation):
-/// with `e₁ = |T_N − T_{N/2}|`, `e₂ = |T_{N/2} − T_{N/4}|` the error of
-/// `T_N` under geometric convergence is about `e₁²/e₂` (faster convergence
-/// makes this an overestimate); accepted when that is below
-/// [`TOLERANCE`]·scale and `e₁ ≤` [`CHECK`]·scale (the asymptotic regime),
-/// or when `e₁` alone is below `TOLERANCE`·scale.
+/// quarter levels (every second and fourth node of the same evaluation),
+/// `e₁ = |T_N − T_{N/2}|`, `e₂ = |T_{N/2} − T_{N/4}|`:
+///
+/// * `geometric` (the polar rule, whose integrands have poles near the real
+///   axis, so the error falls like `C ρ^N`): the error of `T_N` is about
+///   `e₁²/e₂`; accepted when that is below [`TOLERANCE_GEOMETRIC`]·scale and
+///   `e₁ ≤` [`CHECK_GEOMETRIC`]·scale;
+/// * otherwise (the chord and Fejér rules on Gaussian-like integrands, error
+///   `exp(−c/Δ²)`): with `d = ln(e/scale)` the estimate is
+///   `exp(min(d₁/d₂, 3)·d₁)` (Bailey's `exp(d₁²/d₂)`, exact for that rate
+///   where `d₁/d₂ = 4`, with the rate capped at 3 for safety); accepted when
+///   below [`TOLERANCE`], with `e₁ ≤` [`CHECK`]·scale and `e₂ > e₁`;
+/// * or when `e₁` alone is below the tolerance.
 #[inline]
-fn certified(full: f64, half: f64, quarter: f64, scale: f64) -> bool {
+fn certified(full: f64, half: f64, quarter: f64, scale: f64, geometric: bool) -> bool {
     let e1 = (full - half).abs();
     let e2 = (half - quarter).abs();
-    e1 <= TOLERANCE * scale || (e1 <= CHECK * scale && e1 * e1 <= TOLERANCE * scale * e2)
+    let tolerance = if geometric {
+        TOLERANCE_GEOMETRIC
+    } else {
+        TOLERANCE
+    };
+    if e1 <= tolerance * scale {
+        return true;
+    }
+    if geometric {
+        return e1 <= CHECK_GEOMETRIC * scale && e1 * e1 <= tolerance * scale * e2;
+    }
+    if !(e1 <= CHECK * scale && e2 > e1) {
+        return false;
+    }
+    let d1 = (e1 / scale).ln();
+    let d2 = (e2 / scale).ln();
+    (d1 / d2).min(MAX_RATE) * d1 <= tolerance.ln()
 }
 
 /// Smallest power of two `≥ NODES_PER_WIDTH/w`, at least `minimum`.
@@ -139,6 +165,19 @@ fn start_level(width: f64, minimum: usize) -> Option<usize> {
     Some((want.ceil() as usize).next_power_of_two().max(minimum))
 }
 
+/// Smallest level of the form `2^k` or `3·2^k` (`≥ 8`, divisible by 4) at
+/// least `want` and `minimum`, or `None` above `maximum`.
+fn flexible_level(want: f64, minimum: usize, maximum: usize) -> Option<usize> {
+    if !(want <= maximum as f64) {
+        return None;
+    }
+    let want = (want.ceil() as usize).max(minimum).max(8);
+    let power = want.next_power_of_two();
+    let triple = 3 * want.div_ceil(3).next_power_of_two();
+    let n = power.min(triple);
+    (n <= maximum).then_some(n)
+}
+
 /// The narrowest Gaussian width, in `θ`, of `exp(−(R cos θ − c₁)²/(2s₁²)
 /// − (R sin θ − c₂)²/(2s₂²))`: `1/√max|e''|` with `|e''| ≤ R(R + |c₁|)/s₁²
 /// + R(R + |c₂|)/s₂²`.
@@ -147,12 +186,15 @@ fn narrowest_width(radius: f64, c1: f64, s1: f64, c2: f64, s2: f64) -> f64 {
         .sqrt()
 }
 
-/// The 2-D disc `P(y₁² + y₂² ≤ R²)`, `0 < s₁ ≤ s₂`: the polar rule when the
-/// mean is deep inside, else the chord rule (with `q = 1 − p` where that is
-/// accurate, else the polar rule for `q`). `None` when neither certifies.
+/// The 2-D disc `P(y₁² + y₂² ≤ R²)`, `0 < s₁ ≤ s₂`: the polar rule when
+/// `q < 1/64` is certain from the depth of the mean; else the chord rule, with
+/// `q = 1 − p` where that is accurate (`q ≥ 1/64`), else the polar rule for
+/// all of `p`, `q`, `∇p` (the mean is then inside), else `q = 1 − p` down to
+/// `q = 1e-3`. `None` when none of these certifies.
 pub(crate) fn disc(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64) -> Option<Scaled> {
     let distance = m1.hypot(m2);
     let inside = distance < radius;
+    // q ≤ P(χ₂ > (R − |m|)/s₂) = exp(−depth²/2) < 1/64: straight to polar.
     if inside && (radius - distance) / s2 >= POLAR_FIRST_DEPTH {
         if let Some(v) = polar(m1, m2, s1, s2, radius) {
             return Some(v);
@@ -181,8 +223,8 @@ pub(crate) fn disc(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64) -> Option<Sc
 /// `2π`-periodic analytic functions. `q` is left 0 (the caller sets it).
 fn chord(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64) -> Option<Scaled> {
     let width = narrowest_width(radius, m1, s1, m2, s2);
-    let mut n = start_level(width, 8)?;
-    while n <= MAX_HALF {
+    let mut n = flexible_level(NODES_PER_WIDTH / width, 8, MAX_CHORD)?;
+    while n <= MAX_CHORD {
         if let Some(v) = chord_level(m1, m2, s1, s2, radius, n)? {
             return Some(v);
         }
@@ -206,9 +248,11 @@ fn chord_level(
     let mu = m2.abs();
     let (inv1, inv2) = (1.0 / s1, 1.0 / s2);
     let kappa = 2.0 * mu * inv2 * inv2;
-    // Pass 1: the largest exponent on the nodes becomes the shift.
+    // Pass 1: each node's exponent bound (its terms are at most 2R times
+    // its exponential); the largest becomes the shift.
+    let mut exponents = [0.0f64; MAX_CHORD + 1];
     let mut shift = f64::NEG_INFINITY;
-    for k in 0..=n {
+    for (k, slot) in exponents.iter_mut().enumerate().take(n + 1) {
         let (c, s) = circle[k * step];
         let a = (radius * c - m1) * inv1;
         let u = (radius * s - mu) * inv2;
@@ -217,6 +261,7 @@ fn chord_level(
         } else {
             -0.5 * (a * a + u * u)
         };
+        *slot = e;
         shift = shift.max(e);
     }
     if !shift.is_finite() {
@@ -227,6 +272,9 @@ fn chord_level(
     let mut sums = [[0.0f64; 4]; 3];
     let mut modulus = [0.0f64; 2];
     for k in 0..=n {
+        if exponents[k] < shift - NEGLIGIBLE {
+            continue;
+        }
         let (c, s) = circle[k * step];
         let h = radius * s;
         let a = (radius * c - m1) * inv1;
@@ -237,7 +285,17 @@ fn chord_level(
         let x = (-kappa * h).exp_m1();
         let eb = eu * (1.0 + x);
         let d = if u > 0.0 {
-            ea.exp() * 0.5 * (libm::erf(u * FRAC_1_SQRT_2) + libm::erf(beta * FRAC_1_SQRT_2))
+            // E_a·erf(x) = E_a − erfcx(x)·E_a e^{−x²}, with E_a e^{−u²/2} =
+            // E_u and E_a e^{−β²/2} = E_b (erf ≥ 0.49 there: no cancellation).
+            let e_a = ea.exp();
+            let scaled_erf = |x: f64, e: f64| {
+                if x <= ERF_SMALL_LIMIT {
+                    e_a * erf_small(x)
+                } else {
+                    e_a - erfcx(x) * e
+                }
+            };
+            0.5 * (scaled_erf(u * FRAC_1_SQRT_2, eu) + scaled_erf(beta * FRAC_1_SQRT_2, eb))
         } else {
             0.5 * eu * (erfcx(-u * FRAC_1_SQRT_2) - erfcx(beta * FRAC_1_SQRT_2) * (1.0 + x))
         };
@@ -257,6 +315,8 @@ fn chord_level(
             }
         }
     }
+    #[cfg(test)]
+    debug::log(format!("chord {n}"));
     if !sums[0].iter().all(|v| v.is_finite()) || !(sums[0][0] > 0.0) {
         return None;
     }
@@ -264,7 +324,7 @@ fn chord_level(
     let t = |i: usize| (sums[0][i], 2.0 * sums[1][i], 4.0 * sums[2][i]);
     let ok = |i: usize, scale: f64| {
         let (a, b, c) = t(i);
-        certified(a, b, c, scale)
+        certified(a, b, c, scale, false)
     };
     let grad_scale = modulus[0].hypot(modulus[1] / radius);
     let converged =
@@ -290,9 +350,17 @@ fn chord_level(
 /// s₂ sin α)` the whitened radius `r` is `χ₂`-distributed independently of
 /// `α`, so `q = ⟨e^{−r₊²/2}⟩_α`, `p = ⟨1 − e^{−r₊²/2}⟩_α` with `r₊(α)` the
 /// exit radius; the trapezoid rule on the periodic integrands.
+///
+/// The integrands have poles at `Im α = ±atanh(s₁/s₂)` (where the
+/// direction's whitened length `s₁²cos²α + s₂²sin²α` vanishes), so the
+/// error falls like `exp(−N atanh(s₁/s₂))`: the start level is the power of
+/// two, or three times one, above `36/atanh(s₁/s₂)` (error ~1e-16 at the
+/// pole's unit residue).
 fn polar(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64) -> Option<Scaled> {
-    let mut n = 32;
-    while n <= GRID {
+    let (small, large) = if s1 <= s2 { (s1, s2) } else { (s2, s1) };
+    let want = 36.0 / (small / large).atanh();
+    let mut n = flexible_level(want, 32, MAX_POLAR)?;
+    while n <= MAX_POLAR {
         if let Some(v) = polar_level(m1, m2, s1, s2, radius, n)? {
             return Some(v);
         }
@@ -334,11 +402,12 @@ fn polar_level(
     if !(depth > 0.0) {
         return None;
     }
+    let mut exits = [(0.0f64, 0.0f64); MAX_POLAR];
     let mut shift = f64::NEG_INFINITY;
-    for j in 0..n {
+    for (j, slot) in exits.iter_mut().enumerate().take(n) {
         let (c, s) = circle[j * step];
-        let (r, _) = exit(m1, m2, s1, s2, depth, c, s);
-        shift = shift.max(-0.5 * r * r);
+        *slot = exit(m1, m2, s1, s2, depth, c, s);
+        shift = shift.max(-0.5 * slot.0 * slot.0);
     }
     if !shift.is_finite() {
         return None;
@@ -348,13 +417,19 @@ fn polar_level(
     let mut modulus = [0.0f64; 2];
     for j in 0..n {
         let (c, s) = circle[j * step];
-        let (r, root) = exit(m1, m2, s1, s2, depth, c, s);
+        let (r, root) = exits[j];
         let half_square = 0.5 * r * r;
-        let inside = -(-half_square).exp_m1();
-        let e = (-half_square - shift).exp();
-        let flux = r * e / root;
-        let (y1, y2) = (m1 + r * s1 * c, m2 + r * s2 * s);
-        let terms = [inside, e, -flux * y1, -flux * y2, flux];
+        // Negligible directions (e^{−r²/2} below e^{−55} of the largest,
+        // and below eps since the shift is ≤ 0): p's term is exactly 1.
+        let terms = if -half_square < shift - NEGLIGIBLE {
+            [1.0, 0.0, 0.0, 0.0, 0.0]
+        } else {
+            let inside = -(-half_square).exp_m1();
+            let e = (-half_square - shift).exp();
+            let flux = r * e / root;
+            let (y1, y2) = (m1 + r * s1 * c, m2 + r * s2 * s);
+            [inside, e, -flux * y1, -flux * y2, flux]
+        };
         for (sum, term) in sums[0].iter_mut().zip(terms) {
             *sum += term;
         }
@@ -368,12 +443,15 @@ fn polar_level(
             }
         }
     }
+    #[cfg(test)]
+    debug::log(format!("polar {n}"));
     if !sums[0].iter().all(|v| v.is_finite()) || !(sums[0][0] > 0.0 && sums[0][1] > 0.0) {
         return None;
     }
     // The three levels' means in units of 1/N.
-    let ok =
-        |i: usize, scale: f64| certified(sums[0][i], 2.0 * sums[1][i], 4.0 * sums[2][i], scale);
+    let ok = |i: usize, scale: f64| {
+        certified(sums[0][i], 2.0 * sums[1][i], 4.0 * sums[2][i], scale, true)
+    };
     let grad_scale = modulus[0].hypot(modulus[1]);
     let converged = ok(0, sums[0][0])
         && ok(1, sums[0][1])
@@ -435,28 +513,71 @@ fn ball_level(
     let step = GRID / (2 * n);
     let inv1 = 1.0 / s[0];
     nodes.clear();
-    let (mut sp, mut sq, mut sg) = (f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    // Outer exponents; slices are evaluated first where φ₁ is within e^{−55}
+    // of its largest node value (the core), then elsewhere only where the
+    // bound e^{e_k}·(1, 1, G) of the node's p, q and gradient terms (P₂,
+    // Q₂ ≤ 1, |∂P₂| ≤ G = R/(s₂s₃) + 1/s₂) is not below e^{−55} of the
+    // largest core term of the same kind.
+    let mut exponents = [0.0f64; MAX_HALF];
+    let mut largest = f64::NEG_INFINITY;
     for k in 1..n {
-        let (c, sn) = t.circle[k * step];
-        let y1 = radius * c;
-        let rho = radius * sn;
-        let slice = disc(m[1], m[2], s[1], s[2], rho)?;
-        let a = (y1 - m[0]) * inv1;
-        let e = -0.5 * a * a;
-        let node = [
-            e + slice.shift_p,
-            slice.p,
-            e + slice.shift_q,
-            slice.q,
-            e + slice.shift_g,
-            -y1 * slice.d_r_over_r,
-            slice.d_m[0],
-            slice.d_m[1],
-        ];
+        let c = t.circle[k * step].0;
+        let a = (radius * c - m[0]) * inv1;
+        exponents[k] = -0.5 * a * a;
+        largest = largest.max(exponents[k]);
+    }
+    let ln_bound = (radius / (s[1] * s[2]) + 1.0 / s[1]).ln();
+    let empty = [
+        f64::NEG_INFINITY,
+        0.0,
+        f64::NEG_INFINITY,
+        0.0,
+        f64::NEG_INFINITY,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    nodes.resize(n - 1, empty);
+    let mut core = [f64::NEG_INFINITY; 3];
+    for pass in 0..2 {
+        let threshold = if pass == 0 {
+            largest - NEGLIGIBLE
+        } else {
+            core[0].min(core[1]).min(core[2] - ln_bound) - NEGLIGIBLE
+        };
+        for k in 1..n {
+            let e = exponents[k];
+            let in_core = e >= largest - NEGLIGIBLE;
+            if (pass == 0) != in_core || e < threshold {
+                continue;
+            }
+            let (c, sn) = t.circle[k * step];
+            let y1 = radius * c;
+            let slice = disc(m[1], m[2], s[1], s[2], radius * sn)?;
+            let node = [
+                e + slice.shift_p,
+                slice.p,
+                e + slice.shift_q,
+                slice.q,
+                e + slice.shift_g,
+                -y1 * slice.d_r_over_r,
+                slice.d_m[0],
+                slice.d_m[1],
+            ];
+            if pass == 0 {
+                let g = node[5].abs().max(node[6].abs()).max(node[7].abs());
+                core[0] = core[0].max(node[0] + node[1].ln());
+                core[1] = core[1].max(node[2] + node[3].ln());
+                core[2] = core[2].max(node[4] + g.ln());
+            }
+            nodes[k - 1] = node;
+        }
+    }
+    let (mut sp, mut sq, mut sg) = (f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for node in nodes.iter() {
         sp = sp.max(node[0]);
         sq = sq.max(node[2]);
         sg = sg.max(node[4]);
-        nodes.push(node);
     }
     if !(sp.is_finite() && sq.is_finite() && sg.is_finite()) {
         return None;
@@ -500,7 +621,7 @@ fn ball_level(
             + libm::erfc((radius + m[0]) * inv1 * FRAC_1_SQRT_2));
     let q_integral = unscale(constant * sums[0][1], sq);
     let q = outside + q_integral;
-    let ok = |i: usize, scale: f64| certified(sums[0][i], sums[1][i], sums[2][i], scale);
+    let ok = |i: usize, scale: f64| certified(sums[0][i], sums[1][i], sums[2][i], scale, false);
     let grad_scale = modulus[0].hypot(modulus[1]).hypot(modulus[2]);
     // q's integral is judged against q itself (the closed-form part
     // included): scale = q / (constant · e^{S_q}).
@@ -518,4 +639,54 @@ fn ball_level(
             unscale(constant * sums[0][4], sg),
         ],
     }))
+}
+
+#[cfg(test)]
+mod debug {
+    use std::cell::RefCell;
+    thread_local!(static LOG: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) });
+    pub fn log(s: String) {
+        LOG.with(|l| l.borrow_mut().push(s));
+    }
+    #[test]
+    fn debug_bench() {
+        use nalgebra::{Matrix2, Rotation2, Vector2};
+        use rand::{RngExt, SeedableRng, rngs::StdRng};
+        let mut rng = StdRng::seed_from_u64(12345);
+        let mut total = 0usize;
+        for i in 0..256 {
+            let s_min: f64 = rng.random_range(0.1..1.0);
+            let ratio = 10f64.powf(rng.random_range(0.0..2.0));
+            let rot = Rotation2::new(rng.random_range(0.0..6.3)).into_inner();
+            let lambda = Matrix2::new(s_min * s_min, 0.0, 0.0, s_min * s_min * ratio);
+            let sigma = rot * lambda * rot.transpose();
+            let sigma = 0.5 * (sigma + sigma.transpose());
+            let d = rng.random_range(0.0..5.0) * s_min * ratio.sqrt();
+            let angle: f64 = rng.random_range(0.0..6.3);
+            let g = Vector2::new(d * angle.cos(), d * angle.sin());
+            let (values, columns) = crate::probability::covariance::symmetric_eigen2(&sigma);
+            let (a, b) = if values[0] <= values[1] {
+                (0, 1)
+            } else {
+                (1, 0)
+            };
+            let (m1, m2) = (columns[a].dot(&g), columns[b].dot(&g));
+            let (s1, s2) = (values[a].sqrt(), values[b].sqrt());
+            LOG.with(|l| l.borrow_mut().clear());
+            let r = super::disc(m1, m2, s1, s2, 1.0);
+            let log = LOG.with(|l| l.borrow().clone());
+            let nodes: usize = log
+                .iter()
+                .map(|x| x.split(' ').nth(1).unwrap().parse::<usize>().unwrap())
+                .sum();
+            total += nodes;
+            if nodes > 100 || r.is_none() {
+                println!(
+                    "#{i} m {m1:.3} {m2:.3} s {s1:.3} {s2:.3} ok {} {log:?}",
+                    r.is_some()
+                );
+            }
+        }
+        println!("mean nodes {}", total as f64 / 256.0);
+    }
 }

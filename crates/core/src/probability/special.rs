@@ -267,17 +267,14 @@ pub fn normal_cdf_pair(z: f64) -> (f64, f64) {
     (lower, upper)
 }
 
-/// The scaled complementary error function `erfcx(x) = e^{x²} erfc(x)` for
-/// `x ≥ 0`, accurate to a few ulps in relative terms and free of overflow.
-///
-/// W. J. Cody's rational Chebyshev approximations (Math. Comp. 23 (1969)
-/// 631–637; the coefficient sets of Netlib SPECFUN `CALERF`): `erf` on
-/// `[0, 0.46875]` (then `erfcx = e^{x²}(1 − erf)`), `erfcx` directly on
-/// `(0.46875, 4]`, and in `1/x²` with the `1/(x√π)` asymptote beyond. Callers
-/// that already hold `e^{−x²}` accurately get `erfc(x)` as their product with
-/// one exponential instead of the two inside `libm::erfc`.
+/// Upper end of the range of [`erf_small`].
+pub const ERF_SMALL_LIMIT: f64 = 0.46875;
+
+/// `erf(x)` for `|x| ≤ 0.46875` by Cody's rational approximation (the
+/// first coefficient set of [`erfcx`]), a few ulps, no exponential.
 #[allow(clippy::excessive_precision)] // Cody's coefficients as published
-pub fn erfcx(x: f64) -> f64 {
+#[inline]
+pub fn erf_small(x: f64) -> f64 {
     const A: [f64; 5] = [
         3.16112374387056560e0,
         1.13864154151050156e2,
@@ -291,6 +288,27 @@ pub fn erfcx(x: f64) -> f64 {
         1.28261652607737228e3,
         2.84423683343917062e3,
     ];
+    let square = x * x;
+    let mut numerator = A[4] * square;
+    let mut denominator = square;
+    for i in 0..3 {
+        numerator = (numerator + A[i]) * square;
+        denominator = (denominator + B[i]) * square;
+    }
+    x * (numerator + A[3]) / (denominator + B[3])
+}
+
+/// The scaled complementary error function `erfcx(x) = e^{x²} erfc(x)` for
+/// `x ≥ 0`, accurate to a few ulps in relative terms and free of overflow.
+///
+/// W. J. Cody's rational Chebyshev approximations (Math. Comp. 23 (1969)
+/// 631–637; the coefficient sets of Netlib SPECFUN `CALERF`): `erf` on
+/// `[0, 0.46875]` (then `erfcx = e^{x²}(1 − erf)`), `erfcx` directly on
+/// `(0.46875, 4]`, and in `1/x²` with the `1/(x√π)` asymptote beyond. Callers
+/// that already hold `e^{−x²}` accurately get `erfc(x)` as their product with
+/// one exponential instead of the two inside `libm::erfc`.
+#[allow(clippy::excessive_precision)] // Cody's coefficients as published
+pub fn erfcx(x: f64) -> f64 {
     const C: [f64; 9] = [
         5.64188496988670089e-1,
         8.88314979438837594e0,
@@ -328,16 +346,8 @@ pub fn erfcx(x: f64) -> f64 {
         2.33520497626869185e-3,
     ];
     const INV_SQRT_PI: f64 = 0.564_189_583_547_756_286_95;
-    if x <= 0.46875 {
-        let square = x * x;
-        let mut numerator = A[4] * square;
-        let mut denominator = square;
-        for i in 0..3 {
-            numerator = (numerator + A[i]) * square;
-            denominator = (denominator + B[i]) * square;
-        }
-        let erf = x * (numerator + A[3]) / (denominator + B[3]);
-        square.exp() * (1.0 - erf)
+    if x <= ERF_SMALL_LIMIT {
+        (x * x).exp() * (1.0 - erf_small(x))
     } else if x <= 4.0 {
         let mut numerator = C[8] * x;
         let mut denominator = x;
