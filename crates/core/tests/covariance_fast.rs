@@ -343,10 +343,10 @@ fn routing_boundaries_are_continuous() {
     let lo = public2(Vector2::new(0.0, edge - delta), a, b);
     let hi = public2(Vector2::new(0.0, edge + delta), a, b);
     assert_continuous("polar-first depth", lo, hi, lo.2.norm(), delta);
-    // (ii) sweep |g| so that q crosses 1/64 with the mean less than 1.5
+    // (ii) sweep |g| so that q crosses 1/64 with the mean less than 2.884
     // σ_max deep (σ = 0.1 along the offset, 0.3 across it).
     let (a2, b2) = (0.01f64, 0.09f64);
-    let mut previous: Option<(f64, (f64, f64, Vector2<f64>))> = None;
+    let mut previous: Option<f64> = None;
     let mut crossed = false;
     for i in 0..=400 {
         let x = 0.5 + 0.4 * i as f64 / 400.0;
@@ -364,10 +364,10 @@ fn routing_boundaries_are_continuous() {
             v.1,
             exact.complement
         );
-        if let Some((_, before)) = previous {
-            crossed |= (before.1 - 1.0 / 64.0) * (v.1 - 1.0 / 64.0) <= 0.0;
+        if let Some(before) = previous {
+            crossed |= (before - 1.0 / 64.0) * (v.1 - 1.0 / 64.0) <= 0.0;
         }
-        previous = Some((x, v));
+        previous = Some(v.1);
     }
     assert!(crossed, "the sweep must cross q = 1/64");
     let mut lo_x = 0.5;

@@ -159,7 +159,7 @@ fn certified(full: f64, half: f64, quarter: f64, scale: f64, geometric: bool) ->
 /// Smallest power of two `≥ NODES_PER_WIDTH/w`, at least `minimum`.
 fn start_level(width: f64, minimum: usize) -> Option<usize> {
     let want = NODES_PER_WIDTH / width;
-    if !(want <= MAX_HALF as f64) {
+    if want.is_nan() || want > MAX_HALF as f64 {
         return None;
     }
     Some((want.ceil() as usize).next_power_of_two().max(minimum))
@@ -168,7 +168,7 @@ fn start_level(width: f64, minimum: usize) -> Option<usize> {
 /// Smallest level of the form `2^k` or `3·2^k` (`≥ 8`, divisible by 4) at
 /// least `want` and `minimum`, or `None` above `maximum`.
 fn flexible_level(want: f64, minimum: usize, maximum: usize) -> Option<usize> {
-    if !(want <= maximum as f64) {
+    if want.is_nan() || want > maximum as f64 {
         return None;
     }
     let want = (want.ceil() as usize).max(minimum).max(8);
@@ -307,17 +307,15 @@ fn chord_level(
         }
         modulus[0] += weight * terms[1].abs();
         modulus[1] += weight * terms[2].abs();
-        for level in 1..3 {
+        for (level, level_sums) in sums.iter_mut().enumerate().skip(1) {
             if k % (1 << level) == 0 {
-                for (sum, term) in sums[level].iter_mut().zip(terms) {
+                for (sum, term) in level_sums.iter_mut().zip(terms) {
                     *sum += weight * term;
                 }
             }
         }
     }
-    #[cfg(test)]
-    debug::log(format!("chord {n}"));
-    if !sums[0].iter().all(|v| v.is_finite()) || !(sums[0][0] > 0.0) {
+    if !(sums[0].iter().all(|v| v.is_finite()) && sums[0][0] > 0.0) {
         return None;
     }
     // T_N, T_{N/2}, T_{N/4} in units of π/N.
@@ -399,7 +397,7 @@ fn polar_level(
     let distance = m1.hypot(m2);
     // −C = R² − |m|² > 0.
     let depth = (radius - distance) * (radius + distance);
-    if !(depth > 0.0) {
+    if depth.is_nan() || depth <= 0.0 {
         return None;
     }
     let mut exits = [(0.0f64, 0.0f64); MAX_POLAR];
@@ -435,17 +433,15 @@ fn polar_level(
         }
         modulus[0] += terms[2].abs();
         modulus[1] += terms[3].abs();
-        for level in 1..3 {
+        for (level, level_sums) in sums.iter_mut().enumerate().skip(1) {
             if j % (1 << level) == 0 {
-                for (sum, term) in sums[level].iter_mut().zip(terms) {
+                for (sum, term) in level_sums.iter_mut().zip(terms) {
                     *sum += term;
                 }
             }
         }
     }
-    #[cfg(test)]
-    debug::log(format!("polar {n}"));
-    if !sums[0].iter().all(|v| v.is_finite()) || !(sums[0][0] > 0.0 && sums[0][1] > 0.0) {
+    if !(sums[0].iter().all(|v| v.is_finite()) && sums[0][0] > 0.0 && sums[0][1] > 0.0) {
         return None;
     }
     // The three levels' means in units of 1/N.
@@ -520,11 +516,11 @@ fn ball_level(
     // largest core term of the same kind.
     let mut exponents = [0.0f64; MAX_HALF];
     let mut largest = f64::NEG_INFINITY;
-    for k in 1..n {
+    for (k, slot) in exponents.iter_mut().enumerate().take(n).skip(1) {
         let c = t.circle[k * step].0;
         let a = (radius * c - m[0]) * inv1;
-        exponents[k] = -0.5 * a * a;
-        largest = largest.max(exponents[k]);
+        *slot = -0.5 * a * a;
+        largest = largest.max(*slot);
     }
     let ln_bound = (radius / (s[1] * s[2]) + 1.0 / s[1]).ln();
     let empty = [
@@ -612,7 +608,7 @@ fn ball_level(
             }
         }
     }
-    if !sums[0].iter().all(|v| v.is_finite()) || !(sums[0][0] > 0.0 && sums[0][1] > 0.0) {
+    if !(sums[0].iter().all(|v| v.is_finite()) && sums[0][0] > 0.0 && sums[0][1] > 0.0) {
         return None;
     }
     let constant = radius * inv1 / SQRT_2PI;
@@ -639,54 +635,4 @@ fn ball_level(
             unscale(constant * sums[0][4], sg),
         ],
     }))
-}
-
-#[cfg(test)]
-mod debug {
-    use std::cell::RefCell;
-    thread_local!(static LOG: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) });
-    pub fn log(s: String) {
-        LOG.with(|l| l.borrow_mut().push(s));
-    }
-    #[test]
-    fn debug_bench() {
-        use nalgebra::{Matrix2, Rotation2, Vector2};
-        use rand::{RngExt, SeedableRng, rngs::StdRng};
-        let mut rng = StdRng::seed_from_u64(12345);
-        let mut total = 0usize;
-        for i in 0..256 {
-            let s_min: f64 = rng.random_range(0.1..1.0);
-            let ratio = 10f64.powf(rng.random_range(0.0..2.0));
-            let rot = Rotation2::new(rng.random_range(0.0..6.3)).into_inner();
-            let lambda = Matrix2::new(s_min * s_min, 0.0, 0.0, s_min * s_min * ratio);
-            let sigma = rot * lambda * rot.transpose();
-            let sigma = 0.5 * (sigma + sigma.transpose());
-            let d = rng.random_range(0.0..5.0) * s_min * ratio.sqrt();
-            let angle: f64 = rng.random_range(0.0..6.3);
-            let g = Vector2::new(d * angle.cos(), d * angle.sin());
-            let (values, columns) = crate::probability::covariance::symmetric_eigen2(&sigma);
-            let (a, b) = if values[0] <= values[1] {
-                (0, 1)
-            } else {
-                (1, 0)
-            };
-            let (m1, m2) = (columns[a].dot(&g), columns[b].dot(&g));
-            let (s1, s2) = (values[a].sqrt(), values[b].sqrt());
-            LOG.with(|l| l.borrow_mut().clear());
-            let r = super::disc(m1, m2, s1, s2, 1.0);
-            let log = LOG.with(|l| l.borrow().clone());
-            let nodes: usize = log
-                .iter()
-                .map(|x| x.split(' ').nth(1).unwrap().parse::<usize>().unwrap())
-                .sum();
-            total += nodes;
-            if nodes > 100 || r.is_none() {
-                println!(
-                    "#{i} m {m1:.3} {m2:.3} s {s1:.3} {s2:.3} ok {} {log:?}",
-                    r.is_some()
-                );
-            }
-        }
-        println!("mean nodes {}", total as f64 / 256.0);
-    }
 }
