@@ -75,13 +75,13 @@
 //! * **2-D chord rule** — the θ-integrals above, whose integrands extend to
 //!   even `2π`-periodic analytic functions (`D` is odd in `h`), by the
 //!   trapezoid rule `(π/N) Σ'`: with `μ = |m₂|`, `u = (h − μ)/s₂`,
-//!   `β = (h + μ)/s₂`, `E_u = e^{−a²/2 − u²/2 − S}`, `E_b = E_u(1 + x)`,
-//!   `x = expm1(−2hμ/s₂²)`: `p = e^S (π/N)/(s₁√(2π)) Σ' h D̃` with
+//!   `β = (h + μ)/s₂`, `E_u = e^{−a²/2 − u²/2 − S}`, `E_b = e^{−a²/2 − β²/2 −
+//!   S}`, `E_a = e^{−a²/2 − S}`: `p = e^S (π/N)/(s₁√(2π)) Σ' h D̃` with
 //!   `D̃ = ½(erfcx(−u/√2) E_u − erfcx(β/√2) E_b)` for `u ≤ 0` and
 //!   `D̃ = ½(E_a erf(u/√2) + E_a erf(β/√2))` for `u > 0` (`E_a erf(z) =
 //!   E_a − erfcx(z)·E` from the node's own exponentials, Cody's rational
 //!   `erf` below 0.47); `∂p/∂m₁ = −e^S R (π/N)/(2πs₁s₂) Σ' (E_u + E_b) cos θ`,
-//!   `∂p/∂m₂ = sgn(m₂) e^S (π/N)/(2πs₁s₂) Σ' h E_u x`, `∂p/∂R = e^S R (π/N)
+//!   `∂p/∂m₂ = sgn(m₂) e^S (π/N)/(2πs₁s₂) Σ' h (E_b − E_u)`, `∂p/∂R = e^S R (π/N)
 //!   /(2πs₁s₂) Σ' (E_u + E_b)`. `q = 1 − p` where `q ≥ 1/64` (relative
 //!   error ≤ 64·eps·p); below that the polar rule; `1 − p` again as a last
 //!   resort down to `q = 1e-3`.
@@ -249,7 +249,7 @@ fn cov2(
     fast: bool,
 ) -> Result<CovarianceProbability<2>, CovarianceError> {
     let sigma = validate(offset.as_slice(), covariance.as_slice(), 2, radius)?;
-    let sigma = Matrix2::from_column_slice(&sigma);
+    let sigma = Matrix2::from_column_slice(&sigma[..4]);
     if let Some(result) = isotropic::<2>(offset, &sigma, radius)? {
         return Ok(result);
     }
@@ -292,8 +292,14 @@ pub(crate) fn symmetric_eigen2(sigma: &Matrix2<f64>) -> ([f64; 2], [Vector2<f64>
         return ([a, c], [Vector2::x(), Vector2::y()]);
     }
     let tau = (c - a) / (2.0 * b);
-    let t = tau.signum() / (tau.abs() + 1f64.hypot(tau));
-    let cs = 1.0 / 1f64.hypot(t);
+    // √(1 + τ²) without overflow (|τ| > 1e150: √(1 + τ²) = |τ| to rounding).
+    let root = if tau.abs() < 1e150 {
+        (1.0 + tau * tau).sqrt()
+    } else {
+        tau.abs()
+    };
+    let t = tau.signum() / (tau.abs() + root);
+    let cs = 1.0 / (1.0 + t * t).sqrt();
     let sn = t * cs;
     (
         [a - t * b, c + t * b],
@@ -361,13 +367,14 @@ fn cov3(
     })
 }
 
-/// Checks the inputs; returns `Σ` (column-major) symmetrised.
+/// Checks the inputs; returns `Σ` (column-major) symmetrised, in the first
+/// `n²` entries of a fixed buffer (no allocation).
 fn validate(
     offset: &[f64],
     covariance: &[f64],
     n: usize,
     radius: f64,
-) -> Result<Vec<f64>, CovarianceError> {
+) -> Result<[f64; 9], CovarianceError> {
     if !(radius.is_finite() && radius > 0.0) {
         return Err(CovarianceError::InvalidRadius(radius));
     }
@@ -388,7 +395,8 @@ fn validate(
             largest = largest.max(value.abs());
         }
     }
-    let mut out = covariance.to_vec();
+    let mut out = [0.0; 9];
+    out[..n * n].copy_from_slice(covariance);
     for row in 0..n {
         for column in row + 1..n {
             let (upper, lower) = (at(row, column), at(column, row));

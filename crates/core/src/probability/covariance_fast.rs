@@ -114,6 +114,9 @@ pub(crate) struct Scaled {
 pub(crate) fn unscale(mantissa: f64, shift: f64) -> f64 {
     if mantissa == 0.0 || shift == 0.0 {
         mantissa
+    } else if shift > -600.0 && mantissa.abs() > 1e-30 && mantissa.abs() < 1e30 {
+        // The product stays normal: one exponential.
+        mantissa * shift.exp()
     } else {
         mantissa.signum() * (mantissa.abs().ln() + shift).exp()
     }
@@ -192,7 +195,7 @@ fn narrowest_width(radius: f64, c1: f64, s1: f64, c2: f64, s2: f64) -> f64 {
 /// all of `p`, `q`, `∇p` (the mean is then inside), else `q = 1 − p` down to
 /// `q = 1e-3`. `None` when none of these certifies.
 pub(crate) fn disc(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64) -> Option<Scaled> {
-    let distance = m1.hypot(m2);
+    let distance = (m1 * m1 + m2 * m2).sqrt();
     let inside = distance < radius;
     // q ≤ P(χ₂ > (R − |m|)/s₂) = exp(−depth²/2) < 1/64: straight to polar.
     if inside && (radius - distance) / s2 >= POLAR_FIRST_DEPTH {
@@ -247,12 +250,12 @@ fn chord_level(
     let step = GRID / (2 * n);
     let mu = m2.abs();
     let (inv1, inv2) = (1.0 / s1, 1.0 / s2);
-    let kappa = 2.0 * mu * inv2 * inv2;
     // Pass 1: each node's exponent bound (its terms are at most 2R times
     // its exponential); the largest becomes the shift.
-    let mut exponents = [0.0f64; MAX_CHORD + 1];
+    // (A Vec, not a zeroed stack array of the largest level: cheaper.)
+    let mut exponents = Vec::with_capacity(n + 1);
     let mut shift = f64::NEG_INFINITY;
-    for (k, slot) in exponents.iter_mut().enumerate().take(n + 1) {
+    for k in 0..=n {
         let (c, s) = circle[k * step];
         let a = (radius * c - m1) * inv1;
         let u = (radius * s - mu) * inv2;
@@ -261,7 +264,7 @@ fn chord_level(
         } else {
             -0.5 * (a * a + u * u)
         };
-        *slot = e;
+        exponents.push(e);
         shift = shift.max(e);
     }
     if !shift.is_finite() {
@@ -282,8 +285,7 @@ fn chord_level(
         let beta = (h + mu) * inv2;
         let ea = -0.5 * a * a - shift;
         let eu = (ea - 0.5 * u * u).exp();
-        let x = (-kappa * h).exp_m1();
-        let eb = eu * (1.0 + x);
+        let eb = (ea - 0.5 * beta * beta).exp();
         let d = if u > 0.0 {
             // E_a·erf(x) = E_a − erfcx(x)·E_a e^{−x²}, with E_a e^{−u²/2} =
             // E_u and E_a e^{−β²/2} = E_b (erf ≥ 0.49 there: no cancellation).
@@ -297,10 +299,12 @@ fn chord_level(
             };
             0.5 * (scaled_erf(u * FRAC_1_SQRT_2, eu) + scaled_erf(beta * FRAC_1_SQRT_2, eb))
         } else {
-            0.5 * eu * (erfcx(-u * FRAC_1_SQRT_2) - erfcx(beta * FRAC_1_SQRT_2) * (1.0 + x))
+            0.5 * (erfcx(-u * FRAC_1_SQRT_2) * eu - erfcx(beta * FRAC_1_SQRT_2) * eb)
         };
         let flux = eu + eb;
-        let terms = [h * d, -flux * c, h * eu * x, flux];
+        // E_b − E_u directly: where it cancels (small h|m₂|) its rounding,
+        // eps·E_u, is far below the gradient scale the check uses.
+        let terms = [h * d, -flux * c, h * (eb - eu), flux];
         let weight = if k == 0 || k == n { 0.5 } else { 1.0 };
         for (sum, term) in sums[0].iter_mut().zip(terms) {
             *sum += weight * term;
@@ -324,7 +328,7 @@ fn chord_level(
         let (a, b, c) = t(i);
         certified(a, b, c, scale, false)
     };
-    let grad_scale = modulus[0].hypot(modulus[1] / radius);
+    let grad_scale = (modulus[0] * modulus[0] + (modulus[1] / radius).powi(2)).sqrt();
     let converged =
         ok(0, sums[0][0]) && ok(1, grad_scale) && ok(2, radius * grad_scale) && ok(3, sums[0][3]);
     if !converged {
@@ -394,18 +398,19 @@ fn polar_level(
 ) -> Option<Option<Scaled>> {
     let circle = &tables().circle;
     let step = GRID / n;
-    let distance = m1.hypot(m2);
+    let distance = (m1 * m1 + m2 * m2).sqrt();
     // −C = R² − |m|² > 0.
     let depth = (radius - distance) * (radius + distance);
     if depth.is_nan() || depth <= 0.0 {
         return None;
     }
-    let mut exits = [(0.0f64, 0.0f64); MAX_POLAR];
+    let mut exits = Vec::with_capacity(n);
     let mut shift = f64::NEG_INFINITY;
-    for (j, slot) in exits.iter_mut().enumerate().take(n) {
+    for j in 0..n {
         let (c, s) = circle[j * step];
-        *slot = exit(m1, m2, s1, s2, depth, c, s);
-        shift = shift.max(-0.5 * slot.0 * slot.0);
+        let (r, root) = exit(m1, m2, s1, s2, depth, c, s);
+        exits.push((r, root));
+        shift = shift.max(-0.5 * r * r);
     }
     if !shift.is_finite() {
         return None;
@@ -448,7 +453,7 @@ fn polar_level(
     let ok = |i: usize, scale: f64| {
         certified(sums[0][i], 2.0 * sums[1][i], 4.0 * sums[2][i], scale, true)
     };
-    let grad_scale = modulus[0].hypot(modulus[1]);
+    let grad_scale = (modulus[0] * modulus[0] + modulus[1] * modulus[1]).sqrt();
     let converged = ok(0, sums[0][0])
         && ok(1, sums[0][1])
         && ok(2, grad_scale)
@@ -514,9 +519,9 @@ fn ball_level(
     // bound e^{e_k}·(1, 1, G) of the node's p, q and gradient terms (P₂,
     // Q₂ ≤ 1, |∂P₂| ≤ G = R/(s₂s₃) + 1/s₂) is not below e^{−55} of the
     // largest core term of the same kind.
-    let mut exponents = [0.0f64; MAX_HALF];
+    let mut exponents = vec![f64::NEG_INFINITY; n];
     let mut largest = f64::NEG_INFINITY;
-    for (k, slot) in exponents.iter_mut().enumerate().take(n).skip(1) {
+    for (k, slot) in exponents.iter_mut().enumerate().skip(1) {
         let c = t.circle[k * step].0;
         let a = (radius * c - m[0]) * inv1;
         *slot = -0.5 * a * a;
@@ -618,7 +623,7 @@ fn ball_level(
     let q_integral = unscale(constant * sums[0][1], sq);
     let q = outside + q_integral;
     let ok = |i: usize, scale: f64| certified(sums[0][i], sums[1][i], sums[2][i], scale, false);
-    let grad_scale = modulus[0].hypot(modulus[1]).hypot(modulus[2]);
+    let grad_scale = modulus.iter().map(|x| x * x).sum::<f64>().sqrt();
     // q's integral is judged against q itself (the closed-form part
     // included): scale = q / (constant · e^{S_q}).
     let q_scale = (q.ln() - sq).exp() / constant;
