@@ -65,9 +65,11 @@
 //! geometric `e₁²/e₂` for the polar rule) is below `1e-15` (polar `1e-14`)
 //! of the same scales as the adaptive rule (`p`, `q`, `∂p/∂R`, `∫|∇p|`);
 //! else `N` doubles, up to a cap, then the adaptive rule. The start level
-//! is `4.8/w` with `w = 1/√(R(R + |m₁|)/s₁² + R(R + |m₂|)/s₂²)` the
-//! narrowest Gaussian width the integrand's exponent can have in `θ`, so no
-//! feature hides between the nodes. Factors are formed in linear space,
+//! is `c/w` with `w = 1/√(R(R + |m₁|)/s₁² + R(R + |m₂|)/s₂²)` the narrowest
+//! Gaussian width the integrand's exponent can have in `θ`, so no feature
+//! hides between the nodes (`c` = 5.4 in 2-D, 6.8 for the slices and 8 for
+//! the outer rule of 3-D: the values with the fewest instructions on the
+//! benchmark inputs, trading first-level failures against larger levels). Factors are formed in linear space,
 //! scaled by `e^{−S}` with `S` the largest node exponent (a first pass), so
 //! tails keep their relative accuracy without logarithms; nodes whose
 //! exponent is `55` below `S` are skipped.
@@ -262,7 +264,7 @@ fn cov2(
         return Ok(result);
     }
     if fast && s[0] > 0.0 {
-        if let Some(v) = fast::disc(m[0], m[1], s[0], s[1], radius) {
+        if let Some(v) = fast::disc(m[0], m[1], s[0], s[1], radius, fast::NODES_PER_WIDTH) {
             let d_m = v.d_m.map(|d| unscale(d, v.shift_g));
             return Ok(CovarianceProbability {
                 probability: unscale(v.p, v.shift_p).clamp(0.0, 1.0),

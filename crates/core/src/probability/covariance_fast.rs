@@ -32,8 +32,14 @@ const CHECK_GEOMETRIC: f64 = 1e-7;
 const TOLERANCE_GEOMETRIC: f64 = 1e-14;
 /// Target relative error of an accepted level.
 const TOLERANCE: f64 = 1e-15;
-/// Starting level: `N ≥ NODES_PER_WIDTH / w` intervals on `[0, π]`.
-const NODES_PER_WIDTH: f64 = 4.8;
+/// Starting level of the 2-D rules: `N ≥ NODES_PER_WIDTH / w` intervals on
+/// `[0, π]` (5.4: the fewest instructions on the benchmark inputs).
+pub(crate) const NODES_PER_WIDTH: f64 = 5.4;
+/// The same for the 2-D slices of the 3-D rule, where a failed first level
+/// costs more (measured best: fewer retries).
+const NODES_PER_WIDTH_SLICE: f64 = 6.8;
+/// The same for the 3-D outer Fejér rule.
+const NODES_PER_WIDTH_OUTER: f64 = 8.0;
 /// Below this `q` the complement `1 − p` of the chord rule is not used when
 /// the polar rule is available (it loses `eps/q` relative).
 const COMPLEMENT_PREFERRED: f64 = 1.0 / 64.0;
@@ -159,9 +165,9 @@ fn certified(full: f64, half: f64, quarter: f64, scale: f64, geometric: bool) ->
     (d1 / d2).min(MAX_RATE) * d1 <= tolerance.ln()
 }
 
-/// Smallest power of two `≥ NODES_PER_WIDTH/w`, at least `minimum`.
+/// Smallest power of two `≥ NODES_PER_WIDTH_OUTER/w`, at least `minimum`.
 fn start_level(width: f64, minimum: usize) -> Option<usize> {
-    let want = NODES_PER_WIDTH / width;
+    let want = NODES_PER_WIDTH_OUTER / width;
     if want.is_nan() || want > MAX_HALF as f64 {
         return None;
     }
@@ -194,7 +200,14 @@ fn narrowest_width(radius: f64, c1: f64, s1: f64, c2: f64, s2: f64) -> f64 {
 /// `q = 1 − p` where that is accurate (`q ≥ 1/64`), else the polar rule for
 /// all of `p`, `q`, `∇p` (the mean is then inside), else `q = 1 − p` down to
 /// `q = 1e-3`. `None` when none of these certifies.
-pub(crate) fn disc(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64) -> Option<Scaled> {
+pub(crate) fn disc(
+    m1: f64,
+    m2: f64,
+    s1: f64,
+    s2: f64,
+    radius: f64,
+    nodes_per_width: f64,
+) -> Option<Scaled> {
     let distance = (m1 * m1 + m2 * m2).sqrt();
     let inside = distance < radius;
     // q ≤ P(χ₂ > (R − |m|)/s₂) = exp(−depth²/2) < 1/64: straight to polar.
@@ -203,7 +216,7 @@ pub(crate) fn disc(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64) -> Option<Sc
             return Some(v);
         }
     }
-    let mut c = chord(m1, m2, s1, s2, radius)?;
+    let mut c = chord(m1, m2, s1, s2, radius, nodes_per_width)?;
     let p = unscale(c.p, c.shift_p);
     if p <= 1.0 - COMPLEMENT_PREFERRED {
         c.q = 1.0 - p;
@@ -224,9 +237,9 @@ pub(crate) fn disc(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64) -> Option<Sc
 /// Chord rule: the trapezoid rule in `θ` on the integrals of the parent
 /// module (`y₁ = R cos θ`, `h = R sin θ`), which extend to even
 /// `2π`-periodic analytic functions. `q` is left 0 (the caller sets it).
-fn chord(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64) -> Option<Scaled> {
+fn chord(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64, nodes_per_width: f64) -> Option<Scaled> {
     let width = narrowest_width(radius, m1, s1, m2, s2);
-    let mut n = flexible_level(NODES_PER_WIDTH / width, 8, MAX_CHORD)?;
+    let mut n = flexible_level(nodes_per_width / width, 8, MAX_CHORD)?;
     while n <= MAX_CHORD {
         if let Some(v) = chord_level(m1, m2, s1, s2, radius, n)? {
             return Some(v);
@@ -306,19 +319,21 @@ fn chord_level(
         // eps·E_u, is far below the gradient scale the check uses.
         let terms = [h * d, -flux * c, h * (eb - eu), flux];
         let weight = if k == 0 || k == n { 0.5 } else { 1.0 };
-        for (sum, term) in sums[0].iter_mut().zip(terms) {
-            *sum += weight * term;
-        }
         modulus[0] += weight * terms[1].abs();
         modulus[1] += weight * terms[2].abs();
-        for (level, level_sums) in sums.iter_mut().enumerate().skip(1) {
-            if k % (1 << level) == 0 {
-                for (sum, term) in level_sums.iter_mut().zip(terms) {
-                    *sum += weight * term;
-                }
-            }
+        // By residue class: 0 = k ≡ 0 (mod 4), 1 = k ≡ 2 (mod 4), 2 = odd.
+        let class = if k % 2 == 1 { 2 } else { (k / 2) % 2 };
+        for (sum, term) in sums[class].iter_mut().zip(terms) {
+            *sum += weight * term;
         }
     }
+    // Level sums: T_N over all nodes, T_{N/2} over the even, T_{N/4} over
+    // the multiples of 4.
+    let sums = [
+        std::array::from_fn::<f64, 4, _>(|t| sums[0][t] + sums[1][t] + sums[2][t]),
+        std::array::from_fn(|t| sums[0][t] + sums[1][t]),
+        sums[0],
+    ];
     if !(sums[0].iter().all(|v| v.is_finite()) && sums[0][0] > 0.0) {
         return None;
     }
@@ -433,19 +448,19 @@ fn polar_level(
             let (y1, y2) = (m1 + r * s1 * c, m2 + r * s2 * s);
             [inside, e, -flux * y1, -flux * y2, flux]
         };
-        for (sum, term) in sums[0].iter_mut().zip(terms) {
-            *sum += term;
-        }
         modulus[0] += terms[2].abs();
         modulus[1] += terms[3].abs();
-        for (level, level_sums) in sums.iter_mut().enumerate().skip(1) {
-            if j % (1 << level) == 0 {
-                for (sum, term) in level_sums.iter_mut().zip(terms) {
-                    *sum += term;
-                }
-            }
+        // By residue class, as in `chord_level`.
+        let class = if j % 2 == 1 { 2 } else { (j / 2) % 2 };
+        for (sum, term) in sums[class].iter_mut().zip(terms) {
+            *sum += term;
         }
     }
+    let sums = [
+        std::array::from_fn::<f64, 5, _>(|t| sums[0][t] + sums[1][t] + sums[2][t]),
+        std::array::from_fn(|t| sums[0][t] + sums[1][t]),
+        sums[0],
+    ];
     if !(sums[0].iter().all(|v| v.is_finite()) && sums[0][0] > 0.0 && sums[0][1] > 0.0) {
         return None;
     }
@@ -554,7 +569,7 @@ fn ball_level(
             }
             let (c, sn) = t.circle[k * step];
             let y1 = radius * c;
-            let slice = disc(m[1], m[2], s[1], s[2], radius * sn)?;
+            let slice = disc(m[1], m[2], s[1], s[2], radius * sn, NODES_PER_WIDTH_SLICE)?;
             let node = [
                 e + slice.shift_p,
                 slice.p,
