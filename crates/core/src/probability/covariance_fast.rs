@@ -53,6 +53,7 @@ const POLAR_FIRST_DEPTH: f64 = 2.884;
 const COMPLEMENT_LIMIT: f64 = 1e-3;
 const SQRT_2PI: f64 = 2.506_628_274_631_000_5;
 
+/// The node table and the Fejér weights, built once.
 struct Tables {
     /// `(cos, sin)(2πj/GRID)`, `j = 0..GRID`.
     circle: Vec<(f64, f64)>,
@@ -61,6 +62,7 @@ struct Tables {
     fejer: Vec<Vec<f64>>,
 }
 
+/// The shared [`Tables`] (built on first use, ~1 ms).
 fn tables() -> &'static Tables {
     static TABLES: OnceLock<Tables> = OnceLock::new();
     TABLES.get_or_init(|| {
@@ -518,6 +520,8 @@ pub(crate) fn ball(m: [f64; 3], s: [f64; 3], radius: f64) -> Option<Ball> {
     None
 }
 
+/// One 3-D level with `n` Fejér intervals (see [`chord_level`] for the
+/// return convention); `nodes` is scratch space.
 fn ball_level(
     m: [f64; 3],
     s: [f64; 3],
@@ -655,4 +659,73 @@ fn ball_level(
             unscale(constant * sums[0][4], sg),
         ],
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    // Guards the benchmark's premise: every input of
+    // `benches/covariance.rs` (same generators and seeds) is certified by
+    // the fast path, none falls back to the adaptive routine.
+    #[test]
+    fn benchmark_inputs_take_the_fast_path() {
+        use nalgebra::{Matrix2, Matrix3, Rotation2, Rotation3, SymmetricEigen, Vector2, Vector3};
+        use rand::{RngExt, SeedableRng, rngs::StdRng};
+        let mut rng = StdRng::seed_from_u64(12345);
+        let mut fails = 0;
+        for _ in 0..256 {
+            let s_min: f64 = rng.random_range(0.1..1.0);
+            let ratio = 10f64.powf(rng.random_range(0.0..2.0));
+            let rot = Rotation2::new(rng.random_range(0.0..6.3)).into_inner();
+            let lambda = Matrix2::new(s_min * s_min, 0.0, 0.0, s_min * s_min * ratio);
+            let sigma = rot * lambda * rot.transpose();
+            let sigma = 0.5 * (sigma + sigma.transpose());
+            let d = rng.random_range(0.0..5.0) * s_min * ratio.sqrt();
+            let angle: f64 = rng.random_range(0.0..6.3);
+            let g = Vector2::new(d * angle.cos(), d * angle.sin());
+            let (values, columns) = crate::probability::covariance::symmetric_eigen2(&sigma);
+            let (a, b) = if values[0] <= values[1] {
+                (0, 1)
+            } else {
+                (1, 0)
+            };
+            let (m1, m2) = (columns[a].dot(&g), columns[b].dot(&g));
+            let (s1, s2) = (values[a].sqrt(), values[b].sqrt());
+            if super::disc(m1, m2, s1, s2, 1.0, super::NODES_PER_WIDTH).is_none() {
+                fails += 1;
+            }
+        }
+        let mut rng = StdRng::seed_from_u64(54321);
+        let mut fails3 = 0;
+        for _ in 0..64 {
+            let s_min: f64 = rng.random_range(0.1..1.0);
+            let ratio = 10f64.powf(rng.random_range(0.0..2.0));
+            let mid = 10f64.powf(rng.random_range(0.0..ratio.log10()));
+            let rot = Rotation3::from_euler_angles(
+                rng.random_range(0.0..6.3),
+                rng.random_range(0.0..6.3),
+                rng.random_range(0.0..6.3),
+            )
+            .into_inner();
+            let v = s_min * s_min;
+            let lambda = Matrix3::from_diagonal(&Vector3::new(v, v * mid, v * ratio));
+            let sigma = rot * lambda * rot.transpose();
+            let sigma = 0.5 * (sigma + sigma.transpose());
+            let d = rng.random_range(0.0..5.0) * s_min * ratio.sqrt();
+            let g = rot * Vector3::new(d, 0.0, 0.0);
+            let e = SymmetricEigen::new(sigma);
+            let mut order = [0usize, 1, 2];
+            order.sort_by(|&x, &y| e.eigenvalues[x].total_cmp(&e.eigenvalues[y]));
+            let m = order.map(|j| e.eigenvectors.column(j).dot(&g));
+            let s = order.map(|j| e.eigenvalues[j].sqrt());
+            let far = (g.norm() - 1.0) / s[2] > 3f64.sqrt() + 37.2;
+            if !far && super::ball(m, s, 1.0).is_none() {
+                fails3 += 1;
+            }
+        }
+        assert_eq!(
+            (fails, fails3),
+            (0, 0),
+            "fast-path failures: 2-D of 256, 3-D of 64"
+        );
+    }
 }
