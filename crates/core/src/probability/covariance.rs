@@ -68,8 +68,9 @@
 //! is `c/w` with `w = 1/√(R(R + |m₁|)/s₁² + R(R + |m₂|)/s₂²)` the narrowest
 //! Gaussian width the integrand's exponent can have in `θ`, so no feature
 //! hides between the nodes (`c` = 5.4 in 2-D, 6.8 for the slices and 8 for
-//! the outer rule of 3-D: the values with the fewest instructions on the
-//! benchmark inputs, trading first-level failures against larger levels). Factors are formed in linear space,
+//! the outer rule of 3-D, and at least 16, 12 and 8 intervals: the values
+//! with the fewest instructions on the benchmark inputs, trading
+//! first-level failures against larger levels). Factors are formed in linear space,
 //! scaled by `e^{−S}` with `S` the largest node exponent (a first pass), so
 //! tails keep their relative accuracy without logarithms; nodes whose
 //! exponent is `55` below `S` are skipped.
@@ -264,7 +265,7 @@ fn cov2(
         return Ok(result);
     }
     if fast && s[0] > 0.0 {
-        if let Some(v) = fast::disc(m[0], m[1], s[0], s[1], radius, fast::NODES_PER_WIDTH) {
+        if let Some(v) = fast::disc(m[0], m[1], s[0], s[1], radius, fast::DISC_START) {
             let d_m = v.d_m.map(|d| unscale(d, v.shift_g));
             return Ok(CovarianceProbability {
                 probability: unscale(v.p, v.shift_p).clamp(0.0, 1.0),

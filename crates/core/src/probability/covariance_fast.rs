@@ -32,12 +32,11 @@ const CHECK_GEOMETRIC: f64 = 1e-7;
 const TOLERANCE_GEOMETRIC: f64 = 1e-14;
 /// Target relative error of an accepted level.
 const TOLERANCE: f64 = 1e-15;
-/// Starting level of the 2-D rules: `N ≥ NODES_PER_WIDTH / w` intervals on
-/// `[0, π]` (5.4: the fewest instructions on the benchmark inputs).
-pub(crate) const NODES_PER_WIDTH: f64 = 5.4;
-/// The same for the 2-D slices of the 3-D rule, where a failed first level
-/// costs more (measured best: fewer retries).
-const NODES_PER_WIDTH_SLICE: f64 = 6.8;
+/// Starting level of the 2-D chord rule: `N ≥ 5.4/w` intervals on `[0, π]`
+/// and at least 16 (the fewest instructions on the benchmark inputs).
+pub(crate) const DISC_START: (f64, usize) = (5.4, 16);
+/// The same for the 2-D slices of the 3-D rule (`6.8/w`, at least 12).
+const SLICE_START: (f64, usize) = (6.8, 12);
 /// The same for the 3-D outer Fejér rule.
 const NODES_PER_WIDTH_OUTER: f64 = 8.0;
 /// Below this `q` the complement `1 − p` of the chord rule is not used when
@@ -208,7 +207,7 @@ pub(crate) fn disc(
     s1: f64,
     s2: f64,
     radius: f64,
-    nodes_per_width: f64,
+    (nodes_per_width, minimum): (f64, usize),
 ) -> Option<Scaled> {
     let distance = (m1 * m1 + m2 * m2).sqrt();
     let inside = distance < radius;
@@ -218,7 +217,7 @@ pub(crate) fn disc(
             return Some(v);
         }
     }
-    let mut c = chord(m1, m2, s1, s2, radius, nodes_per_width)?;
+    let mut c = chord(m1, m2, s1, s2, radius, nodes_per_width, minimum)?;
     let p = unscale(c.p, c.shift_p);
     if p <= 1.0 - COMPLEMENT_PREFERRED {
         c.q = 1.0 - p;
@@ -239,9 +238,17 @@ pub(crate) fn disc(
 /// Chord rule: the trapezoid rule in `θ` on the integrals of the parent
 /// module (`y₁ = R cos θ`, `h = R sin θ`), which extend to even
 /// `2π`-periodic analytic functions. `q` is left 0 (the caller sets it).
-fn chord(m1: f64, m2: f64, s1: f64, s2: f64, radius: f64, nodes_per_width: f64) -> Option<Scaled> {
+fn chord(
+    m1: f64,
+    m2: f64,
+    s1: f64,
+    s2: f64,
+    radius: f64,
+    nodes_per_width: f64,
+    minimum: usize,
+) -> Option<Scaled> {
     let width = narrowest_width(radius, m1, s1, m2, s2);
-    let mut n = flexible_level(nodes_per_width / width, 8, MAX_CHORD)?;
+    let mut n = flexible_level(nodes_per_width / width, minimum, MAX_CHORD)?;
     while n <= MAX_CHORD {
         if let Some(v) = chord_level(m1, m2, s1, s2, radius, n)? {
             return Some(v);
@@ -573,7 +580,7 @@ fn ball_level(
             }
             let (c, sn) = t.circle[k * step];
             let y1 = radius * c;
-            let slice = disc(m[1], m[2], s[1], s[2], radius * sn, NODES_PER_WIDTH_SLICE)?;
+            let slice = disc(m[1], m[2], s[1], s[2], radius * sn, SLICE_START)?;
             let node = [
                 e + slice.shift_p,
                 slice.p,
@@ -690,7 +697,7 @@ mod tests {
             };
             let (m1, m2) = (columns[a].dot(&g), columns[b].dot(&g));
             let (s1, s2) = (values[a].sqrt(), values[b].sqrt());
-            if super::disc(m1, m2, s1, s2, 1.0, super::NODES_PER_WIDTH).is_none() {
+            if super::disc(m1, m2, s1, s2, 1.0, super::DISC_START).is_none() {
                 fails += 1;
             }
         }
