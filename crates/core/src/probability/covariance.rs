@@ -70,10 +70,10 @@
 //! hides between the nodes (`c` = 5.4 in 2-D, 6.8 for the slices and 8 for
 //! the outer rule of 3-D, and at least 16, 12 and 8 intervals: the values
 //! with the fewest instructions on the benchmark inputs, trading
-//! first-level failures against larger levels). Factors are formed in linear space,
-//! scaled by `e^{−S}` with `S` the largest node exponent (a first pass), so
-//! tails keep their relative accuracy without logarithms; nodes whose
-//! exponent is `55` below `S` are skipped.
+//! first-level failures against larger levels). Factors are formed in
+//! linear space, scaled by `e^{−S}` with `S` the largest node exponent (a
+//! first pass), so tails keep their relative accuracy without logarithms;
+//! nodes whose exponent is `55` below `S` are skipped.
 //!
 //! * **2-D chord rule** — the θ-integrals above, whose integrands extend to
 //!   even `2π`-periodic analytic functions (`D` is odd in `h`), by the
@@ -85,9 +85,9 @@
 //!   E_a − erfcx(z)·E` from the node's own exponentials, Cody's rational
 //!   `erf` below 0.47); `∂p/∂m₁ = −e^S R (π/N)/(2πs₁s₂) Σ' (E_u + E_b) cos θ`,
 //!   `∂p/∂m₂ = sgn(m₂) e^S (π/N)/(2πs₁s₂) Σ' h (E_b − E_u)`, `∂p/∂R = e^S R (π/N)
-//!   /(2πs₁s₂) Σ' (E_u + E_b)`. `q = 1 − p` where `q ≥ 1/64` (relative
-//!   error ≤ 64·eps·p); below that the polar rule; `1 − p` again as a last
-//!   resort down to `q = 1e-3`.
+//!   /(2πs₁s₂) Σ' (E_u + E_b)`. `q = 1 − p` where `q ≥ 1/64` (its relative
+//!   error is then at most 64 times `p`'s); below that the polar rule;
+//!   `1 − p` again as a last resort down to `q = 1e-3`.
 //! * **2-D polar rule** about the mean (`|m| < R`): with `y = m + r (s₁ cos α,
 //!   s₂ sin α)`, `r` has density `r e^{−r²/2}` independently of the uniform
 //!   `α`, so exactly `q = ⟨e^{−r₊²/2}⟩_α` and `p = ⟨−expm1(−r₊²/2)⟩_α`

@@ -50,6 +50,7 @@ const NEGLIGIBLE: f64 = 55.0;
 const POLAR_FIRST_DEPTH: f64 = 2.884;
 /// Below this `q` the complement `1 − p` is never used (`eps/q ≈ 1e-13`).
 const COMPLEMENT_LIMIT: f64 = 1e-3;
+/// `√(2π)`.
 const SQRT_2PI: f64 = 2.506_628_274_631_000_5;
 
 /// The node table and the Fejér weights, built once.
@@ -293,7 +294,7 @@ fn chord_level(
         return None;
     }
     // Pass 2: [h·D̃, −(E_u + E_b) cos θ, h·(E_b − E_u), E_u + E_b] at the
-    // level (index 0) and the half level (index 1).
+    // nodes, accumulated by residue class of k (mod 4) for the three levels.
     let mut sums = [[0.0f64; 4]; 3];
     let mut modulus = [0.0f64; 2];
     for k in 0..=n {
