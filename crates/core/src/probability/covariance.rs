@@ -7,7 +7,8 @@
 //! # Method
 //!
 //! The ball is rotation invariant, so in the eigenbasis of `Σ = V Λ Vᵀ`
-//! (`λ₁ ≤ λ₂ ≤ λ₃`, nalgebra's `SymmetricEigen`) the coordinates
+//! (`λ₁ ≤ λ₂ ≤ λ₃`; 2-D: one exact Jacobi rotation, `symmetric_eigen2`;
+//! 3-D: nalgebra's `SymmetricEigen`) the coordinates
 //! `Y = Vᵀ X` are independent normals with means `m = Vᵀ g` and variances
 //! `λ_j`. Conditioning on the coordinate with the **smallest** variance,
 //! `y₁`, leaves the others' probability of the slice in closed form (2-D:
@@ -52,9 +53,71 @@
 //! is routed to [`collision_probability`]; far tails
 //! (`|(|g| − R)|/σ_max > √n + 37.2`) return exact 0/1 as there.
 //!
-//! Cost: a few hundred integrand samples in 2-D (tens of µs); the 3-D
-//! routine nests the 2-D one (milliseconds). See `BENCHMARKS.md`.
+//! # Fast path
+//!
+//! With every eigenvalue positive, fixed-grid rules (`covariance_fast`) are
+//! tried first and the adaptive rule above is the fallback wherever they
+//! cannot certify their accuracy. Nodes come from one table of
+//! `cos, sin (2πj/3072)`; a level of `N` intervals (`2^k` or `3·2^k`) is
+//! evaluated together with its half and quarter levels (every second and
+//! fourth node), and accepted when the error estimated from those three
+//! (see `certified`: Bailey's `exp(d₁²/d₂)` with its rate capped, or the
+//! geometric `e₁²/e₂` for the polar rule) is below `1e-15` (polar `1e-14`)
+//! of the same scales as the adaptive rule (`p`, `q`, `∂p/∂R`, `∫|∇p|`);
+//! else `N` doubles, up to a cap, then the adaptive rule. The start level
+//! is `c/w` with `w = 1/√(R(R + |m₁|)/s₁² + R(R + |m₂|)/s₂²)` the narrowest
+//! Gaussian width the integrand's exponent can have in `θ`, so no feature
+//! hides between the nodes (`c` = 5.4 in 2-D, 6.8 for the slices and 8 for
+//! the outer rule of 3-D, and at least 16, 12 and 8 intervals: the values
+//! with the fewest instructions on the benchmark inputs, trading
+//! first-level failures against larger levels). Factors are formed in
+//! linear space, scaled by `e^{−S}` with `S` the largest node exponent (a
+//! first pass), so tails keep their relative accuracy without logarithms;
+//! nodes whose exponent is `55` below `S` are skipped.
+//!
+//! * **2-D chord rule** — the θ-integrals above, whose integrands extend to
+//!   even `2π`-periodic analytic functions (`D` is odd in `h`), by the
+//!   trapezoid rule `(π/N) Σ'`: with `μ = |m₂|`, `u = (h − μ)/s₂`,
+//!   `β = (h + μ)/s₂`, `E_u = e^{−a²/2 − u²/2 − S}`, `E_b = e^{−a²/2 − β²/2 −
+//!   S}`, `E_a = e^{−a²/2 − S}`: `p = e^S (π/N)/(s₁√(2π)) Σ' h D̃` with
+//!   `D̃ = ½(erfcx(−u/√2) E_u − erfcx(β/√2) E_b)` for `u ≤ 0` and
+//!   `D̃ = ½(E_a erf(u/√2) + E_a erf(β/√2))` for `u > 0` (`E_a erf(z) =
+//!   E_a − erfcx(z)·E` from the node's own exponentials, Cody's rational
+//!   `erf` below 0.47); `∂p/∂m₁ = −e^S R (π/N)/(2πs₁s₂) Σ' (E_u + E_b) cos θ`,
+//!   `∂p/∂m₂ = sgn(m₂) e^S (π/N)/(2πs₁s₂) Σ' h (E_b − E_u)`, `∂p/∂R = e^S R (π/N)
+//!   /(2πs₁s₂) Σ' (E_u + E_b)`. `q = 1 − p` where `q ≥ 1/64` (its relative
+//!   error is then at most 64 times `p`'s); below that the polar rule;
+//!   `1 − p` again as a last resort down to `q = 1e-3`.
+//! * **2-D polar rule** about the mean (`|m| < R`): with `y = m + r (s₁ cos α,
+//!   s₂ sin α)`, `r` has density `r e^{−r²/2}` independently of the uniform
+//!   `α`, so exactly `q = ⟨e^{−r₊²/2}⟩_α` and `p = ⟨−expm1(−r₊²/2)⟩_α`
+//!   (both positive-term), `r₊ = (√(B² − AC) − B)/A` (as `−C/(B + √…)` for
+//!   `B ≥ 0`), `A = s₁²cos²α + s₂²sin²α`, `B = m₁s₁cos α + m₂s₂sin α`,
+//!   `C = |m|² − R²`; from `∂r₊/∂m = −Y/(Y·Se) = −Y/√(B² − AC)` (`Y` the
+//!   exit point), `∂p/∂m = −⟨r₊e^{−r₊²/2} Y/√(B² − AC)⟩` and `∂p/∂R =
+//!   ⟨r₊e^{−r₊²/2} R/√(B² − AC)⟩`. The integrands have poles at
+//!   `Im α = ±atanh(s₁/s₂)`, so the trapezoid rule starts at `36/atanh(s₁/s₂)`
+//!   directions. Used when the chord rule finds `q < 1/64`, and first when
+//!   the depth `(R − |m|)/s₂ ≥ √(2 ln 64)` makes that certain.
+//! * **3-D** — Fejér's second rule in `y₁ ∈ (−R, R)` (nodes `R cos(kπ/N)`):
+//!   `p = ∫ φ₁ P₂(ρ) dy₁`, `q = Q((R − m₁)/s₁) + Q((R + m₁)/s₁) + ∫ φ₁ Q₂(ρ)
+//!   dy₁`, `∂p/∂m₁ = −∫ φ₁ y₁ (∂P₂/∂ρ)/ρ dy₁` (by parts), `∂p/∂m₂,₃ = ∫ φ₁
+//!   ∂P₂/∂m₂,₃ dy₁`, `ρ = √(R² − y₁²)`; `P₂` is even in `ρ`, so all are
+//!   analytic in `y₁` and need no substitution. The slice values `P₂, Q₂,
+//!   ∂P₂` come from the 2-D fast rules (their scaled mantissas combined with
+//!   the outer exponent, so both tails keep relative accuracy); slices whose
+//!   bound `φ₁·(1, 1, R/(s₂s₃) + 1/s₂)` is `e^{−55}` below the largest core
+//!   term are skipped. `q` is direct here, never `1 − p`.
+//!
+//! `tests/covariance_fast.rs` compares the fast path with the adaptive
+//! routine (`collision_probability_cov2/3_adaptive`) on 6000 random inputs
+//! in and beyond the benchmark range and checks the routing boundaries.
+//!
+//! Cost (`BENCHMARKS.md`): about 1 µs in 2-D and tens of µs in 3-D on the
+//! benchmark range; the adaptive fallback, a few hundred integrand samples
+//! in 2-D (~100 µs), milliseconds in 3-D (it nests the 2-D routine).
 
+use super::covariance_fast::{self as fast, unscale};
 use super::{ProbabilityError, collision_probability};
 use nalgebra::{Matrix2, Matrix3, SVector, SymmetricEigen, Vector2, Vector3};
 use thiserror::Error;
@@ -168,18 +231,48 @@ pub fn collision_probability_cov2(
     covariance: &Matrix2<f64>,
     radius: f64,
 ) -> Result<CovarianceProbability<2>, CovarianceError> {
+    cov2(offset, covariance, radius, true)
+}
+
+/// [`collision_probability_cov2`] without the fixed-grid fast path: always
+/// the adaptive Gauss–Kronrod routine (the reference the fast path is tested
+/// against; ~100× slower).
+pub fn collision_probability_cov2_adaptive(
+    offset: &Vector2<f64>,
+    covariance: &Matrix2<f64>,
+    radius: f64,
+) -> Result<CovarianceProbability<2>, CovarianceError> {
+    cov2(offset, covariance, radius, false)
+}
+
+fn cov2(
+    offset: &Vector2<f64>,
+    covariance: &Matrix2<f64>,
+    radius: f64,
+    fast: bool,
+) -> Result<CovarianceProbability<2>, CovarianceError> {
     let sigma = validate(offset.as_slice(), covariance.as_slice(), 2, radius)?;
-    let sigma = Matrix2::from_column_slice(&sigma);
+    let sigma = Matrix2::from_column_slice(&sigma[..4]);
     if let Some(result) = isotropic::<2>(offset, &sigma, radius)? {
         return Ok(result);
     }
-    let eigen = SymmetricEigen::new(sigma);
-    let (order, lambda) = sorted_eigenvalues(eigen.eigenvalues.as_slice())?;
-    let vectors: [Vector2<f64>; 2] = order.map(|j| eigen.eigenvectors.column(j).into_owned());
+    let (values, columns) = symmetric_eigen2(&sigma);
+    let (order, lambda) = sorted_eigenvalues(&values)?;
+    let vectors: [Vector2<f64>; 2] = order.map(|j| columns[j]);
     let m = vectors.map(|v| v.dot(offset));
     let s = lambda.map(f64::sqrt);
     if let Some(result) = far_tail::<2>(offset.norm(), radius, s[1]) {
         return Ok(result);
+    }
+    if fast && s[0] > 0.0 {
+        if let Some(v) = fast::disc(m[0], m[1], s[0], s[1], radius, fast::DISC_START) {
+            let d_m = v.d_m.map(|d| unscale(d, v.shift_g));
+            return Ok(CovarianceProbability {
+                probability: unscale(v.p, v.shift_p).clamp(0.0, 1.0),
+                complement: unscale(v.q, v.shift_q).clamp(0.0, 1.0),
+                gradient: vectors[0] * d_m[0] + vectors[1] * d_m[1],
+            });
+        }
     }
     let disc = disc(m[0], m[1], s[0], s[1], radius)?;
     let gradient = vectors[0] * disc.d_m1 + vectors[1] * disc.d_m2;
@@ -190,6 +283,33 @@ pub fn collision_probability_cov2(
     })
 }
 
+/// Eigenvalues and unit eigenvectors of a symmetric 2×2 matrix
+/// `[[a, b], [b, c]]` by one exact Jacobi rotation: `τ = (c − a)/(2b)`,
+/// `t = sgn(τ)/(|τ| + √(1 + τ²))` (the root of `t² + 2τt − 1 = 0` of
+/// modulus ≤ 1, free of cancellation), `cs = 1/√(1 + t²)`, `sn = t·cs`; the
+/// eigenvalues are `a − t b` with vector `(cs, −sn)` and `c + t b` with
+/// `(sn, cs)` (orthonormal to rounding).
+pub(crate) fn symmetric_eigen2(sigma: &Matrix2<f64>) -> ([f64; 2], [Vector2<f64>; 2]) {
+    let (a, b, c) = (sigma[(0, 0)], sigma[(0, 1)], sigma[(1, 1)]);
+    if b == 0.0 {
+        return ([a, c], [Vector2::x(), Vector2::y()]);
+    }
+    let tau = (c - a) / (2.0 * b);
+    // √(1 + τ²) without overflow (|τ| > 1e150: √(1 + τ²) = |τ| to rounding).
+    let root = if tau.abs() < 1e150 {
+        (1.0 + tau * tau).sqrt()
+    } else {
+        tau.abs()
+    };
+    let t = tau.signum() / (tau.abs() + root);
+    let cs = 1.0 / (1.0 + t * t).sqrt();
+    let sn = t * cs;
+    (
+        [a - t * b, c + t * b],
+        [Vector2::new(cs, -sn), Vector2::new(sn, cs)],
+    )
+}
+
 /// `P(|X| ≤ R)`, `1 − P` and `∂P/∂g` for `X ~ N(g, Σ)` in 3-D; inputs,
 /// limits and failures as [`collision_probability_cov2`]. The outer
 /// integral over the smallest-variance axis nests the 2-D routine for each
@@ -198,6 +318,26 @@ pub fn collision_probability_cov3(
     offset: &Vector3<f64>,
     covariance: &Matrix3<f64>,
     radius: f64,
+) -> Result<CovarianceProbability<3>, CovarianceError> {
+    cov3(offset, covariance, radius, true)
+}
+
+/// [`collision_probability_cov3`] without the fixed-grid fast path: always
+/// the nested adaptive routine (the reference the fast path is tested
+/// against; milliseconds).
+pub fn collision_probability_cov3_adaptive(
+    offset: &Vector3<f64>,
+    covariance: &Matrix3<f64>,
+    radius: f64,
+) -> Result<CovarianceProbability<3>, CovarianceError> {
+    cov3(offset, covariance, radius, false)
+}
+
+fn cov3(
+    offset: &Vector3<f64>,
+    covariance: &Matrix3<f64>,
+    radius: f64,
+    fast: bool,
 ) -> Result<CovarianceProbability<3>, CovarianceError> {
     let sigma = validate(offset.as_slice(), covariance.as_slice(), 3, radius)?;
     let sigma = Matrix3::from_column_slice(&sigma);
@@ -212,6 +352,15 @@ pub fn collision_probability_cov3(
     if let Some(result) = far_tail::<3>(offset.norm(), radius, s[2]) {
         return Ok(result);
     }
+    if fast && s[0] > 0.0 {
+        if let Some(v) = fast::ball(m, s, radius) {
+            return Ok(CovarianceProbability {
+                probability: v.p.clamp(0.0, 1.0),
+                complement: v.q.clamp(0.0, 1.0),
+                gradient: vectors[0] * v.d_m[0] + vectors[1] * v.d_m[1] + vectors[2] * v.d_m[2],
+            });
+        }
+    }
     let ball = ball(m, s, radius)?;
     let gradient = vectors[0] * ball.d_m[0] + vectors[1] * ball.d_m[1] + vectors[2] * ball.d_m[2];
     Ok(CovarianceProbability {
@@ -221,13 +370,14 @@ pub fn collision_probability_cov3(
     })
 }
 
-/// Checks the inputs; returns `Σ` (column-major) symmetrised.
+/// Checks the inputs; returns `Σ` (column-major) symmetrised, in the first
+/// `n²` entries of a fixed buffer (no allocation).
 fn validate(
     offset: &[f64],
     covariance: &[f64],
     n: usize,
     radius: f64,
-) -> Result<Vec<f64>, CovarianceError> {
+) -> Result<[f64; 9], CovarianceError> {
     if !(radius.is_finite() && radius > 0.0) {
         return Err(CovarianceError::InvalidRadius(radius));
     }
@@ -248,7 +398,8 @@ fn validate(
             largest = largest.max(value.abs());
         }
     }
-    let mut out = covariance.to_vec();
+    let mut out = [0.0; 9];
+    out[..n * n].copy_from_slice(covariance);
     for row in 0..n {
         for column in row + 1..n {
             let (upper, lower) = (at(row, column), at(column, row));
