@@ -414,3 +414,68 @@ fn range_bearing_beliefs_become_anisotropic() {
     let outcome = run_scenario(&scenario, 4, None).expect("runs");
     assert_eq!(outcome.termination, Termination::Reached, "{outcome:?}");
 }
+
+// Guards `[controller] covariance_model`: an unknown word is an error
+// naming the field and the value; "largest_eigenvalue" is in the canonical
+// text (and "exact", the default, is not, so existing fingerprints stay).
+#[test]
+fn covariance_model_is_validated_and_canonical() {
+    let bad = message(&edit(
+        "admissibility = \"ignore\"",
+        "admissibility = \"ignore\"\ncovariance_model = \"trace\"",
+    ));
+    assert!(
+        bad.contains("case.toml")
+            && bad.contains("controller.covariance_model")
+            && bad.contains("trace"),
+        "{bad}"
+    );
+    let substitute = parse(&edit(
+        "admissibility = \"ignore\"",
+        "admissibility = \"ignore\"\ncovariance_model = \"largest_eigenvalue\"",
+    ))
+    .expect("valid")
+    .canonical_text();
+    assert!(
+        substitute.contains("controller.covariance_model = largest_eigenvalue"),
+        "{substitute}"
+    );
+    let exact = parse(&edit(
+        "admissibility = \"ignore\"",
+        "admissibility = \"ignore\"\ncovariance_model = \"exact\"",
+    ))
+    .expect("valid")
+    .canonical_text();
+    assert_eq!(exact, parse(VALID).expect("valid").canonical_text());
+}
+
+// Guards the λ_max I substitute: with `covariance_model =
+// "largest_eigenvalue"` an obstacle believed N(μ, diag(4, 1)) steers the
+// robot exactly as the isotropic belief of std 2 = √λ_max does (the same
+// given truth, so the trajectories and digests are identical bit for
+// bit), while the exact model steers differently (its digest differs).
+#[test]
+fn largest_eigenvalue_model_is_the_isotropic_substitute() {
+    let given =
+        "[truth]\nmode = \"given\"\nrobot = [-20.0, 0.0]\nobstacles = [[0.0, 6.0], [0.0, -6.0]]\n";
+    let with = |obstacle: &str, model: &str| {
+        let text = format!(
+            "{}{given}",
+            edit("cov = [[4.0, 1.0], [1.0, 1.0]]", obstacle).replace(
+                "admissibility = \"ignore\"",
+                &format!("admissibility = \"ignore\"\ncovariance_model = \"{model}\""),
+            )
+        );
+        let scenario = parse(&text).unwrap_or_else(|e| panic!("{e}"));
+        run_scenario(&scenario, 1, None).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let substitute = with("cov = [[4.0, 0.0], [0.0, 1.0]]", "largest_eigenvalue");
+    let isotropic = with("std = 2.0", "exact");
+    let exact = with("cov = [[4.0, 0.0], [0.0, 1.0]]", "exact");
+    assert_eq!(
+        substitute.digest, isotropic.digest,
+        "{substitute:?}\n{isotropic:?}"
+    );
+    assert_eq!(substitute.path_length, isotropic.path_length);
+    assert_ne!(exact.digest, isotropic.digest, "{exact:?}");
+}

@@ -131,6 +131,7 @@ fn passage_config() -> ControllerConfig<2> {
         slow_radius: 2.0,
         time_step: 0.1,
         nf_inflation: pnf_core::field::NfInflation::Combined,
+        covariance_model: pnf_sim::scenario::CovarianceModel::Exact,
     }
 }
 

@@ -7,7 +7,7 @@ use pnf_core::field::{ObstacleBelief, Robot, Scene, SceneCovariances};
 use pnf_core::threshold::{Threshold, level_radius};
 
 use crate::belief::Belief;
-use crate::scenario::{ControllerKind, ThresholdSpec, TypedScenario};
+use crate::scenario::{ControllerKind, CovarianceModel, ThresholdSpec, TypedScenario};
 use pnf_core::probability::collision_probability;
 
 /// Everything the controller needs besides the belief: geometry, target,
@@ -41,6 +41,9 @@ pub struct ControllerConfig<const N: usize> {
     pub time_step: f64,
     /// Which STD the NF's inflation is measured in.
     pub nf_inflation: pnf_core::field::NfInflation,
+    /// The exact covariance of anisotropic beliefs, or the paper's
+    /// `λ_max I` substitute.
+    pub covariance_model: CovarianceModel,
 }
 
 impl<const N: usize> ControllerConfig<N> {
@@ -60,6 +63,7 @@ impl<const N: usize> ControllerConfig<N> {
             slow_radius: scenario.controller().slow_radius,
             time_step: scenario.simulation().time_step,
             nf_inflation: scenario.controller().nf_inflation,
+            covariance_model: scenario.controller().covariance_model,
         }
     }
 
@@ -86,11 +90,15 @@ impl<const N: usize> ControllerConfig<N> {
             obstacle_thresholds: self.obstacle_thresholds.clone(),
             k: self.k,
             // Only anisotropic beliefs carry covariances into the scene, so
-            // isotropic runs build exactly the scenes they always did.
-            covariances: belief.is_anisotropic().then(|| SceneCovariances {
-                robot: belief.robot.covariance,
-                obstacles: belief.obstacles.iter().map(|o| o.covariance).collect(),
-            }),
+            // isotropic runs build exactly the scenes they always did. With
+            // the `λ_max I` substitute they carry none either: every `std`
+            // above is already `√λ_max` (`BodyBelief::with_covariance`).
+            covariances: (belief.is_anisotropic()
+                && self.covariance_model == CovarianceModel::Exact)
+                .then(|| SceneCovariances {
+                    robot: belief.robot.covariance,
+                    obstacles: belief.obstacles.iter().map(|o| o.covariance).collect(),
+                }),
         }
     }
 }

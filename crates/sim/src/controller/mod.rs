@@ -380,6 +380,7 @@ mod tests {
             time_step: 0.02,
             obstacle_thresholds: None,
             nf_inflation: pnf_core::field::NfInflation::Combined,
+            covariance_model: crate::scenario::CovarianceModel::Exact,
         }
     }
 

@@ -12,8 +12,8 @@
 use std::fmt::Write as _;
 
 use super::{
-    ControllerSpec, KChoice, ObstacleSpec, Placement, RiskAllocation, RobotSpec, Scenario,
-    SensorSpec, SensorsSpec, SimulationSpec, ThresholdSpec, TruthMode,
+    ControllerSpec, CovarianceModel, KChoice, ObstacleSpec, Placement, RiskAllocation, RobotSpec,
+    Scenario, SensorSpec, SensorsSpec, SimulationSpec, ThresholdSpec, TruthMode,
 };
 use crate::expect::{Expectation, LengthRange, RunExpectation, TrialExpectation};
 
@@ -97,6 +97,7 @@ pub(super) fn text(scenario: &Scenario) -> String {
         slow_radius,
         admissibility,
         nf_inflation,
+        covariance_model,
     } = controller;
     out.word("controller.kind", kind.as_str());
     match k {
@@ -121,6 +122,10 @@ pub(super) fn text(scenario: &Scenario) -> String {
     out.word("controller.admissibility", format!("{admissibility:?}"));
     if *nf_inflation != pnf_core::field::NfInflation::Combined {
         out.word("controller.nf_inflation", nf_inflation.as_str());
+    }
+    // Exact is the default and not printed, so fingerprints do not move.
+    if *covariance_model != CovarianceModel::Exact {
+        out.word("controller.covariance_model", covariance_model.as_str());
     }
     let SensorsSpec {
         robot: robot_sensor,

@@ -50,9 +50,9 @@ use std::path::Path;
 
 pub use error::ScenarioError;
 pub use spec::{
-    AdmissibilityPolicy, ControllerKind, ControllerSpec, EstimatorKind, KChoice, ObstacleSpec,
-    PhysicsKind, RiskAllocation, RobotSpec, SensorSpec, SensorsSpec, SimulationSpec, ThresholdSpec,
-    TruthMode,
+    AdmissibilityPolicy, ControllerKind, ControllerSpec, CovarianceModel, EstimatorKind, KChoice,
+    ObstacleSpec, PhysicsKind, RiskAllocation, RobotSpec, SensorSpec, SensorsSpec, SimulationSpec,
+    ThresholdSpec, TruthMode,
 };
 pub(crate) use typed::{AnyTyped, Placement, Positions};
 pub use typed::{GivenTruth, ScenarioVisitor, TypedScenario};

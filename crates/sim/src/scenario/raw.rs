@@ -98,6 +98,7 @@ pub(crate) struct RawController {
     pub slow_radius: Option<f64>,
     pub admissibility: Option<String>,
     pub nf_inflation: Option<String>,
+    pub covariance_model: Option<String>,
 }
 
 /// `k = 5` or `k = "auto"`, type-checked here, range-checked in stage two.

@@ -147,6 +147,33 @@ pub struct ControllerSpec {
     /// measured in (`"combined"`, the default; `"obstacle"`; `"uniform"`).
     #[serde(serialize_with = "serialize_inflation")]
     pub nf_inflation: pnf_core::field::NfInflation,
+    /// `covariance_model`: what the controller makes of an anisotropic
+    /// belief — its exact covariance (`"exact"`, the default) or the
+    /// paper's substitute `λ_max I` (`"largest_eigenvalue"`). Isotropic
+    /// beliefs are the same under both.
+    pub covariance_model: CovarianceModel,
+}
+
+/// How the controller treats a belief with a full covariance `Σ`
+/// (`[controller] covariance_model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CovarianceModel {
+    /// The exact anisotropic collision probability of `N(·, Σ)`.
+    #[default]
+    Exact,
+    /// The paper's substitute: `Σ` replaced by `λ_max(Σ) I`.
+    LargestEigenvalue,
+}
+
+impl CovarianceModel {
+    /// The scenario-file word.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            CovarianceModel::Exact => "exact",
+            CovarianceModel::LargestEigenvalue => "largest_eigenvalue",
+        }
+    }
 }
 
 fn serialize_inflation<S: serde::Serializer>(

@@ -3,7 +3,8 @@
 use super::super::error::ScenarioError;
 use super::super::raw::{RawController, RawK};
 use super::super::{
-    AdmissibilityPolicy, ControllerKind, ControllerSpec, KChoice, RiskAllocation, ThresholdSpec,
+    AdmissibilityPolicy, ControllerKind, ControllerSpec, CovarianceModel, KChoice, RiskAllocation,
+    ThresholdSpec,
 };
 use super::check::Check;
 use pnf_core::field::NfInflation;
@@ -120,6 +121,17 @@ pub(super) fn controller(
             ],
         )?,
     };
+    let covariance_model = match &raw.covariance_model {
+        None => CovarianceModel::Exact,
+        Some(word) => check.choice(
+            "controller.covariance_model",
+            word,
+            &[
+                ("exact", CovarianceModel::Exact),
+                ("largest_eigenvalue", CovarianceModel::LargestEigenvalue),
+            ],
+        )?,
+    };
     Ok(ControllerSpec {
         kind,
         k,
@@ -127,6 +139,7 @@ pub(super) fn controller(
         slow_radius,
         admissibility,
         nf_inflation,
+        covariance_model,
     })
 }
 
