@@ -474,3 +474,29 @@ fn long_runs_show_progress_on_a_terminal() {
     );
     assert!(seen.contains(", log "), "{seen:?}");
 }
+
+// Guards the scenarios `.ci/run` runs outside the test suite
+// (tests/interop/*.toml): each is valid input (`pnf check` accepts it).
+// The SIGKILL scenario once fell below the f32 resolution bound after the
+// bound was added, and only the CI step found it.
+#[test]
+fn interop_scenarios_are_valid() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/interop");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&dir).expect("tests/interop") {
+        let path = entry.expect("entry").path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let output = pnf().args(["check", utf8(&path)]).output().expect("runs");
+        assert_eq!(
+            output.status.code(),
+            Some(0),
+            "{}: {}",
+            path.display(),
+            stderr(&output)
+        );
+        checked += 1;
+    }
+    assert!(checked >= 1, "no scenario in {}", dir.display());
+}
