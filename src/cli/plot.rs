@@ -50,7 +50,6 @@ pub fn run(args: &PlotArgs, mut out: impl Write) -> Result<()> {
         bail!("--scale: must be in (0, 16], got {}", args.scale);
     }
     let scenario = Scenario::from_file(&args.scenario)?;
-    super::refuse_anisotropic(&scenario, "plot")?;
     let k = pnf_sim::resolve_k(&scenario)
         .with_context(|| format!("{}: controller.k", args.scenario.display()))?;
     let (figure, lines) = match pnf_sim::prior_scene(&scenario, ControllerKind::Pnf, k) {

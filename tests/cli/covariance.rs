@@ -6,18 +6,12 @@
 use crate::harness::{TempDir, assert_exit, pnf, scenario, stderr, utf8};
 use pnf_log::viewer::SceneTimeline;
 
-// Guards the refusals: `pnf risk`, `pnf check` and `pnf plot` must not
-// silently use isotropic numbers for an anisotropic scenario.
+// Guards the refusals: `pnf risk` and `pnf check` must not silently use
+// isotropic numbers for an anisotropic scenario.
 #[test]
 fn isotropic_only_subcommands_refuse_anisotropic_scenarios() {
     let file = scenario("anisotropic-corridor.toml");
-    let dir = TempDir::new("covariance-refusals");
-    let figure = dir.join("plot.svg");
-    for args in [
-        vec!["risk", file.as_str()],
-        vec!["check", file.as_str()],
-        vec!["plot", file.as_str(), "-o", utf8(&figure)],
-    ] {
+    for args in [vec!["risk", file.as_str()], vec!["check", file.as_str()]] {
         let output = pnf(&args);
         assert_exit(&output, 2, "assumes isotropic beliefs");
         assert!(
@@ -89,4 +83,36 @@ fn trials_run_and_report_no_prediction() {
     let summary = json["summary"].as_array().expect("summary");
     assert_eq!(summary.len(), 2);
     assert_eq!(summary[0]["reached"], 2, "{}", summary[0]);
+}
+
+// Guards `pnf plot` on an anisotropic scenario: it draws (exit 0) and the
+// Δ-boundaries of the anisotropic obstacles are traced level sets (SVG
+// paths of class "traced"), not circles of an isotropic radius.
+#[test]
+fn plot_traces_anisotropic_delta_boundaries() {
+    let file = scenario("anisotropic-corridor.toml");
+    let dir = TempDir::new("covariance-plot");
+    let figure = dir.join("plot.svg");
+    let output = pnf(&["plot", file.as_str(), "-o", utf8(&figure)]);
+    assert_exit(&output, 0, "");
+    let svg = std::fs::read_to_string(&figure).expect("figure written");
+    assert!(
+        svg.contains("class=\"delta-boundary traced\""),
+        "no traced boundary"
+    );
+    assert!(
+        !svg.contains("id=\"delta-boundary-0\""),
+        "drawn as a circle"
+    );
+    // The robot's belief is anisotropic too (std = [0.3, 0.5]): the free
+    // world is traced, as one closed boundary (a spurious second one along
+    // the world's edge appeared while nodes outside the world were NaN).
+    assert!(
+        svg.contains("id=\"world-free-boundary-0\""),
+        "free world not traced"
+    );
+    assert!(
+        !svg.contains("id=\"world-free-boundary-1\""),
+        "a second free-world boundary"
+    );
 }

@@ -14,7 +14,9 @@
 //!   are shown as the x–y slice through the target.
 //! * [`trials_figure`] ([`TrialsFigure`]): per controller, the failure rate
 //!   with its Clopper–Pearson interval and a box plot of the path lengths.
-//! * [`field_contours`]: the contour lines of a field figure as data.
+//! * [`field_contours`]: the contour lines of a field figure as data;
+//!   [`traced_delta_boundaries`]: the non-circular Δ-boundaries of
+//!   anisotropic beliefs as data.
 //! * [`colour`]: the colours of every figure, among them the controller
 //!   colours for paths and trial categories ([`colour::PNF`],
 //!   [`colour::NF`], and [`colour::PNF_TRUE`], [`colour::NF_TRUE`] for
@@ -86,7 +88,7 @@ pub mod trials;
 pub use colour::{PALETTE, Rgb};
 pub use field::{
     ContourLine, ContourOptions, Disc, FieldFigure, FieldKind, LabelledPath, PlotScene,
-    field_contours, field_figure,
+    field_contours, field_figure, traced_delta_boundaries,
 };
 pub use frontier::{FrontierFigure, FrontierPoint, FrontierSeries, frontier_figure};
 pub use raster::{render_png, save, save_scaled};

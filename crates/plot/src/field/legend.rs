@@ -67,7 +67,11 @@ pub(super) fn legend(svg: &mut SvgWriter, spec: &FieldFigure, geometry: &Geometr
             svg.text(x + 38.0, y + 4.0, "obstacle off the slice", text);
             y += 20.0;
         }
-        if geometry.obstacles.iter().any(|o| o.delta_radius.is_some()) {
+        if geometry
+            .obstacles
+            .iter()
+            .any(|o| o.delta_radius.is_some() || !o.delta_outline.is_empty())
+        {
             svg.circle(
                 x + 15.0,
                 y,
@@ -106,7 +110,7 @@ pub(super) fn legend(svg: &mut SvgWriter, spec: &FieldFigure, geometry: &Geometr
     );
     svg.text(x + 38.0, y + 4.0, "world boundary", text);
     y += 20.0;
-    if geometry.free_world_radius.is_some() {
+    if geometry.free_world_radius.is_some() || !geometry.free_world_outline.is_empty() {
         svg.line(
             x,
             y,

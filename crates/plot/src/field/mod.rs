@@ -22,7 +22,10 @@
 //! [`PnfField::obstacle_levels`]; absent if the obstacle never binds),
 //! optionally the NF baseline's inflated circles `R_i + z s_i`, the true
 //! obstacles (solid), the robot disc at the start, the start `S`, the
-//! target `T` (⊗) and the paths.
+//! target `T` (⊗) and the paths. Where a belief carries a full covariance
+//! the Δ-boundary (and, for an anisotropic robot belief, the free world's
+//! boundary) is no circle: it is traced as the level set `p_i = ℓ_i` of the
+//! PNF's probabilities on the contour grid ([`traced_delta_boundaries`]).
 //!
 //! **3-D scenes** ([`PlotScene::Spatial`]) are shown in the plane
 //! `z = z_target`: the field is sampled at `(x, y, z_target)`, spheres are
@@ -61,6 +64,20 @@ pub fn field_contours(spec: &FieldFigure) -> Result<Vec<ContourLine>, PlotError>
     let geometry = geometry::geometry(spec)?;
     let sampled = sampling::sample(spec, &geometry)?;
     Ok(sampling::contour_lines(&sampled, geometry.k))
+}
+
+/// The Δ-boundaries that [`field_figure`] traces, per believed obstacle in
+/// scene order: the polylines of `p_i = ℓ_i` (plot-plane coordinates) for
+/// an anisotropic term, empty for one whose boundary is drawn as a circle
+/// or not at all. Fails like [`field_figure`].
+pub fn traced_delta_boundaries(spec: &FieldFigure) -> Result<Vec<Vec<Vec<[f64; 2]>>>, PlotError> {
+    spec::validate(spec)?;
+    let geometry = geometry::geometry(spec)?;
+    Ok(geometry
+        .obstacles
+        .into_iter()
+        .map(|o| o.delta_outline)
+        .collect())
 }
 
 /// The field figure as SVG text (module docs for what is drawn). Same

@@ -191,6 +191,15 @@ pub(super) fn render(
         world_px,
         &format!("id=\"world-boundary\" class=\"world-boundary\" fill=\"none\" stroke=\"{INK}\" stroke-width=\"1.6\""),
     );
+    for (part, line) in geometry.free_world_outline.iter().enumerate() {
+        let closed = line.len() > 2 && line.first() == line.last();
+        let pixels: Vec<(f64, f64)> = line.iter().map(|p| view.p(*p)).collect();
+        svg.path(
+            &pixels,
+            closed,
+            &format!("id=\"world-free-boundary-{part}\" class=\"world-free-boundary traced\" fill=\"none\" stroke=\"{INK}\" stroke-width=\"1\" stroke-dasharray=\"6 4\""),
+        );
+    }
     if let Some(r) = geometry.free_world_radius {
         svg.circle(
             cx,
@@ -228,6 +237,17 @@ pub(super) fn render(
                 view.len(r),
                 &format!(
                     "id=\"delta-boundary-{i}\" class=\"delta-boundary\" fill=\"none\" stroke=\"{DELTA_BOUNDARY}\" stroke-width=\"1.4\" stroke-dasharray=\"7 4\""
+                ),
+            );
+        }
+        for (part, line) in o.delta_outline.iter().enumerate() {
+            let closed = line.len() > 2 && line.first() == line.last();
+            let pixels: Vec<(f64, f64)> = line.iter().map(|p| view.p(*p)).collect();
+            svg.path(
+                &pixels,
+                closed,
+                &format!(
+                    "id=\"delta-boundary-{i}-{part}\" class=\"delta-boundary traced\" fill=\"none\" stroke=\"{DELTA_BOUNDARY}\" stroke-width=\"1.4\" stroke-dasharray=\"7 4\""
                 ),
             );
         }

@@ -179,17 +179,6 @@ fn finite_point(field: &str, p: [f64; 2]) -> Result<(), PlotError> {
 /// radii; the error names the offending field (the scene itself is checked
 /// when its fields are built).
 pub(super) fn validate(spec: &FieldFigure) -> Result<(), PlotError> {
-    // Δ-boundaries and inflated discs are drawn as circles of the isotropic
-    // radii: a scene with a full covariance is refused, not drawn wrong.
-    let isotropic = match &spec.scene {
-        PlotScene::Planar(scene) => scene.is_isotropic(),
-        PlotScene::Spatial(scene) => scene.is_isotropic(),
-    };
-    if !isotropic {
-        return Err(PlotError::Field(pnf_core::field::FieldError::Anisotropic(
-            "the field figure (Δ-boundaries drawn as circles)",
-        )));
-    }
     let options = &spec.contours;
     if !(4..=2000).contains(&options.resolution) {
         return Err(invalid(

@@ -213,11 +213,16 @@ fn bad_specs_are_errors_naming_the_field() {
     assert!(error.to_string().contains("obstacles[2].std"), "{error}");
 }
 
-// Guards the refusal of scenes with a full covariance: the figure draws
-// Δ-boundaries as circles of the isotropic radii, so it must not draw an
-// anisotropic scene (docs/covariance.md).
+// Guards the traced Δ-boundaries of anisotropic beliefs: every obstacle
+// gets Σ = diag(s², s²/4) (wider along x). Each traced boundary is closed,
+// the PNF's own p_i at each of its points is its level ℓ_i to within 10 %
+// (the outline interpolates linearly between grid nodes of a 200-cell grid
+// across a p that varies over a few orders of magnitude near it; measured
+// ≤ 3 % when the test was written), it is wider along x than along y, and
+// the SVG draws it as a path (class "traced"), not as a circle.
 #[test]
-fn anisotropic_scenes_are_refused() {
+fn anisotropic_delta_boundaries_are_traced() {
+    use pnf_core::field::{NavigationField, PnfField};
     let mut scene = crate::common::scene();
     scene.covariances = Some(pnf_core::field::SceneCovariances {
         robot: None,
@@ -234,8 +239,39 @@ fn anisotropic_scenes_are_refused() {
             })
             .collect(),
     });
-    let error = pnf_plot::field_figure(&pnf_plot::FieldFigure::new(scene))
-        .expect_err("refused")
-        .to_string();
-    assert!(error.contains("assumes isotropic beliefs"), "{error}");
+    let spec = pnf_plot::FieldFigure::new(scene.clone());
+    let traced = pnf_plot::traced_delta_boundaries(&spec).unwrap_or_else(|e| panic!("{e}"));
+    let field = PnfField::new(&scene).unwrap_or_else(|e| panic!("{e}"));
+    let levels = field.obstacle_levels();
+    assert_eq!(traced.len(), scene.obstacles.len());
+    let mut checked = 0;
+    for (i, lines) in traced.iter().enumerate() {
+        assert!(!lines.is_empty(), "obstacle {i}: no traced boundary");
+        let line = lines.iter().max_by_key(|l| l.len()).expect("a line");
+        assert_eq!(line.first(), line.last(), "obstacle {i}: not closed");
+        let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for p in line {
+            let sample = field
+                .sample(&nalgebra::Vector2::new(p[0], p[1]))
+                .unwrap_or_else(|e| panic!("{e}"));
+            let relative = (sample.collision_probabilities[i] / levels[i] - 1.0).abs();
+            assert!(
+                relative < 0.1,
+                "obstacle {i} at {p:?}: p/ℓ − 1 = {relative}"
+            );
+            xmin = xmin.min(p[0]);
+            xmax = xmax.max(p[0]);
+            ymin = ymin.min(p[1]);
+            ymax = ymax.max(p[1]);
+            checked += 1;
+        }
+        assert!(xmax - xmin > ymax - ymin, "obstacle {i}: not wider along x");
+    }
+    assert!(checked > 30, "{checked} points");
+    let svg = pnf_plot::field_figure(&spec).unwrap_or_else(|e| panic!("{e}"));
+    assert!(svg.contains("class=\"delta-boundary traced\""));
+    assert!(
+        !svg.contains("id=\"delta-boundary-0\""),
+        "drawn as a circle"
+    );
 }
