@@ -218,7 +218,8 @@ fn bad_specs_are_errors_naming_the_field() {
 // the PNF's own p_i at each of its points is its level ℓ_i to within 10 %
 // (the outline interpolates linearly between grid nodes of a 200-cell grid
 // across a p that varies over a few orders of magnitude near it; measured
-// ≤ 3 % when the test was written), it is wider along x than along y, and
+// 2.2 % over 433 points when the test was written), it is wider along x
+// than along y, and
 // the SVG draws it as a path (class "traced"), not as a circle.
 #[test]
 fn anisotropic_delta_boundaries_are_traced() {
