@@ -277,9 +277,11 @@ def fmt(x):
     return mp.nstr(x, DIGITS, min_fixed=1, max_fixed=0) if x != 0 else "0.0"
 
 
-def row(case):
+def row(case, method=None):
+    """One CSV line for `case`; `method` (default `quantities`) returns
+    p, q, gradient, cond_p, cond_q (the Imhof generator passes its own)."""
     n, g, S, R, ratio, regime = case
-    p, q, grad, cp, cq = quantities(n, g, S, R)
+    p, q, grad, cp, cq = (method or quantities)(n, g, S, R)
     cells = [
         str(n),
         ";".join(repr(x) for x in g),

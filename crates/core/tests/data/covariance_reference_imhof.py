@@ -59,7 +59,6 @@ import mpmath as mp
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import covariance_reference as polar  # noqa: E402
 
-DIGITS = 30
 MAX_RATIO = 100.0
 
 
@@ -167,23 +166,8 @@ def quantities(n, g, S, R):
 
 
 def row(case):
-    n, g, S, R, ratio, regime = case
-    p, q, grad, cp, cq = quantities(n, g, S, R)
-    fmt = polar.fmt
-    cells = [
-        str(n),
-        ";".join(repr(x) for x in g),
-        ";".join(repr(S[i][j]) for i in range(n) for j in range(n)),
-        repr(R),
-        fmt(p),
-        fmt(q),
-        ";".join(fmt(x) for x in grad),
-        mp.nstr(cp, 6),
-        mp.nstr(cq, 6),
-        f"{ratio:g}",
-        regime,
-    ]
-    return ",".join(cells)
+    """One CSV line, in the polar generator's format."""
+    return polar.row(case, quantities)
 
 
 def check():

@@ -13,6 +13,7 @@
 //! anisotropic) and contoured by marching squares; the outline is exact at
 //! the grid's nodes and linear between them.
 
+use super::sampling::world_grid;
 use super::spec::{FieldFigure, FieldKind, PlotScene};
 use crate::PlotError;
 use crate::contour::{Grid, marching_squares};
@@ -217,15 +218,7 @@ fn trace_levels<const N: usize>(
     let resolution = spec.contours.resolution;
     let n = resolution + 1;
     let step = 2.0 * rho.max(1e-9) / resolution as f64;
-    let empty = Grid {
-        x0: -rho,
-        y0: -rho,
-        dx: step,
-        dy: step,
-        nx: n,
-        ny: n,
-        values: vec![f64::NAN; n * n],
-    };
+    let empty = world_grid(rho, resolution, step);
     let mut probabilities = vec![empty.clone(); scene.obstacles.len()];
     let mut exit = empty;
     let reach = rho + step;

@@ -35,17 +35,7 @@ pub(super) struct Sampled {
 pub(super) fn sample(spec: &FieldFigure, geometry: &Geometry) -> Result<Sampled, PlotError> {
     let resolution = spec.contours.resolution;
     let rho = geometry.world_radius;
-    let n = resolution + 1;
-    let step = 2.0 * rho / resolution as f64;
-    let mut grid = Grid {
-        x0: -rho,
-        y0: -rho,
-        dx: step,
-        dy: step,
-        nx: n,
-        ny: n,
-        values: vec![f64::NAN; n * n],
-    };
+    let mut grid = world_grid(rho, resolution, 2.0 * rho / resolution as f64);
     if rho > 0.0 {
         match &spec.scene {
             PlotScene::Planar(scene) => {
@@ -67,6 +57,21 @@ pub(super) fn sample(spec: &FieldFigure, geometry: &Geometry) -> Result<Sampled,
     }
     let levels = choose_levels(&grid.values, spec.contours.levels);
     Ok(Sampled { grid, levels })
+}
+
+/// The figure's grid over the world square `[−ρ, ρ]²`: `resolution + 1`
+/// nodes per side, spacing `step`, every value `NaN`.
+pub(super) fn world_grid(rho: f64, resolution: usize, step: f64) -> Grid {
+    let n = resolution + 1;
+    Grid {
+        x0: -rho,
+        y0: -rho,
+        dx: step,
+        dy: step,
+        nx: n,
+        ny: n,
+        values: vec![f64::NAN; n * n],
+    }
 }
 
 /// Samples `L` at every node within one cell of the world disc.
