@@ -25,7 +25,6 @@ use std::path::Path;
 /// (or inadmissible).
 pub fn run(path: &Path, json: bool, mut out: impl Write) -> Result<bool> {
     let scenario = Scenario::from_file(path)?;
-    super::refuse_anisotropic(&scenario, "check")?;
     let (mut report, risk) = scenario.visit(Check)?;
     let guaranteed = report.verdict == Verdict::Guaranteed;
     let kind = scenario.controller().kind;
@@ -154,14 +153,26 @@ fn describe<const N: usize>(
         lines.push(format!("  k search tried: {}", list.join(", ")));
     }
     let admissibility = &report.admissibility;
-    for (index, radius) in admissibility.region_radii.iter().enumerate() {
-        lines.push(match radius {
-            Some(r) => format!("  obstacle {index}: Δ-region radius {r:.4}"),
+    for (index, extent) in admissibility.region_extents.iter().enumerate() {
+        lines.push(match extent {
+            Some((lo, hi)) if lo == hi => format!("  obstacle {index}: Δ-region radius {hi:.4}"),
+            Some((lo, hi)) => format!(
+                "  obstacle {index}: Δ-region (not a ball: anisotropic belief) extends {lo:.4} to {hi:.4} from the mean"
+            ),
             None => format!("  obstacle {index}: never binds (its collision probability stays below the threshold)"),
         });
     }
     if !admissibility.issues.is_empty() {
         lines.push(format!("  inadmissible: {admissibility}"));
+    }
+    if report.paper_bound.is_none()
+        && admissibility.is_admissible()
+        && scenario.scenario().is_anisotropic()
+    {
+        lines.push(
+            "  paper bound (Eq. N(ε)): does not apply (its gradient lemma assumes isotropic beliefs; the certificate decides)"
+                .to_string(),
+        );
     }
     if let Some(bound) = &report.paper_bound {
         lines.push(format!(
@@ -251,7 +262,9 @@ fn describe<const N: usize>(
         "k_tried": auto,
         "verdict": verdict_text.to_lowercase().replace(' ', "_"),
         "region_radii": admissibility.region_radii,
+        "region_extents": admissibility.region_extents,
         "free_world_radius": admissibility.free_world_radius,
+        "free_world_extent": admissibility.free_world_extent,
         "issues": admissibility.issues.iter().map(|issue| issue.to_string()).collect::<Vec<_>>(),
         "paper_bound": report.paper_bound.as_ref().map(|b| json!({"n_epsilon": b.n_epsilon, "epsilon": b.epsilon, "holds": report.paper_bound_holds, "floored": b.floored})),
         "spurious_minima": minima,

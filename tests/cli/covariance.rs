@@ -6,20 +6,29 @@
 use crate::harness::{TempDir, assert_exit, pnf, scenario, stderr, utf8};
 use pnf_log::viewer::SceneTimeline;
 
-// Guards the refusals: `pnf risk` and `pnf check` must not silently use
-// isotropic numbers for an anisotropic scenario.
+// Guards `pnf check` on an anisotropic scenario: the Δ-regions are
+// reported as the non-balls they are (smallest and largest extent), the
+// paper bound as not applying, and the corridor's prior regions overlap
+// (INADMISSIBLE, exit 1: a verdict, not an input error). `pnf risk` still
+// refuses (exit 2, naming the reason) rather than use isotropic numbers.
 #[test]
-fn isotropic_only_subcommands_refuse_anisotropic_scenarios() {
+fn check_reports_star_shaped_regions_and_risk_refuses() {
     let file = scenario("anisotropic-corridor.toml");
-    for args in [vec!["risk", file.as_str()], vec!["check", file.as_str()]] {
-        let output = pnf(&args);
-        assert_exit(&output, 2, "assumes isotropic beliefs");
-        assert!(
-            stderr(&output).contains("anisotropic-corridor.toml"),
-            "{}",
-            stderr(&output)
-        );
-    }
+    let output = pnf(&["check", file.as_str()]);
+    assert_eq!(output.status.code(), Some(1), "{}", stderr(&output));
+    let text = String::from_utf8_lossy(&output.stdout).to_string();
+    assert!(text.contains("INADMISSIBLE"), "{text}");
+    assert!(
+        text.contains("Δ-region (not a ball: anisotropic belief) extends"),
+        "{text}"
+    );
+    let output = pnf(&["risk", file.as_str()]);
+    assert_exit(&output, 2, "assumes isotropic beliefs");
+    assert!(
+        stderr(&output).contains("anisotropic-corridor.toml"),
+        "{}",
+        stderr(&output)
+    );
 }
 
 // Guards the log: the belief scene of an anisotropic obstacle holds three

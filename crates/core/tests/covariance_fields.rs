@@ -4,8 +4,7 @@
 //! floored included), a covariance `s² I` giving the field of `std = s` to
 //! rounding, exact reported probabilities (above `1e-30·Δ`, below which
 //! the rigorous upper bound is reported), the NF's `√λ_max` inflation,
-//! scene validation messages, and the refusals of the computations that
-//! assume isotropy (admissibility, the certificate, confidence levels).
+//! scene validation messages, and the refusal of confidence levels.
 //!
 //! Finite differences: `L` is a sum of logarithms of terms accurate to
 //! ~1e-13 relative (the covariance quadrature's tolerance is 1e-14), so
@@ -15,7 +14,6 @@
 //! 1e-5 relative in the gradient norm leaves a margin of 100.
 
 use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector2, Vector3};
-use pnf_core::convergence::{CheckOptions, admissibility, certify, check_convergence};
 use pnf_core::field::{
     FieldError, NavigationField, NfField, ObstacleBelief, PnfField, Robot, Scene, SceneCovariances,
     SceneError, envelope_std,
@@ -274,22 +272,12 @@ fn covariance_validation_names_the_field() {
     assert!(matches!(short.validate(), Err(SceneError::Invalid { .. })));
 }
 
-// Guards the refusals: the admissibility check, the certificate (and so
-// check_convergence) and confidence levels assume isotropic beliefs.
+// Guards the refusal that remains: confidence levels (the paper's R_Δ) are
+// an isotropic construction. (Admissibility and the certificate work on
+// the star-shaped regions: tests/anisotropic_regions.rs.)
 #[test]
-fn isotropic_only_computations_refuse_covariances() {
+fn confidence_levels_refuse_covariances() {
     let scene = anisotropic_2d();
-    let field = PnfField::new(&scene).expect("valid");
-    let start = Vector2::new(-8.0, -2.0);
-    assert!(matches!(
-        admissibility(&field, &start),
-        Err(FieldError::Anisotropic(_))
-    ));
-    assert!(certify(&field, 10.0, &CheckOptions::default()).is_err());
-    let error = check_convergence(&scene, &start, &CheckOptions::default())
-        .expect_err("refused")
-        .to_string();
-    assert!(error.contains("assumes isotropic beliefs"), "{error}");
     let confidence = Scene {
         threshold: Threshold::Confidence(0.9),
         ..scene

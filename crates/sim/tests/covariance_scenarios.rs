@@ -234,7 +234,7 @@ fn per_axis_std_errors() {
 }
 
 // Guards the settings that assume isotropic beliefs: each is refused by
-// name, with the reason.
+// name, with the reason; those that work on star-shaped Δ-regions are not.
 #[test]
 fn isotropic_only_settings_are_refused() {
     assert_eq!(
@@ -251,14 +251,10 @@ fn isotropic_only_settings_are_refused() {
         )),
         "case.toml: controller.path_risk: is not supported: the scenario has anisotropic beliefs (cov, or std per axis); the path-risk tube measure assumes isotropic beliefs (use max_collision_probability), got 0.05"
     );
-    assert_eq!(
-        message(&edit("k = 4", "k = \"auto\"")),
-        "case.toml: controller.k: must be a number: the scenario has anisotropic beliefs (cov, or std per axis), and the convergence check behind \"auto\" assumes isotropic beliefs, got \"auto\""
-    );
-    assert_eq!(
-        message(&edit("admissibility = \"ignore\"\n", "")),
-        "case.toml: controller.admissibility: must be \"ignore\": the scenario has anisotropic beliefs (cov, or std per axis), and the admissibility check (Δ-regions as balls, the paper's N(ε)) assumes isotropic beliefs, got \"require\""
-    );
+    // `k = "auto"` and the admissibility gate work on the star-shaped
+    // Δ-regions (pnf_core::convergence): accepted.
+    assert!(parse(&edit("k = 4", "k = \"auto\"")).is_ok());
+    assert!(parse(&edit("admissibility = \"ignore\"\n", "")).is_ok());
     // A per-axis sensor makes Kalman beliefs anisotropic: the same rules.
     let sensed = VALID
         .replace("cov = [[4.0, 1.0], [1.0, 1.0]]", "std = 2.0")
@@ -270,7 +266,7 @@ fn isotropic_only_settings_are_refused() {
     assert!(message(&sensed).starts_with("case.toml: controller.confidence: is not supported"));
     // The checked edits apply them too.
     let scenario = parse(VALID).expect("valid");
-    assert!(scenario.clone().with_k(KChoice::Auto).is_err());
+    assert!(scenario.clone().with_k(KChoice::Auto).is_ok());
     assert!(
         scenario
             .with_threshold(ThresholdSpec::Confidence(0.9))

@@ -12,15 +12,20 @@
 //! the distance, so these balls are exactly the complement of the free set.
 //! Every violated condition is reported, not only the first.
 //!
-//! **Isotropy.** All of this assumes isotropic beliefs: only then is a
-//! Δ-region a ball (with a full covariance it is a non-convex-in-general,
-//! roughly elliptical set whose boundary has no closed form) and only then
-//! does the paper's `N(ε)` (its gradient lemma is in `s_i²`) apply. A scene
-//! with a full covariance ([`crate::field::Scene::is_isotropic`]) is
-//! refused with [`FieldError::Anisotropic`] rather than given a verdict
-//! computed on balls.
+//! **Beliefs with a full covariance.** Then a Δ-region is no ball (a
+//! roughly elliptical, in general non-convex set whose boundary has no
+//! closed form), and the rule above is applied to the sets themselves: the
+//! Δ-regions `{β_i ≤ 0}` and the free world `{β_0 > 0}` are star-shaped
+//! about their centres ([`super::regions`]), membership of the start and
+//! the target is the sign of `β` there, two regions overlap when one
+//! holds the other's mean or the smallest `β_j` on `∂A_i` is `≤ 0`, and a
+//! region reaches the workspace boundary when the smallest `β_0` on its
+//! boundary is `≤ 0` (numerical extremes over the boundary, see there).
+//! [`Admissibility::region_extents`] then holds each region's smallest and
+//! largest distance from its mean, `region_radii` the largest.
 
 use super::radius_and_variance;
+use super::regions::StarRegion;
 use crate::field::{FieldError, NavigationField, PnfField};
 use crate::threshold::{complement_level_radius, level_radius};
 use nalgebra::SVector;
@@ -63,8 +68,14 @@ pub enum AdmissibilityIssue {
 pub struct Admissibility {
     /// `r_i^Δ` per obstacle (`None`: the obstacle never binds).
     pub region_radii: Vec<Option<f64>>,
-    /// `ρ_f` (`None`: empty free world).
+    /// `ρ_f` (`None`: empty free world); with a full covariance the
+    /// largest distance of the free world's boundary from the centre.
     pub free_world_radius: Option<f64>,
+    /// `(smallest, largest)` distance of each Δ-region's boundary from its
+    /// mean (both `r_i^Δ` for a ball).
+    pub region_extents: Vec<Option<(f64, f64)>>,
+    /// The same for the free world's boundary from the world centre.
+    pub free_world_extent: Option<(f64, f64)>,
     /// Every violated condition (empty when admissible).
     pub issues: Vec<AdmissibilityIssue>,
     /// The start that was checked (for messages).
@@ -93,9 +104,7 @@ pub fn admissibility<const N: usize>(
     crate::field::check_query(start)?;
     let scene = field.scene();
     if !scene.is_isotropic() {
-        return Err(FieldError::Anisotropic(
-            "the admissibility check (Δ-regions as balls, the paper's N(ε))",
-        ));
+        return star_admissibility(field, start);
     }
     let dimension = N as u32;
     let robot_variance = scene.robot.std * scene.robot.std;
@@ -146,6 +155,8 @@ pub fn admissibility<const N: usize>(
         }
     }
     Ok(Admissibility {
+        region_extents: region_radii.iter().map(|r| r.map(|r| (r, r))).collect(),
+        free_world_extent: free_world_radius.map(|r| (r, r)),
         region_radii,
         free_world_radius,
         issues,
@@ -158,6 +169,98 @@ pub fn admissibility<const N: usize>(
             .collect(),
     })
 }
+
+/// [`admissibility`] for a scene with a full covariance: the same
+/// conditions on the star-shaped sets of [`super::regions`].
+fn star_admissibility<const N: usize>(
+    field: &PnfField<N>,
+    start: &SVector<f64, N>,
+) -> Result<Admissibility, FieldError> {
+    let scene = field.scene();
+    let mut issues = Vec::new();
+    let free_world = StarRegion::free_world(field)?;
+    let free_world_extent = match &free_world {
+        None => {
+            issues.push(AdmissibilityIssue::EmptyFreeWorld);
+            None
+        }
+        Some(world) => {
+            if !world.contains(field, start)? {
+                issues.push(AdmissibilityIssue::StartOutsideWorld);
+            }
+            if !world.contains(field, &scene.target)? {
+                issues.push(AdmissibilityIssue::TargetOutsideWorld);
+            }
+            Some(world.extent(field)?)
+        }
+    };
+    let mut regions = Vec::with_capacity(scene.obstacles.len());
+    let mut region_extents = Vec::with_capacity(scene.obstacles.len());
+    for i in 0..scene.obstacles.len() {
+        let region = StarRegion::obstacle(field, i)?;
+        region_extents.push(match &region {
+            Some(r) => Some(r.extent(field)?),
+            None => None,
+        });
+        regions.push(region);
+    }
+    for (i, region) in regions.iter().enumerate() {
+        let Some(region) = region else { continue };
+        if region.contains(field, start)? {
+            issues.push(AdmissibilityIssue::StartInRegion { obstacle: i });
+        }
+        if region.contains(field, &scene.target)? {
+            issues.push(AdmissibilityIssue::TargetInRegion { obstacle: i });
+        }
+        if free_world.is_some() {
+            let touches = field.beta(0, &region.centre())? <= 0.0
+                || region
+                    .minimum_on_boundary(field, |q| field.beta(0, q))?
+                    .value
+                    <= 0.0;
+            if touches {
+                issues.push(AdmissibilityIssue::RegionTouchesBoundary { obstacle: i });
+            }
+        }
+        let largest = region_extents[i].map_or(0.0, |e| e.1);
+        for (j, other) in regions.iter().enumerate().skip(i + 1) {
+            let Some(other) = other else { continue };
+            let distance = (other.centre() - region.centre()).norm();
+            let other_largest = region_extents[j].map_or(0.0, |e| e.1);
+            // Clearly apart (1 % margin over the refined largest extents).
+            if distance > 1.01 * (largest + other_largest) {
+                continue;
+            }
+            let overlap = region.contains(field, &other.centre())?
+                || other.contains(field, &region.centre())?
+                || region
+                    .minimum_on_boundary(field, |q| field.beta(j + 1, q))?
+                    .value
+                    <= 0.0;
+            if overlap {
+                issues.push(AdmissibilityIssue::RegionsOverlap {
+                    first: i,
+                    second: j,
+                });
+            }
+        }
+    }
+    Ok(Admissibility {
+        region_radii: region_extents.iter().map(|e| e.map(|e| e.1)).collect(),
+        free_world_radius: free_world_extent.map(|e| e.1),
+        region_extents,
+        free_world_extent,
+        issues,
+        start: start.iter().copied().collect(),
+        target: scene.target.iter().copied().collect(),
+        obstacle_means: scene
+            .obstacles
+            .iter()
+            .map(|o| o.mean.iter().copied().collect())
+            .collect(),
+    })
+}
+
 impl std::fmt::Display for AdmissibilityIssue {
     /// One clause naming the bodies involved (`obstacles[i]`, the start,
     /// the target), without values; [`Admissibility`]'s `Display` adds them.
@@ -217,13 +320,16 @@ impl std::fmt::Display for Admissibility {
                     .sqrt()
             })
         };
-        let region = |i: usize| match self.region_radii.get(i).copied().flatten() {
-            Some(r) => format!("Δ-region radius {r:.3}"),
+        let region = |i: usize| match self.region_extents.get(i).copied().flatten() {
+            Some((a, b)) if a == b => format!("Δ-region radius {b:.3}"),
+            Some((a, b)) => format!("Δ-region extent {a:.3} to {b:.3} from the mean"),
             None => "no Δ-region".to_string(),
         };
-        let free = self
-            .free_world_radius
-            .map_or("empty".to_string(), |r| format!("{r:.3}"));
+        let free = match self.free_world_extent {
+            None => "empty".to_string(),
+            Some((a, b)) if a == b => format!("{b:.3}"),
+            Some((a, b)) => format!("{a:.3} to {b:.3} (by direction)"),
+        };
         let norm = |p: &[f64]| p.iter().map(|x| x * x).sum::<f64>().sqrt();
         for (position, issue) in self.issues.iter().enumerate() {
             if position > 0 {

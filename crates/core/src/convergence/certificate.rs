@@ -32,6 +32,7 @@
 use super::{CheckError, CheckOptions, outward_direction, radius_and_variance};
 use crate::field::{FieldError, NavigationField, PnfField};
 use crate::hashing::SplitMix64;
+use super::regions::StarRegion;
 use crate::threshold::level_radius;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
@@ -131,12 +132,6 @@ pub fn certify<const N: usize>(
     domain: f64,
     options: &CheckOptions,
 ) -> Result<Certificate<N>, CheckError> {
-    if !field.scene().is_isotropic() {
-        return Err(crate::field::FieldError::Anisotropic(
-            "the numerical convergence certificate (channel seeds between Δ-balls)",
-        )
-        .into());
-    }
     if !(domain.is_finite() && domain > 0.0) {
         return Err(CheckError::InvalidOption {
             name: "domain",
@@ -251,6 +246,9 @@ fn channel_points<const N: usize>(
     field: &PnfField<N>,
     domain: f64,
 ) -> Result<Vec<SVector<f64, N>>, CheckError> {
+    if !field.scene().is_isotropic() {
+        return star_channel_points(field, domain);
+    }
     let scene = field.scene();
     let dimension = N as u32;
     let mut regions = Vec::new();
@@ -274,6 +272,53 @@ fn channel_points<const N: usize>(
         let direction = outward_direction(&qa);
         if norm + ra < domain {
             out.push(direction * (norm + ra + 0.5 * (domain - norm - ra)));
+        }
+    }
+    Ok(out)
+}
+
+/// [`channel_points`] for star-shaped Δ-regions (a full covariance,
+/// [`super::regions`]): the gaps are measured along the same lines, with
+/// each region's extent along the line in place of a ball radius, and the
+/// free world's extent along the ray through the centre in place of
+/// `domain` (where that boundary exists).
+fn star_channel_points<const N: usize>(
+    field: &PnfField<N>,
+    domain: f64,
+) -> Result<Vec<SVector<f64, N>>, CheckError> {
+    let scene = field.scene();
+    let mut regions = Vec::new();
+    for i in 0..scene.obstacles.len() {
+        if let Some(region) = StarRegion::obstacle(field, i)? {
+            regions.push(region);
+        }
+    }
+    let world = StarRegion::free_world(field)?;
+    let mut out = Vec::new();
+    for (a, region) in regions.iter().enumerate() {
+        let qa = region.centre();
+        for other in regions.iter().skip(a + 1) {
+            let qb = other.centre();
+            let d = (qb - qa).norm();
+            if d == 0.0 {
+                continue;
+            }
+            let u = (qb - qa) / d;
+            let ra = region.radius_along(field, &u)?;
+            let rb = other.radius_along(field, &(-u))?;
+            if d > ra + rb {
+                out.push(qa + u * (ra + 0.5 * (d - ra - rb)));
+            }
+        }
+        let norm = qa.norm();
+        let direction = outward_direction(&qa);
+        let ra = region.radius_along(field, &direction)?;
+        let outer = match &world {
+            Some(w) => w.radius_along(field, &direction)?,
+            None => domain,
+        };
+        if norm + ra < outer {
+            out.push(direction * (norm + ra + 0.5 * (outer - norm - ra)));
         }
     }
     Ok(out)

@@ -93,6 +93,8 @@ mod admissibility;
 mod certificate;
 mod k_search;
 mod paper_bound;
+mod regions;
+pub use regions::{BoundaryExtreme, StarRegion};
 
 pub use admissibility::{Admissibility, AdmissibilityIssue, admissibility};
 pub use certificate::{Certificate, CriticalKind, CriticalPoint, certify};
@@ -246,8 +248,15 @@ fn run_check<const N: usize>(
         };
         return Ok((report, None));
     }
-    let epsilon = paper_epsilon(&field)?;
-    let paper_bound = (epsilon > 0.0).then(|| paper_bound(&field, epsilon));
+    // The paper's N(ε) rests on a gradient lemma for isotropic beliefs
+    // (docs/math.md §6.2); with a full covariance only the certificate
+    // decides.
+    let paper_bound = if scene.is_isotropic() {
+        let epsilon = paper_epsilon(&field)?;
+        (epsilon > 0.0).then(|| paper_bound(&field, epsilon))
+    } else {
+        None
+    };
     let paper_bound_holds = paper_bound
         .as_ref()
         .is_some_and(|bound| scene.k >= bound.n_epsilon);

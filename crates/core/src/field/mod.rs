@@ -123,6 +123,25 @@ pub enum FieldError {
         /// Its value.
         value: f64,
     },
+    /// A term index beyond the scene's obstacles ([`PnfField::beta`]).
+    #[error("term {index} does not exist: the field has {terms} terms (the workspace, then the obstacles)")]
+    NoSuchTerm {
+        /// The index asked for.
+        index: usize,
+        /// How many terms there are.
+        terms: usize,
+    },
+    /// The boundary of a Δ-region or of the free world could not be found
+    /// along a ray (the bracket did not close; not observed for valid scenes).
+    #[error("the boundary of {region} was not found along the direction {direction:?}: {reason}")]
+    RegionBoundary {
+        /// `obstacles[i]'s Δ-region` or `the free world`.
+        region: String,
+        /// The ray's direction.
+        direction: Vec<f64>,
+        /// What failed.
+        reason: &'static str,
+    },
     /// The NF baseline's inflated world `ρ_0 − r_r − z σ_r` has no interior.
     #[error(
         "the NF free world is empty: world_radius - robot.radius - z*robot.std = {0} must be > 0"

@@ -307,14 +307,22 @@ impl<const N: usize> PnfField<N> {
     /// `β_0, β_1, …, β_N` at `q` (workspace first), for diagnostics and the
     /// convergence check. Fails like [`NavigationField::sample`].
     pub fn betas(&self, q: &SVector<f64, N>) -> Result<Vec<f64>, FieldError> {
+        (0..=self.terms.len()).map(|term| self.beta(term, q)).collect()
+    }
+
+    /// One term of [`PnfField::betas`]: `β_0` (workspace) for `term = 0`,
+    /// obstacle `term − 1`'s `β` otherwise; the free set is where every `β`
+    /// is positive. Fails like [`NavigationField::sample`], or if `term` is
+    /// beyond the obstacles.
+    pub fn beta(&self, term: usize, q: &SVector<f64, N>) -> Result<f64, FieldError> {
         check_query(q)?;
         let dimension = N as u32;
-        let mut out = Vec::with_capacity(self.terms.len() + 1);
-        if let Some(covariance) = &self.robot_covariance {
-            let (_, barrier) =
-                covariance.evaluate(q, self.world_inner_radius, self.workspace_level)?;
-            out.push(self.workspace_level - barrier.complement);
-        } else {
+        if term == 0 {
+            if let Some(covariance) = &self.robot_covariance {
+                let (_, barrier) =
+                    covariance.evaluate(q, self.world_inner_radius, self.workspace_level)?;
+                return Ok(self.workspace_level - barrier.complement);
+            }
             let inside = collision_probability(
                 dimension,
                 q.norm(),
@@ -331,25 +339,26 @@ impl<const N: usize> PnfField<N> {
                     barrier,
                 )?,
             };
-            out.push(self.workspace_level - inside.complement);
+            return Ok(self.workspace_level - inside.complement);
         }
-        for term in &self.terms {
-            if let Some(covariance) = &term.covariance {
-                let (_, barrier) =
-                    covariance.evaluate(&(q - term.center), term.radius, term.level)?;
-                out.push(term.level - barrier.probability);
-                continue;
-            }
-            let p = barrier_probability(
-                dimension,
-                (q - term.center).norm(),
-                term.radius,
-                term.variance,
-                term.barrier,
-            )?;
-            out.push(term.level - p.probability);
+        let Some(term) = self.terms.get(term - 1) else {
+            return Err(FieldError::NoSuchTerm {
+                index: term,
+                terms: self.terms.len() + 1,
+            });
+        };
+        if let Some(covariance) = &term.covariance {
+            let (_, barrier) = covariance.evaluate(&(q - term.center), term.radius, term.level)?;
+            return Ok(term.level - barrier.probability);
         }
-        Ok(out)
+        let p = barrier_probability(
+            dimension,
+            (q - term.center).norm(),
+            term.radius,
+            term.variance,
+            term.barrier,
+        )?;
+        Ok(term.level - p.probability)
     }
 }
 

@@ -137,6 +137,7 @@
 //! assert!((p.probability + p.complement - 1.0).abs() < 1e-12);
 //! ```
 
+mod covariance;
 mod geometry;
 mod path_risk;
 mod piece_mass;
@@ -148,7 +149,11 @@ mod solver;
 mod tube_2d;
 mod tube_3d;
 
-pub use path_risk::{PathRisk, RiskObstacle, path_risk, path_risk_with, start_overlap_probability};
+pub use covariance::{HALF_WIDTH, SMALLEST_RATIO, tube_probability_cov};
+pub use path_risk::{
+    PathRisk, RiskObstacle, RiskObstacleCov, path_risk, path_risk_cov, path_risk_with,
+    start_overlap_probability,
+};
 
 use crate::probability::{ProbabilityError, collision_probability};
 use geometry::{Capsule, Tube};

@@ -13,7 +13,7 @@ use super::{
     tube_probability_with,
 };
 use crate::probability::{CollisionProbability, collision_probability};
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 /// One obstacle as the risk sees it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -101,17 +101,63 @@ pub fn path_risk_with<const N: usize>(
     check_path(path)?;
     check_obstacles(obstacles, offset_variance)?;
     let mut per_obstacle = Vec::with_capacity(obstacles.len());
-    let mut log_none = 0.0;
-    let mut sum = 0.0;
-    let mut error_estimate = 0.0;
     for o in obstacles {
-        let p = tube_probability_with(
+        per_obstacle.push(tube_probability_with(
             path,
             o.radius,
             &o.mean,
             o.variance + offset_variance,
             options,
-        )?;
+        )?);
+    }
+    Ok(combine(per_obstacle))
+}
+
+/// One obstacle with a full covariance of its centre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RiskObstacleCov<const N: usize> {
+    /// Mean centre `μ_i`.
+    pub mean: SVector<f64, N>,
+    /// Covariance of the centre `Σ_i` (symmetric positive semi-definite).
+    pub covariance: SMatrix<f64, N, N>,
+    /// Combined radius `R_i = r_r + r_i ≥ 0`.
+    pub radius: f64,
+}
+
+/// [`path_risk_with`] for beliefs with full covariances: obstacle `i`'s
+/// centre `N(μ_i, Σ_i)`, the robot's common offset `N(0, Σ_e)`; each tube
+/// measure is of `N(μ_i, Σ_i + Σ_e)`
+/// ([`tube_probability_cov`](super::tube_probability_cov)), combined as in
+/// [`path_risk_with`]. Fails like both (the error names the obstacle's
+/// covariance entry).
+pub fn path_risk_cov<const N: usize>(
+    path: &[SVector<f64, N>],
+    obstacles: &[RiskObstacleCov<N>],
+    offset_covariance: &SMatrix<f64, N, N>,
+    options: &TubeOptions,
+) -> Result<PathRisk, RiskError> {
+    check_path(path)?;
+    super::covariance::check_covariance("offset_covariance", offset_covariance)?;
+    let mut per_obstacle = Vec::with_capacity(obstacles.len());
+    for (i, o) in obstacles.iter().enumerate() {
+        check_vector(&format!("obstacles[{i}].mean"), &o.mean)?;
+        check_non_negative(&format!("obstacles[{i}].radius"), o.radius)?;
+        super::covariance::check_covariance(&format!("obstacles[{i}].covariance"), &o.covariance)?;
+        let total = o.covariance + offset_covariance;
+        per_obstacle.push(super::tube_probability_cov(
+            path, o.radius, &o.mean, &total, options,
+        )?);
+    }
+    Ok(combine(per_obstacle))
+}
+
+/// The joint risk, its complement and the union bound of per-obstacle
+/// tube probabilities (module docs).
+fn combine(per_obstacle: Vec<TubeProbability>) -> PathRisk {
+    let mut log_none = 0.0;
+    let mut sum = 0.0;
+    let mut error_estimate = 0.0;
+    for p in &per_obstacle {
         log_none += if p.probability < 0.5 {
             (-p.probability).ln_1p()
         } else {
@@ -119,16 +165,15 @@ pub fn path_risk_with<const N: usize>(
         };
         sum += p.probability;
         error_estimate += p.error_estimate;
-        per_obstacle.push(p);
     }
-    Ok(PathRisk {
+    PathRisk {
         obstacles: per_obstacle,
         // `0.0 −` (not unary minus): no obstacle gives +0, not −0.
         joint: 0.0 - log_none.exp_m1(),
         joint_complement: log_none.exp(),
         union_bound: sum.min(1.0),
         error_estimate,
-    })
+    }
 }
 
 /// The probability that the robot at `start` already overlaps `obstacle`:

@@ -27,14 +27,32 @@ pub fn planning_time<const N: usize>(scenario: &TypedScenario<'_, N>) -> f64 {
 
 /// The robot variance the estimator holds at `time`, from the prior
 /// belief, the sensor schedule and the process noise (zero innovations:
-/// the variance does not depend on them).
+/// the variance does not depend on them). With a full covariance this is
+/// its largest eigenvalue ([`robot_belief_at`] has the matrix).
 pub fn robot_variance_at<const N: usize>(scenario: &TypedScenario<'_, N>, time: f64) -> f64 {
+    robot_belief_at(scenario, time).variance
+}
+
+/// The robot belief the estimator holds at `time` (at the start mean):
+/// the variance of [`robot_variance_at`] and, for an anisotropic belief
+/// or a per-axis sensor fused by the Kalman estimator, the full
+/// covariance replayed the same way (the sensor's per-axis noise
+/// `diag(σ_j²)` at each fix).
+pub fn robot_belief_at<const N: usize>(
+    scenario: &TypedScenario<'_, N>,
+    time: f64,
+) -> crate::belief::BodyBelief<N> {
     let prior = scenario.prior_belief();
     let simulation = scenario.simulation();
     if simulation.estimator == EstimatorKind::Static {
-        return prior.robot.variance;
+        return prior.robot;
     }
     let sensor = scenario.sensors().robot;
+    let axes = scenario.sensors().robot_axes.map(|axes| {
+        nalgebra::SMatrix::<f64, N, N>::from_diagonal(&SVector::<f64, N>::from_fn(|j, _| {
+            axes[j] * axes[j]
+        }))
+    });
     let dt = simulation.time_step;
     let steps = (time / dt).ceil().max(0.0) as u64;
     let mut estimator = Estimator::new(simulation.estimator, simulation.process_noise, prior);
@@ -50,13 +68,13 @@ pub fn robot_variance_at<const N: usize>(scenario: &TypedScenario<'_, N>, time: 
                 body: Body::Robot,
                 position: mean,
                 variance: sensor.std * sensor.std,
-                covariance: None,
+                covariance: axes,
                 range_bearing: None,
             });
         }
         estimator.predict(&zero, dt);
     }
-    estimator.belief().robot.variance
+    estimator.belief().robot.clone()
 }
 
 /// The largest robot variance over one sensor period after the planning
@@ -78,9 +96,11 @@ pub fn peak_variance<const N: usize>(scenario: &TypedScenario<'_, N>) -> f64 {
 }
 
 /// The planning belief: prior obstacle beliefs, the robot at its start
-/// mean with the mid-run variance.
+/// mean with the mid-run variance (and covariance, when anisotropic).
 pub fn planning_belief<const N: usize>(scenario: &TypedScenario<'_, N>) -> Belief<N> {
     let mut belief = scenario.prior_belief();
-    belief.robot.variance = robot_variance_at(scenario, planning_time(scenario));
+    let robot = robot_belief_at(scenario, planning_time(scenario));
+    belief.robot.variance = robot.variance;
+    belief.robot.covariance = robot.covariance;
     belief
 }

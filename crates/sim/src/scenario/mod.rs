@@ -269,8 +269,6 @@ impl Scenario {
     pub fn with_k(mut self, k: KChoice) -> Result<Scenario, ScenarioError> {
         if let KChoice::Value(value) = k {
             validate::check_k(&self.file, value)?;
-        } else if self.is_anisotropic() {
-            validate::check_anisotropic_k(&self.file)?;
         }
         self.controller.k = k;
         Ok(self)

@@ -1,13 +1,13 @@
 //! What a scenario with anisotropic beliefs (a `cov`, a per-axis `std` of
 //! a body, or a per-axis sensor with the Kalman estimator) may ask for:
 //! only what handles a full covariance. The confidence threshold (the
-//! paper's `R_Δ`), a path-risk budget (the isotropic tube measure), `k =
-//! "auto"` and the admissibility gate (both the convergence check on
-//! Δ-balls and the paper's `N(ε)`) assume isotropic beliefs, so they are
-//! refused here rather than computed on isotropic numbers.
+//! paper's `R_Δ`, an isotropic construction) and a path-risk budget are
+//! refused here rather than computed on isotropic numbers; `k = "auto"`
+//! and the admissibility gate work on the star-shaped Δ-regions
+//! (`pnf_core::convergence`).
 
 use super::super::error::ScenarioError;
-use super::super::{AdmissibilityPolicy, ControllerSpec, KChoice, ThresholdSpec};
+use super::super::{ControllerSpec, ThresholdSpec};
 use super::check::Check;
 
 /// Why an anisotropic scenario cannot use a key.
@@ -19,24 +19,6 @@ pub(super) fn supported(
     controller: &ControllerSpec,
 ) -> Result<(), ScenarioError> {
     threshold(check, controller.threshold)?;
-    if controller.k == KChoice::Auto {
-        return Err(check.invalid(
-            "controller.k",
-            "\"auto\"",
-            &format!(
-                "must be a number: {REASON}, and the convergence check behind \"auto\" assumes isotropic beliefs"
-            ),
-        ));
-    }
-    if controller.admissibility != AdmissibilityPolicy::Ignore {
-        return Err(check.invalid(
-            "controller.admissibility",
-            "\"require\"",
-            &format!(
-                "must be \"ignore\": {REASON}, and the admissibility check (Δ-regions as balls, the paper's N(ε)) assumes isotropic beliefs"
-            ),
-        ));
-    }
     Ok(())
 }
 

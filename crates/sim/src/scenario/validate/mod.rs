@@ -190,14 +190,7 @@ pub(crate) fn check_anisotropic_threshold(
     covariance::threshold(&Check { file }, threshold)
 }
 
-/// `k = "auto"` is refused for an anisotropic scenario.
-pub(crate) fn check_anisotropic_k(file: &str) -> Result<(), ScenarioError> {
-    Err(Check { file }.invalid(
-        "controller.k",
-        "\"auto\"",
-        "must be a number: the scenario has anisotropic beliefs (cov, or std per axis), and the convergence check behind \"auto\" assumes isotropic beliefs",
-    ))
-}
+
 
 /// A threshold's value lies in (0, 1).
 pub(crate) fn check_threshold(file: &str, threshold: ThresholdSpec) -> Result<(), ScenarioError> {
