@@ -18,19 +18,6 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
-/// Refuses `command` for a scenario with anisotropic beliefs (`cov`, or
-/// `std` per axis): it only knows isotropic ones and must not silently
-/// use isotropic numbers (exit code 2).
-pub(crate) fn refuse_anisotropic(scenario: &pnf_sim::Scenario, command: &str) -> Result<()> {
-    if scenario.is_anisotropic() {
-        bail!(
-            "{}: `pnf {command}` assumes isotropic beliefs, but the scenario has anisotropic ones (cov, or std per axis); not supported yet (`pnf run`, `pnf trials` and `pnf regress` are)",
-            scenario.file()
-        );
-    }
-    Ok(())
-}
-
 /// What a successful command reports back to `main`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {

@@ -24,7 +24,6 @@ pub fn run(
     mut out: impl Write,
 ) -> Result<()> {
     let scenario = Scenario::from_file(path)?;
-    super::refuse_anisotropic(&scenario, "risk")?;
     let kind = controller.unwrap_or(scenario.controller().kind);
     let prediction = scenario.visit(Predict(kind))?;
     if json {

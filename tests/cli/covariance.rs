@@ -1,7 +1,6 @@
 //! Scenarios with anisotropic beliefs (docs/covariance.md, "Beliefs with
-//! covariance"): the subcommands that only know isotropic beliefs refuse
-//! them (exit 2, naming the reason), and a run's log draws the covariance
-//! ellipses.
+//! covariance"): `pnf check` and `pnf risk` on them, and a run's log draws
+//! the covariance ellipses.
 
 use crate::harness::{TempDir, assert_exit, pnf, scenario, stderr, utf8};
 use pnf_log::viewer::SceneTimeline;
@@ -9,10 +8,10 @@ use pnf_log::viewer::SceneTimeline;
 // Guards `pnf check` on an anisotropic scenario: the Δ-regions are
 // reported as the non-balls they are (smallest and largest extent), the
 // paper bound as not applying, and the corridor's prior regions overlap
-// (INADMISSIBLE, exit 1: a verdict, not an input error). `pnf risk` still
-// refuses (exit 2, naming the reason) rather than use isotropic numbers.
+// (INADMISSIBLE, exit 1: a verdict, not an input error). `pnf risk`
+// predicts with the full covariances (the corridor's plan: 0.0087).
 #[test]
-fn check_reports_star_shaped_regions_and_risk_refuses() {
+fn check_reports_star_shaped_regions_and_risk_predicts() {
     let file = scenario("anisotropic-corridor.toml");
     let output = pnf(&["check", file.as_str()]);
     assert_eq!(output.status.code(), Some(1), "{}", stderr(&output));
@@ -23,12 +22,9 @@ fn check_reports_star_shaped_regions_and_risk_refuses() {
         "{text}"
     );
     let output = pnf(&["risk", file.as_str()]);
-    assert_exit(&output, 2, "assumes isotropic beliefs");
-    assert!(
-        stderr(&output).contains("anisotropic-corridor.toml"),
-        "{}",
-        stderr(&output)
-    );
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = String::from_utf8_lossy(&output.stdout).to_string();
+    assert!(text.contains("path risk 0.0"), "{text}");
 }
 
 // Guards the log: the belief scene of an anisotropic obstacle holds three
@@ -73,10 +69,13 @@ fn the_log_draws_covariance_ellipses() {
 }
 
 // Guards `pnf trials` on an anisotropic scenario: it runs both
-// controllers, and reports no path-risk prediction (the isotropic tube
-// measure is refused) instead of an isotropic number.
+// controllers and reports the path-risk prediction made with the full
+// covariances (the tube measure of N(μ_i, Σ_i + Σ_e)): for the PNF the
+// corridor plan's 0.0087 (`pnf risk`; 1000 trials realise 1.1 %
+// [0.55, 1.96], docs/covariance.md), within 1e-3 relative (the
+// prediction's quadrature tolerance), and a probability for every level.
 #[test]
-fn trials_run_and_report_no_prediction() {
+fn trials_run_and_report_the_prediction() {
     let output = pnf(&[
         "trials",
         &scenario("anisotropic-corridor.toml"),
@@ -87,7 +86,11 @@ fn trials_run_and_report_no_prediction() {
     assert!(output.status.success(), "{}", stderr(&output));
     let json = crate::harness::json_of(&output);
     for level in json["levels"].as_array().expect("levels") {
-        assert!(level["predicted_path_risk"].is_null(), "{level}");
+        let p = level["predicted_path_risk"].as_f64().expect("predicted");
+        assert!((0.0..=1.0).contains(&p), "{level}");
+        if level["controller"] == "pnf" {
+            assert!((p / 0.008737 - 1.0).abs() < 1e-3, "{level}");
+        }
     }
     let summary = json["summary"].as_array().expect("summary");
     assert_eq!(summary.len(), 2);

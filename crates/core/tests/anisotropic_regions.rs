@@ -65,7 +65,10 @@ fn tilted(along: f64, across: f64, angle: f64) -> Matrix2<f64> {
 // and the same issues, admissible and inadmissible.
 #[test]
 fn full_isotropic_covariances_reproduce_the_balls() {
-    for (separation, start) in [(6.0, Vector2::new(-8.0, 0.0)), (2.5, Vector2::new(0.0, 0.0))] {
+    for (separation, start) in [
+        (6.0, Vector2::new(-8.0, 0.0)),
+        (2.5, Vector2::new(0.0, 0.0)),
+    ] {
         let c = Matrix2::identity() * 0.25;
         let full = scene_2d(
             [Vector2::new(0.0, 2.0), Vector2::new(0.0, 2.0 - separation)],
@@ -106,8 +109,16 @@ fn boundary_is_the_level_set_along_each_ray() {
         let angle = 0.1 + k as f64 * std::f64::consts::TAU / 64.0;
         let u = Vector2::new(angle.cos(), angle.sin());
         let r = region.radius_along(&field, &u).expect("root");
-        let beta = |t: f64| field.beta(1, &(region.centre() + u * (t * r))).expect("beta");
-        assert!(beta(1.0).abs() < 1e-12 * 0.05, "β = {} at angle {angle}", beta(1.0));
+        let beta = |t: f64| {
+            field
+                .beta(1, &(region.centre() + u * (t * r)))
+                .expect("beta")
+        };
+        assert!(
+            beta(1.0).abs() < 1e-12 * 0.05,
+            "β = {} at angle {angle}",
+            beta(1.0)
+        );
         assert!(beta(0.999) < 0.0 && beta(1.001) > 0.0, "angle {angle}");
     }
 }
@@ -207,7 +218,11 @@ fn overlap_verdict_matches_plane_minimisation() {
         let separation = 2.0 + 0.25 * step as f64;
         let a = Vector2::new(0.0, 2.0);
         let b = Vector2::new(separation, 2.0);
-        let scene = scene_2d([a, b], [tilted(1.8, 0.15, 1.0), tilted(1.8, 0.15, 2.2)], 3.0);
+        let scene = scene_2d(
+            [a, b],
+            [tilted(1.8, 0.15, 1.0), tilted(1.8, 0.15, 2.2)],
+            3.0,
+        );
         let field = PnfField::new(&scene).expect("valid");
         let report = admissibility(&field, &Vector2::new(-10.0, -6.0)).expect("check");
         let flagged = report.issues.contains(&AdmissibilityIssue::RegionsOverlap {
@@ -245,11 +260,17 @@ fn certificate_works_on_star_shaped_regions() {
     assert_eq!(search.report.verdict, Verdict::Guaranteed);
     let certificate = search.report.certificate.as_ref().expect("certificate");
     assert!(certificate.passes() && certificate.is_complete());
-    assert_eq!(certificate.expected_morse_sum, -1, "1 − M with M = 2 in 2-D");
-    assert!(search.report.paper_bound.is_none(), "N(ε) is isotropic only");
+    assert_eq!(
+        certificate.expected_morse_sum, -1,
+        "1 − M with M = 2 in 2-D"
+    );
+    assert!(
+        search.report.paper_bound.is_none(),
+        "N(ε) is isotropic only"
+    );
     // The trial below k: a spurious minimum, if reported, is real.
-    let below = check_convergence(&scene.with_k((k - 1.0).max(1.0)), &start, &options)
-        .expect("check");
+    let below =
+        check_convergence(&scene.with_k((k - 1.0).max(1.0)), &start, &options).expect("check");
     if let Some(c) = below.certificate {
         for minimum in c.spurious_minima() {
             let field = PnfField::new(&scene.with_k(c.k)).expect("valid");
@@ -259,7 +280,10 @@ fn certificate_works_on_star_shaped_regions() {
                 let q = minimum.position + Vector2::new(angle.cos(), angle.sin()) * 1e-3;
                 let around = field.sample(&q).expect("sample");
                 // φ's minima are L = ln(β/γ^k)'s maxima (L keeps its digits where φ rounds to 1).
-                assert!(around.log_ratio < centre.log_ratio, "not a minimum at {q:?}");
+                assert!(
+                    around.log_ratio < centre.log_ratio,
+                    "not a minimum at {q:?}"
+                );
             }
         }
     }

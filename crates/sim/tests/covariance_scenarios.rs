@@ -300,11 +300,12 @@ fn anisotropic_scenario_runs_deterministically() {
 }
 
 // Guards the full-covariance Kalman filter in the loop: a per-axis robot
-// sensor (x precise, y coarse) under "kalman" runs and the risk
-// prediction refuses the anisotropic scenario rather than use isotropic
-// numbers.
+// sensor (x precise, y coarse) under "kalman" runs, and the risk
+// prediction uses the full covariances (the tube measure of
+// N(μ_i, Σ_i + Σ_e)): a probability, with the planning robot's replayed
+// covariance, no larger than the union bound.
 #[test]
-fn per_axis_sensor_with_kalman_runs_and_prediction_refuses() {
+fn per_axis_sensor_with_kalman_runs_and_prediction_uses_covariances() {
     let text = VALID.replace(
         "[simulation]\n",
         "[sensors]\nrobot = { std = [0.1, 0.6], rate = 5.0 }\nobstacles = { std = [0.5, 0.2], rate = 2.0 }\n\n[simulation]\nestimator = \"kalman\"\nprocess_noise = 0.2\n",
@@ -314,16 +315,18 @@ fn per_axis_sensor_with_kalman_runs_and_prediction_refuses() {
     assert_eq!(outcome.termination, Termination::Reached, "{outcome:?}");
     struct Predict;
     impl ScenarioVisitor for Predict {
-        type Output = Result<(), SimError>;
+        type Output = Result<pnf_sim::risk::RiskPrediction, SimError>;
         fn visit<const N: usize>(self, s: TypedScenario<'_, N>) -> Self::Output {
             let levels = s.resolve_levels(pnf_sim::scenario::ControllerKind::Pnf, 4.0)?;
             pnf_sim::risk::predict(&s, pnf_sim::scenario::ControllerKind::Pnf, 4.0, &levels)
-                .map(|_| ())
         }
     }
-    let error = scenario.visit(Predict).expect_err("refused");
-    assert!(matches!(error, SimError::Anisotropic { .. }), "{error}");
-    assert!(error.to_string().contains("assumes isotropic beliefs"));
+    let prediction = scenario.visit(Predict).expect("predicted");
+    assert!(
+        prediction.path_risk > 0.0 && prediction.path_risk <= prediction.union_bound,
+        "{prediction:?}"
+    );
+    assert!(prediction.quadrature_error < 1e-3 * prediction.path_risk.max(1e-12));
 }
 
 /// `VALID` with a range–bearing obstacle sensor and the Kalman estimator.

@@ -29,10 +29,10 @@
 //!   sums.
 //! * **Pass.** No spurious minimum, no degenerate point, and the sums agree.
 
+use super::regions::StarRegion;
 use super::{CheckError, CheckOptions, outward_direction, radius_and_variance};
 use crate::field::{FieldError, NavigationField, PnfField};
 use crate::hashing::SplitMix64;
-use super::regions::StarRegion;
 use crate::threshold::level_radius;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 

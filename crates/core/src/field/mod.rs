@@ -124,7 +124,9 @@ pub enum FieldError {
         value: f64,
     },
     /// A term index beyond the scene's obstacles ([`PnfField::beta`]).
-    #[error("term {index} does not exist: the field has {terms} terms (the workspace, then the obstacles)")]
+    #[error(
+        "term {index} does not exist: the field has {terms} terms (the workspace, then the obstacles)"
+    )]
     NoSuchTerm {
         /// The index asked for.
         index: usize,

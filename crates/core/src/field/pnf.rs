@@ -307,7 +307,9 @@ impl<const N: usize> PnfField<N> {
     /// `β_0, β_1, …, β_N` at `q` (workspace first), for diagnostics and the
     /// convergence check. Fails like [`NavigationField::sample`].
     pub fn betas(&self, q: &SVector<f64, N>) -> Result<Vec<f64>, FieldError> {
-        (0..=self.terms.len()).map(|term| self.beta(term, q)).collect()
+        (0..=self.terms.len())
+            .map(|term| self.beta(term, q))
+            .collect()
     }
 
     /// One term of [`PnfField::betas`]: `β_0` (workspace) for `term = 0`,

@@ -14,15 +14,27 @@
 //! an expectation of the isotropic tube measure ([`super::tube_probability_with`],
 //! with its own error bound) over one (2-D) or two (3-D) standard normal
 //! coordinates. The same holds for `1 − P` with `1 − P_iso`, summed
-//! directly. Each coordinate is integrated over `[−W, W]`, `W =`
-//! [`HALF_WIDTH`], by the adaptive Gauss–Kronrod (7, 15) driver of the ray
-//! quadrature with the inner errors carried along; the outer integrand is
-//! analytic in `w` (a Gaussian smoothing of an indicator at scale
-//! `√λ_min`), so the rule converges geometrically, at a rate set by the
-//! anisotropy `a_j/√λ_min`.
+//! directly. The integrand is analytic in `w` (a Gaussian smoothing of an
+//! indicator at scale `√λ_min`), so tensor Gauss–Hermite rules converge
+//! geometrically, at a rate set by the anisotropy `a_j/√λ_min`: orders 8,
+//! 16, 32, 64 per coordinate are tried, each compared with the previous,
+//! and the first within the goal is returned (nodes whose weight is below
+//! 1 % of the goal over the node count are bounded by their weight instead
+//! of evaluated). Where none is (strong
+//! anisotropy, sharp tails), each coordinate is integrated over `[−W, W]`,
+//! `W =` [`HALF_WIDTH`], by the adaptive Gauss–Kronrod (7, 15) driver of
+//! the ray quadrature with the inner errors carried along.
 //!
-//! Error bound: the outer quadrature's panel estimates plus the weighted
-//! inner estimates plus the truncated mass `2Φ̄(W)` per coordinate.
+//! Error bound: Gauss–Hermite: the difference to the previous order plus
+//! the weighted inner estimates (an estimate, not a bound: the difference
+//! of two orders of a geometrically converging rule bounds the error of
+//! the lower one). Adaptive: the outer quadrature's panel estimates plus
+//! the weighted inner estimates plus the truncated mass `2Φ̄(W)` per
+//! coordinate. Each
+//! level runs at a tenth of the tolerance of the level around it (the
+//! isotropic tube measures at a hundredth in 3-D), so that the inner
+//! errors, which bisection cannot reduce, stay below the outer goal; each
+//! coordinate gets at most 64 panels.
 //!
 //! When it fails or degrades:
 //! * a `Σ` that is not symmetric, has a non-finite entry or a negative
@@ -35,7 +47,7 @@
 //!   2-D, their square in 3-D (measured in BENCHMARKS.md);
 //! * an exactly isotropic `Σ = s² I` is the isotropic measure, bit for bit.
 
-use super::quadrature::{Integrand, Sample, Target, integrate, start_panels};
+use super::quadrature::{Integrand, Sample, Target, integrate_both, start_panels};
 use super::{RiskError, TubeOptions, TubeProbability, invalid, tube_probability_with};
 use nalgebra::{SMatrix, SVector};
 
@@ -46,6 +58,11 @@ pub const HALF_WIDTH: f64 = 10.0;
 /// The smallest eigenvalue of `Σ` must be at least this fraction of the
 /// largest.
 pub const SMALLEST_RATIO: f64 = 1e-6;
+
+/// Panel budget of each coordinate's quadrature (the integrand is
+/// analytic: a few dozen panels reach 1e-14 unless the anisotropy is
+/// extreme).
+const PANELS_PER_LEVEL: usize = 64;
 
 /// `2Φ̄(HALF_WIDTH)`.
 const TRUNCATED: f64 = 1.523_970_604_832_105e-23;
@@ -103,8 +120,11 @@ pub fn tube_probability_cov<const N: usize>(
     if isotropic {
         return tube_probability_with(path, radius, mean, covariance[(0, 0)], options);
     }
-    let eigen =
-        nalgebra::SymmetricEigen::new(nalgebra::DMatrix::from_column_slice(N, N, covariance.as_slice()));
+    let eigen = nalgebra::SymmetricEigen::new(nalgebra::DMatrix::from_column_slice(
+        N,
+        N,
+        covariance.as_slice(),
+    ));
     let mut order: Vec<usize> = (0..N).collect();
     order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
     let smallest = eigen.eigenvalues[order[0]];
@@ -138,19 +158,120 @@ pub fn tube_probability_cov<const N: usize>(
         radius,
         variance: smallest,
         directions: &directions,
-        options: TubeOptions {
-            max_panels: (options.max_panels / 8).max(64),
-            ..*options
-        },
+        options: *options,
         rays: 0,
     };
-    let result = conditional.integrate(*mean, 0)?;
+    let result = match hermite(&mut conditional, mean)? {
+        Some(level) => level,
+        None => conditional.integrate(*mean, 0)?,
+    };
     Ok(TubeProbability {
         probability: result.inside.clamp(0.0, 1.0),
         complement: result.outside.clamp(0.0, 1.0),
         error_estimate: result.error,
         rays: conditional.rays,
     })
+}
+
+/// The Gauss–Hermite orders tried, each against the previous one.
+const HERMITE_ORDERS: [usize; 7] = [8, 12, 16, 24, 32, 48, 64];
+
+/// Nodes and weights of the `n`-point Gauss–Hermite rule for the standard
+/// normal weight `φ` (Golub–Welsch: the eigenvalues of the Jacobi matrix
+/// with off-diagonal `√k` are the nodes, the squared first eigenvector
+/// components the weights; they sum to 1).
+fn hermite_rule(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let jacobi = nalgebra::DMatrix::<f64>::from_fn(n, n, |i, j| {
+        if i + 1 == j || j + 1 == i {
+            (i.max(j) as f64).sqrt()
+        } else {
+            0.0
+        }
+    });
+    let eigen = nalgebra::SymmetricEigen::new(jacobi);
+    let nodes: Vec<f64> = eigen.eigenvalues.iter().copied().collect();
+    let weights: Vec<f64> = (0..n)
+        .map(|k| eigen.eigenvectors[(0, k)] * eigen.eigenvectors[(0, k)])
+        .collect();
+    (nodes, weights)
+}
+
+/// The tensor Gauss–Hermite rules of [`HERMITE_ORDERS`] over the
+/// anisotropic coordinates, each order compared with the previous: the
+/// first whose difference (plus the weighted inner errors) is within the
+/// goal is returned, its error estimate that difference. `None`: no
+/// order converged (the adaptive quadrature takes over).
+fn hermite<const N: usize>(
+    conditional: &mut Conditional<'_, N>,
+    mean: &SVector<f64, N>,
+) -> Result<Option<Level>, RiskError> {
+    let tube_options = TubeOptions {
+        relative_tolerance: (conditional.options.relative_tolerance * 0.1).max(1e-14),
+        ..conditional.options
+    };
+    let mut previous: Option<Level> = None;
+    for n in HERMITE_ORDERS {
+        let (nodes, weights) = hermite_rule(n);
+        let dims = conditional.directions.len();
+        let total = n.pow(dims as u32);
+        // Weights below this are bounded (their sum stays below 1 % of
+        // the goal of the previous order's estimate).
+        let skip = previous.map_or(0.0, |p| {
+            0.01 * conditional.options.relative_tolerance * p.inside.min(p.outside) / total as f64
+        });
+        let mut level = Level {
+            inside: 0.0,
+            outside: 0.0,
+            error: 0.0,
+        };
+        for index in 0..total {
+            let mut shifted = *mean;
+            let mut weight = 1.0;
+            let mut rest = index;
+            for direction in conditional.directions {
+                let k = rest % n;
+                rest /= n;
+                shifted += direction * nodes[k];
+                weight *= weights[k];
+            }
+            // A node whose weight cannot matter is bounded, not computed:
+            // its contribution lies in [0, w] for either integral (the
+            // extreme nodes, with means far out, are the costly ones).
+            if weight <= skip {
+                level.inside += 0.5 * weight;
+                level.outside += 0.5 * weight;
+                level.error += 0.5 * weight;
+                continue;
+            }
+            let p = tube_probability_with(
+                conditional.path,
+                conditional.radius,
+                &shifted,
+                conditional.variance,
+                &tube_options,
+            )?;
+            conditional.rays += p.rays;
+            level.inside += weight * p.probability;
+            level.outside += weight * p.complement;
+            level.error += weight * p.error_estimate;
+        }
+        if let Some(before) = previous {
+            // Each integral to the tolerance relative to itself (the small
+            // one carries the digits that matter; the large one's rounding
+            // alone may exceed a goal relative to the small one).
+            let tolerance = conditional.options.relative_tolerance;
+            let change_in = (level.inside - before.inside).abs();
+            let change_out = (level.outside - before.outside).abs();
+            if change_in + level.error <= tolerance * level.inside
+                && change_out + level.error <= tolerance * level.outside
+            {
+                level.error += change_in.max(change_out);
+                return Ok(Some(level));
+            }
+        }
+        previous = Some(level);
+    }
+    Ok(None)
 }
 
 /// Checks a covariance: finite entries, symmetric to rounding.
@@ -199,14 +320,17 @@ impl<const N: usize> Conditional<'_, N> {
     /// The expectation over coordinates `depth..` with the mean shifted to
     /// `mean` by the outer ones.
     fn integrate(&mut self, mean: SVector<f64, N>, depth: usize) -> Result<Level, RiskError> {
+        // Each level asks a tenth of its tolerance from the one inside: the
+        // inner errors add up in the outer estimate, which bisection cannot
+        // reduce, so they must sit well below its goal.
+        let tolerance =
+            |depth: usize| (self.options.relative_tolerance * 0.1f64.powi(depth as i32)).max(1e-14);
         if depth == self.directions.len() {
-            let p = tube_probability_with(
-                self.path,
-                self.radius,
-                &mean,
-                self.variance,
-                &self.options,
-            )?;
+            let options = TubeOptions {
+                relative_tolerance: tolerance(depth),
+                ..self.options
+            };
+            let p = tube_probability_with(self.path, self.radius, &mean, self.variance, &options)?;
             self.rays += p.rays;
             return Ok(Level {
                 inside: p.probability,
@@ -215,17 +339,25 @@ impl<const N: usize> Conditional<'_, N> {
             });
         }
         let target = Target {
-            relative: self.options.relative_tolerance,
+            relative: tolerance(depth),
             floor: 0.0,
-            max_panels: self.options.max_panels,
+            max_panels: PANELS_PER_LEVEL,
         };
-        let panels = start_panels(-HALF_WIDTH, HALF_WIDTH, &[0.0], false, false, HALF_WIDTH, |_, _| ());
+        let panels = start_panels(
+            -HALF_WIDTH,
+            HALF_WIDTH,
+            &[0.0],
+            false,
+            false,
+            HALF_WIDTH,
+            |_, _| (),
+        );
         let mut axis = Axis {
             conditional: self,
             mean,
             depth,
         };
-        let estimate = integrate(&mut axis, panels, target)?;
+        let estimate = integrate_both(&mut axis, panels, target)?;
         Ok(Level {
             inside: estimate.inside,
             outside: estimate.outside,

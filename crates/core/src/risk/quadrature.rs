@@ -182,6 +182,7 @@ fn evaluate<I: Integrand>(
     singular_a: bool,
     singular_b: bool,
     context: I::Context,
+    both: bool,
 ) -> Result<Panel<I::Context>, RiskError> {
     if let Some((inside, outside)) = f.exact(&context, a, b) {
         return Ok(Panel {
@@ -221,7 +222,9 @@ fn evaluate<I: Integrand>(
             g_out += WG[i / 2] * scale * s.outside;
         }
     }
-    let rule_error = if k_in.abs() <= k_out.abs() {
+    let rule_error = if both {
+        (k_in - g_in).abs().max((k_out - g_out).abs())
+    } else if k_in.abs() <= k_out.abs() {
         (k_in - g_in).abs()
     } else {
         (k_out - g_out).abs()
@@ -239,10 +242,33 @@ fn evaluate<I: Integrand>(
 }
 
 /// Integrates `f` over the union of `start` panels (non-overlapping).
+/// A panel's rule error is that of the smaller of the two integrals: the
+/// ray integrands sum to a constant (each ray's inside and outside shares
+/// sum to 1), so both have the same error.
 pub(crate) fn integrate<I: Integrand>(
     f: &mut I,
     start: Vec<StartPanel<I::Context>>,
     target: Target,
+) -> Result<Estimate, RiskError> {
+    integrate_tracking(f, start, target, false)
+}
+
+/// [`integrate`] for integrands whose two parts do not sum to a constant
+/// (e.g. weighted by a density): a panel's rule error is the larger of
+/// the two.
+pub(crate) fn integrate_both<I: Integrand>(
+    f: &mut I,
+    start: Vec<StartPanel<I::Context>>,
+    target: Target,
+) -> Result<Estimate, RiskError> {
+    integrate_tracking(f, start, target, true)
+}
+
+fn integrate_tracking<I: Integrand>(
+    f: &mut I,
+    start: Vec<StartPanel<I::Context>>,
+    target: Target,
+    both: bool,
 ) -> Result<Estimate, RiskError> {
     let mut heap = BinaryHeap::with_capacity(2 * start.len() + 16);
     let mut done: Vec<Panel<I::Context>> = Vec::new();
@@ -250,7 +276,7 @@ pub(crate) fn integrate<I: Integrand>(
     let mut outside = 0.0;
     let mut error = 0.0;
     for p in start {
-        let panel = evaluate(f, p.a, p.b, p.singular_a, p.singular_b, p.context)?;
+        let panel = evaluate(f, p.a, p.b, p.singular_a, p.singular_b, p.context, both)?;
         inside += panel.inside;
         outside += panel.outside;
         error += panel.error;
@@ -296,8 +322,16 @@ pub(crate) fn integrate<I: Integrand>(
         }
         let left_context = f.restrict(&worst.context, worst.a, mid);
         let right_context = f.restrict(&worst.context, mid, worst.b);
-        let left = evaluate(f, worst.a, mid, worst.singular_a, false, left_context)?;
-        let right = evaluate(f, mid, worst.b, false, worst.singular_b, right_context)?;
+        let left = evaluate(f, worst.a, mid, worst.singular_a, false, left_context, both)?;
+        let right = evaluate(
+            f,
+            mid,
+            worst.b,
+            false,
+            worst.singular_b,
+            right_context,
+            both,
+        )?;
         inside += left.inside + right.inside - worst.inside;
         outside += left.outside + right.outside - worst.outside;
         error += left.error + right.error - worst.error;

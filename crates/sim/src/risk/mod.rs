@@ -30,7 +30,8 @@ use nalgebra::SVector;
 use pnf_core::field::{NfField, PnfField, Scene};
 use pnf_core::planner::{Path, PlannerOptions, StopReason, plan};
 use pnf_core::risk::{
-    RiskObstacle, TubeMethod, TubeOptions, path_risk_with, start_overlap_probability,
+    RiskObstacle, RiskObstacleCov, TubeMethod, TubeOptions, path_risk_cov, path_risk_with,
+    start_overlap_probability,
 };
 use pnf_core::threshold::Threshold;
 use serde::Serialize;
@@ -193,13 +194,7 @@ pub(crate) fn predict_on<const N: usize>(
     levels: &ControllerLevels,
     belief: &crate::belief::Belief<N>,
 ) -> Result<RiskPrediction, SimError> {
-    // The tube measure is of N(μ, s²I); a full covariance is refused.
-    if scenario.is_anisotropic() || belief.is_anisotropic() {
-        return Err(SimError::Anisotropic {
-            file: scenario.file().to_string(),
-            what: "the path-risk prediction (tube measure of N(μ, s²I))",
-        });
-    }
+    let anisotropic = scenario.is_anisotropic() || belief.is_anisotropic();
     let config = scenario.controller_config(kind, k).with_levels(levels);
     let threshold = levels.threshold;
     let scene = config.scene(belief);
@@ -223,18 +218,50 @@ pub(crate) fn predict_on<const N: usize>(
         .map(|o| o.radius)
         .fold(f64::INFINITY, f64::min);
     let simplified = simplify(&path.points, 1e-3 * smallest.min(scene.world_radius));
-    let risk = path_risk_with(
-        &simplified,
-        &obstacles,
-        offset_variance,
-        &PREDICTION_TOLERANCE,
-    )?;
-    let prior_robot = scenario.prior_belief().robot.variance;
-    let mut none = 1.0;
-    for obstacle in &obstacles {
-        let p = start_overlap_probability(&start, obstacle, prior_robot)?;
-        none *= p.complement;
-    }
+    let prior_robot = scenario.prior_belief().robot;
+    let (risk, start_overlap) = if anisotropic {
+        // Full covariances: the tube measure of N(μ_i, Σ_i + Σ_e), the
+        // start overlap as the one-point tube (the ball) of the prior.
+        let full = |b: &crate::belief::BodyBelief<N>| {
+            b.covariance
+                .unwrap_or_else(|| nalgebra::SMatrix::<f64, N, N>::identity() * b.variance)
+        };
+        let with_covariance: Vec<RiskObstacleCov<N>> = obstacles
+            .iter()
+            .zip(&belief.obstacles)
+            .map(|(o, b)| RiskObstacleCov {
+                mean: o.mean,
+                covariance: full(b),
+                radius: o.radius,
+            })
+            .collect();
+        let risk = path_risk_cov(
+            &simplified,
+            &with_covariance,
+            &full(&belief.robot),
+            &PREDICTION_TOLERANCE,
+        )?;
+        let at_start = path_risk_cov(
+            &[start],
+            &with_covariance,
+            &full(&prior_robot),
+            &PREDICTION_TOLERANCE,
+        )?;
+        (risk, at_start.joint)
+    } else {
+        let risk = path_risk_with(
+            &simplified,
+            &obstacles,
+            offset_variance,
+            &PREDICTION_TOLERANCE,
+        )?;
+        let mut none = 1.0;
+        for obstacle in &obstacles {
+            let p = start_overlap_probability(&start, obstacle, prior_robot.variance)?;
+            none *= p.complement;
+        }
+        (risk, 1.0 - none)
+    };
     Ok(RiskPrediction {
         controller: kind,
         k,
@@ -253,7 +280,7 @@ pub(crate) fn predict_on<const N: usize>(
         union_bound: risk.union_bound,
         per_obstacle: risk.obstacles.iter().map(|o| o.probability).collect(),
         quadrature_error: risk.error_estimate,
-        start_overlap: 1.0 - none,
+        start_overlap,
         max_instant_probability: path.max_collision_probability,
     })
 }

@@ -190,8 +190,6 @@ pub(crate) fn check_anisotropic_threshold(
     covariance::threshold(&Check { file }, threshold)
 }
 
-
-
 /// A threshold's value lies in (0, 1).
 pub(crate) fn check_threshold(file: &str, threshold: ThresholdSpec) -> Result<(), ScenarioError> {
     let check = Check { file };
