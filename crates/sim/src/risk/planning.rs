@@ -74,7 +74,7 @@ pub fn robot_belief_at<const N: usize>(
         }
         estimator.predict(&zero, dt);
     }
-    estimator.belief().robot.clone()
+    estimator.belief().robot
 }
 
 /// The largest robot variance over one sensor period after the planning
