@@ -19,10 +19,11 @@
 
 use nalgebra::{Matrix2, Matrix3, Rotation2, Rotation3, Vector2, Vector3};
 use pnf_core::probability::{
-    collision_probability_cov2, collision_probability_cov2_adaptive, collision_probability_cov3,
-    collision_probability_cov3_adaptive,
+    collision_probability, collision_probability_cov2, collision_probability_cov2_adaptive,
+    collision_probability_cov3, collision_probability_cov3_adaptive,
 };
 use rand::{RngExt, SeedableRng, rngs::StdRng};
+use rand_distr::StandardNormal;
 
 fn relative(got: f64, want: f64) -> f64 {
     if got == want {
@@ -207,12 +208,11 @@ fn fast_2d_agrees_with_the_adaptive_routine() {
             "2-D family {family}: {} cases compared, {} skipped (adaptive reference did not converge), {} where the public function failed too; largest relative difference p {:.1e} q {:.1e} grad {:.1e}",
             worst.count, skipped[0], skipped[1], worst.p, worst.q, worst.g
         );
-        if family == 0 {
-            assert_eq!(
-                skipped[1], 0,
-                "the fast path must cover the benchmark range"
-            );
-        }
+        assert_eq!(
+            skipped,
+            [0, 0],
+            "the adaptive routine converges on every input (family {family})"
+        );
     }
     assert!(
         failures.is_empty(),
@@ -272,12 +272,11 @@ fn fast_3d_agrees_with_the_adaptive_routine() {
             "3-D family {family}: {} cases compared, {} skipped (adaptive reference did not converge), {} where the public function failed too; largest relative difference p {:.1e} q {:.1e} grad {:.1e}",
             worst.count, skipped[0], skipped[1], worst.p, worst.q, worst.g
         );
-        if family == 0 {
-            assert_eq!(
-                skipped[1], 0,
-                "the fast path must cover the benchmark range"
-            );
-        }
+        assert_eq!(
+            skipped,
+            [0, 0],
+            "the adaptive routine converges on every input (family {family})"
+        );
     }
     assert!(
         failures.is_empty(),
@@ -423,4 +422,344 @@ fn routing_boundaries_are_continuous() {
             "3-D s1 {s1}: grad"
         );
     }
+}
+
+/// The sweep's grid: eigenvalue ratios `λ_max/λ_min` (1 is numerically
+/// isotropic: `s²·R Rᵀ` with rounding off the diagonal, not the exact
+/// isotropic route), smallest stds (units of R) and offsets (see
+/// [`sweep_offset`]).
+const SWEEP_RATIOS: [f64; 8] = [1.0, 1.001, 3.0, 10.0, 100.0, 1e3, 1e4, 1e6];
+const SWEEP_STDS: [f64; 5] = [1e-3, 1e-2, 0.1, 1.0, 10.0];
+const SWEEP_OFFSETS: usize = 10;
+
+/// Offset length `k` of the sweep for smallest std `s` and largest `l`
+/// (R = 1): the centre, half-way, `5 s` inside the boundary, `R/σ = 60`
+/// (`1 − 60·l` when positive: deep inside, q-tails), `1e-3` inside and
+/// outside the boundary, and `1, 5, 15, 30` largest stds outside (p-tails).
+fn sweep_offset(k: usize, s: f64, l: f64) -> f64 {
+    match k {
+        0 => 0.0,
+        1 => 0.5,
+        2 => (1.0 - 5.0 * s).max(0.0),
+        3 => (1.0 - 60.0 * s).max(0.25),
+        4 => 1.0 - 1e-3,
+        5 => 1.0 + 1e-3,
+        6 => 1.0 + l,
+        7 => 1.0 + 5.0 * l,
+        8 => 1.0 + 15.0 * l,
+        _ => 1.0 + 30.0 * l,
+    }
+}
+
+/// Relative tolerance `max(1e-12, 16·eps·cond)` with `cond` the
+/// sensitivity of `v ≈ e^{−x}` to relative perturbations of the inputs in
+/// the tails: `x = |ln v|` itself (the rounding of the exponent) plus
+/// `√(2x)·(R + |g|)/s_min` (`x`'s derivative with respect to `ln R` and
+/// `ln |g|` for a Gaussian of std `s_min`); absolute `1e-9·max(v, 1e-300)`
+/// below `1e-290`.
+fn sweep_ok(got: f64, want: f64, reach: f64) -> bool {
+    if want < 1e-290 {
+        return (got - want).abs() <= 1e-9 * want.max(1e-300);
+    }
+    relative(got, want) <= sweep_tolerance(want, reach)
+}
+
+/// `max(1e-12, 16·eps·cond)` of [`sweep_ok`], `reach = (R + |g|)/s_min`.
+fn sweep_tolerance(want: f64, reach: f64) -> f64 {
+    let x = want.ln().abs();
+    let cond = x + (2.0 * x).sqrt() * reach;
+    (16.0 * f64::EPSILON * cond).max(1e-12)
+}
+
+/// Counts of the sweep: cases, public-function errors, adaptive errors,
+/// disagreements; with up to 20 messages.
+#[derive(Default, Debug)]
+struct SweepCount {
+    cases: usize,
+    monte_carlo: usize,
+    public_errors: usize,
+    adaptive_errors: usize,
+    disagreements: usize,
+    messages: Vec<String>,
+}
+
+impl SweepCount {
+    fn note(&mut self, message: String) {
+        if self.messages.len() < 20 {
+            self.messages.push(message);
+        }
+    }
+
+    /// Compares one case's fast (public) and adaptive results.
+    fn compare(
+        &mut self,
+        label: &str,
+        fast: (f64, f64, Vec<f64>),
+        exact: (f64, f64, Vec<f64>),
+        largest_std: f64,
+        reach: f64,
+    ) {
+        for (name, v) in [("fast", &fast), ("adaptive", &exact)] {
+            let sane = (0.0..=1.0).contains(&v.0)
+                && (0.0..=1.0).contains(&v.1)
+                && (v.0 + v.1 - 1.0).abs() <= 1e-13
+                && v.2.iter().all(|x| x.is_finite());
+            if !sane {
+                self.disagreements += 1;
+                self.note(format!("{label}: {name} result not sane {v:?}"));
+            }
+        }
+        let diff = fast
+            .2
+            .iter()
+            .zip(&exact.2)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        let norm = exact.2.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let scale = norm.max(exact.0 / largest_std).max(1e-300);
+        // The gradient: 1e-11 (as beyond the benchmark range in the tests
+        // above) or the tolerance of p.
+        let g_ok = diff <= scale * sweep_tolerance(exact.0.min(0.5), reach).max(1e-11);
+        if !(sweep_ok(fast.0, exact.0, reach) && sweep_ok(fast.1, exact.1, reach) && g_ok) {
+            self.disagreements += 1;
+            self.note(format!(
+                "{label}: p {:e} vs {:e}, q {:e} vs {:e}, grad {:e}",
+                fast.0,
+                exact.0,
+                fast.1,
+                exact.1,
+                diff / scale
+            ));
+        }
+    }
+}
+
+/// Runs the 2-D sweep (two random rotations and offset directions per grid
+/// point); `isotropic` collects the numerically isotropic cases for the
+/// comparison with `collision_probability`.
+fn sweep2(count: &mut SweepCount, isotropic: &mut Vec<(f64, f64, f64, f64)>) {
+    let mut rng = StdRng::seed_from_u64(4242);
+    let mut mc = StdRng::seed_from_u64(42);
+    for &ratio in &SWEEP_RATIOS {
+        for &s_min in &SWEEP_STDS {
+            let largest = s_min * ratio.sqrt();
+            for k in 0..SWEEP_OFFSETS {
+                for _ in 0..2 {
+                    let d = sweep_offset(k, s_min, largest);
+                    let (g, s, largest) = case2(&mut rng, s_min, ratio, d);
+                    count.cases += 1;
+                    let label =
+                        format!("2-D ratio {ratio:e} s {s_min:e} offset {k} g {g:?} Σ {s:?}");
+                    let fast = collision_probability_cov2(&g, &s, 1.0);
+                    let exact = collision_probability_cov2_adaptive(&g, &s, 1.0);
+                    match (fast, exact) {
+                        (Ok(a), Ok(b)) => {
+                            if ratio == 1.0 {
+                                isotropic.push((
+                                    g.norm(),
+                                    s_min * s_min,
+                                    a.probability,
+                                    a.complement,
+                                ));
+                            }
+                            if a.probability.min(a.complement) > 1e-3 {
+                                count.monte_carlo += 1;
+                                if let Err(e) =
+                                    monte_carlo_ok(&mut mc, &g, &s, a.probability, SWEEP_SAMPLES)
+                                {
+                                    count.disagreements += 1;
+                                    count.note(format!("{label}: {e}"));
+                                }
+                            }
+                            count.compare(
+                                &label,
+                                (a.probability, a.complement, a.gradient.as_slice().to_vec()),
+                                (b.probability, b.complement, b.gradient.as_slice().to_vec()),
+                                largest,
+                                (1.0 + d) / s_min,
+                            );
+                        }
+                        (a, b) => {
+                            count.public_errors += usize::from(a.is_err());
+                            count.adaptive_errors += usize::from(b.is_err());
+                            count.note(format!("{label}: {:?} / {:?}", a.err(), b.err()));
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The 3-D sweep, as [`sweep2`] (one rotation per grid point).
+fn sweep3(count: &mut SweepCount, isotropic: &mut Vec<(f64, f64, f64, f64)>) {
+    let mut rng = StdRng::seed_from_u64(4343);
+    let mut mc = StdRng::seed_from_u64(43);
+    for &ratio in &SWEEP_RATIOS {
+        for &s_min in &SWEEP_STDS {
+            let largest = s_min * ratio.sqrt();
+            for k in 0..SWEEP_OFFSETS {
+                let d = sweep_offset(k, s_min, largest);
+                let (g, s, largest) = case3(&mut rng, s_min, ratio, d);
+                count.cases += 1;
+                let label = format!("3-D ratio {ratio:e} s {s_min:e} offset {k} g {g:?} Σ {s:?}");
+                let fast = collision_probability_cov3(&g, &s, 1.0);
+                let exact = collision_probability_cov3_adaptive(&g, &s, 1.0);
+                match (fast, exact) {
+                    (Ok(a), Ok(b)) => {
+                        if ratio == 1.0 {
+                            isotropic.push((g.norm(), s_min * s_min, a.probability, a.complement));
+                        }
+                        if a.probability.min(a.complement) > 1e-3 {
+                            count.monte_carlo += 1;
+                            if let Err(e) =
+                                monte_carlo_ok(&mut mc, &g, &s, a.probability, SWEEP_SAMPLES)
+                            {
+                                count.disagreements += 1;
+                                count.note(format!("{label}: {e}"));
+                            }
+                        }
+                        count.compare(
+                            &label,
+                            (a.probability, a.complement, a.gradient.as_slice().to_vec()),
+                            (b.probability, b.complement, b.gradient.as_slice().to_vec()),
+                            largest,
+                            (1.0 + d) / s_min,
+                        );
+                    }
+                    (a, b) => {
+                        count.public_errors += usize::from(a.is_err());
+                        count.adaptive_errors += usize::from(b.is_err());
+                        count.note(format!("{label}: {:?} / {:?}", a.err(), b.err()));
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Monte Carlo `P(|g + L z| ≤ 1)` with `Σ = L Lᵀ` (Cholesky), `n` samples,
+/// against `p` within 5 binomial standard errors (plus `1/n`).
+fn monte_carlo_ok<const N: usize>(
+    rng: &mut StdRng,
+    g: &nalgebra::SVector<f64, N>,
+    sigma: &nalgebra::SMatrix<f64, N, N>,
+    p: f64,
+    n: usize,
+) -> Result<(), String> {
+    let l = sigma.cholesky().ok_or("Σ not positive definite")?.l();
+    let hits = (0..n)
+        .filter(|_| {
+            let z = nalgebra::SVector::<f64, N>::from_fn(|_, _| rng.sample(StandardNormal));
+            (g + l * z).norm() <= 1.0
+        })
+        .count();
+    let estimate = hits as f64 / n as f64;
+    let se = (p * (1.0 - p) / n as f64).sqrt();
+    if (estimate - p).abs() <= 5.0 * se + 1.0 / n as f64 {
+        Ok(())
+    } else {
+        Err(format!("Monte Carlo {estimate} vs p {p} (se {se:.1e})"))
+    }
+}
+
+/// Monte Carlo samples per sweep case where `min(p, q) > 1e-3`.
+const SWEEP_SAMPLES: usize = 20_000;
+
+/// The numerically isotropic sweep cases against `collision_probability`.
+fn check_isotropic(count: &mut SweepCount, dimension: u32, cases: &[(f64, f64, f64, f64)]) {
+    for &(d, variance, p, q) in cases {
+        let want = collision_probability(dimension, d, 1.0, variance).expect("valid input");
+        let reach = (1.0 + d) / variance.sqrt();
+        if !(sweep_ok(p, want.probability, reach) && sweep_ok(q, want.complement, reach)) {
+            count.disagreements += 1;
+            count.note(format!(
+                "{dimension}-D isotropic d {d} variance {variance}: p {p:e} vs {:e}, q {q:e} vs {:e}",
+                want.probability, want.complement
+            ));
+        }
+    }
+}
+
+// Guards Part 1 of the convergence fix: no valid input of a systematic
+// sweep (ratios 1…1e6, smallest std 1e-3…10 R, offsets from the centre and
+// deep inside to 30 largest stds outside, random rotations) is answered
+// with an error, by the public function or the adaptive routine, and the
+// two agree within max(1e-12, 16·eps·cond); the numerically isotropic
+// cases agree with `collision_probability`.
+#[test]
+fn sweep_2d_converges_everywhere() {
+    let mut count = SweepCount::default();
+    let mut isotropic = Vec::new();
+    sweep2(&mut count, &mut isotropic);
+    check_isotropic(&mut count, 2, &isotropic);
+    println!("2-D sweep: {count:?}");
+    assert_eq!(
+        (
+            count.public_errors,
+            count.adaptive_errors,
+            count.disagreements
+        ),
+        (0, 0, 0),
+        "{} cases:\n{}",
+        count.cases,
+        count.messages.join("\n")
+    );
+}
+
+// The 3-D counterpart of `sweep_2d_converges_everywhere`.
+#[test]
+fn sweep_3d_converges_everywhere() {
+    let mut count = SweepCount::default();
+    let mut isotropic = Vec::new();
+    sweep3(&mut count, &mut isotropic);
+    check_isotropic(&mut count, 3, &isotropic);
+    println!("3-D sweep: {count:?}");
+    assert_eq!(
+        (
+            count.public_errors,
+            count.adaptive_errors,
+            count.disagreements
+        ),
+        (0, 0, 0),
+        "{} cases:\n{}",
+        count.cases,
+        count.messages.join("\n")
+    );
+}
+
+// Guards the case of the issue: deep inside (q ≈ 1e-84, R/σ ≈ 30–50) the
+// 3-D adaptive routine reported `NoConvergence`; it must answer, and agree
+// with the same problem scaled to R = 1 (p, q invariant, ∇p × 50) and with
+// the public function.
+#[test]
+fn deep_inside_3d_converges_and_is_scale_invariant() {
+    let g = Vector3::new(30.0, 0.0, 0.0);
+    let sigma = Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 3.0));
+    let big = collision_probability_cov3_adaptive(&g, &sigma, 50.0).expect("converges");
+    let public = collision_probability_cov3(&g, &sigma, 50.0).expect("converges");
+    let small = collision_probability_cov3_adaptive(&(g / 50.0), &(sigma / 2500.0), 1.0)
+        .expect("converges");
+    // q ≈ e^{−191.7}·prefactor: the nearest exit is at y₁ = 45 along the
+    // largest-variance axis ((45 − 30)²/2 + (2500 − 45²)/6 = 191.7).
+    assert!(big.complement > 1e-86 && big.complement < 1e-82, "{big:?}");
+    let tolerance = sweep_tolerance(big.complement, 80.0 / 1.0);
+    for (a, b) in [(&big, &small), (&big, &public)] {
+        assert!(
+            relative(a.complement, b.complement) <= tolerance,
+            "{a:?} vs {b:?}"
+        );
+        assert!(
+            relative(a.probability, b.probability) <= 1e-15,
+            "{a:?} vs {b:?}"
+        );
+    }
+    let scaled = small.gradient / 50.0;
+    assert!(
+        (big.gradient - scaled).norm() <= tolerance * big.gradient.norm(),
+        "{:?} vs {:?}",
+        big.gradient,
+        scaled
+    );
 }

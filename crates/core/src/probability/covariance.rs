@@ -38,16 +38,32 @@
 //!   3-D outer integral needs it for the slice radius); `∂p/∂g = V ∂p/∂m`.
 //!
 //! Every factor is formed in log space (`ln Q` from `erfcx`, `ln(Φ(u) −
-//! Φ(l))` without cancellation in either tail), so `p` and `q` keep their
-//! relative accuracy down to about 1e-300. The adaptive rule stops when the
-//! summed `|K15 − G7|` estimates are below `1e-14` of `p`, of `q`, of
-//! `∂p/∂R` and of `∫|∂p/∂m|` (the gradient's error is relative to the
-//! integral of its integrand's modulus, which equals `|∇p|` except where
-//! symmetry cancels it). Where the smallest standard deviation is below
-//! about `1e-5·R` (outside the table's range), rounding of `y₁ = R cos θ`
-//! keeps the estimates near `1e-12`; after 400 panels a result whose
-//! estimate is within `1e-10` is returned, else
-//! [`CovarianceError::NoConvergence`].
+//! Φ(l))` without cancellation in either tail: for narrow chords, `(u −
+//! l)·max(|u|, |l|) ≤ 1`, by 8-point Gauss–Legendre on `φ` with the width
+//! `u − l = 2h/σ₂` taken exactly, not as the difference of the rounded
+//! `u`, `l`), so `p` and `q` keep their relative accuracy down to about
+//! 1e-300. The adaptive rule stops when the summed `|K15 − G7|` estimates
+//! are below a tolerance of `p`, of `q`, of `∂p/∂R` and of `∫|∂p/∂m|` (the
+//! gradient's error is relative to the integral of its integrand's modulus,
+//! the Euclidean norm of the components' moduli formed without squaring
+//! them, which equals `|∇p|` except where symmetry cancels it). The
+//! tolerance is the attainable accuracy `max(1e-14, 4·eps·R/σ₁ +
+//! 16·eps·|ln scale|)`: the rounding of `y₁ = R cos θ` relative to `σ₁`
+//! and of exponents of size `|ln scale|` make the samples noisy at that
+//! level (the accuracy target `max(1e-12, 16·eps·cond)` of the tests);
+//! 3-D adds the slices' own tolerance and noise. Scales below `2.2e-294`
+//! count as that (absolute error `2.2e-308`). After 400 panels a result
+//! within 100 tolerances is returned (not reached on any tested input),
+//! else [`CovarianceError::NoConvergence`].
+//!
+//! Before these noise terms (and the norm without squares), the tolerance
+//! `1e-14` was unreachable in the tails: the gradient scale underflowed to
+//! 0 once the moduli fell below 1e-154 (1 % of the benchmark-range inputs
+//! in 2-D, the slices of deep-inside 3-D problems), the rounding of the
+//! exponents kept estimates near `eps·|ln p|`, and narrow chords lost
+//! `eps·u/(u − l)`; `tests/covariance_fast.rs` sweeps ratios 1…1e6,
+//! smallest stds 1e-3…10 R and offsets from the centre to 30 largest stds
+//! outside and asserts that no input is refused.
 //!
 //! Exactly isotropic `Σ = s² I` (zero off-diagonal entries, equal diagonal)
 //! is routed to [`collision_probability`]; far tails
@@ -186,8 +202,9 @@ pub enum CovarianceError {
     #[error(transparent)]
     Isotropic(#[from] ProbabilityError),
     /// The adaptive quadrature spent its panel budget before reaching its
-    /// tolerance (not observed on the reference table; reported rather than
-    /// returning an unverified number).
+    /// tolerance (not observed on the reference table nor on the sweep of
+    /// `tests/covariance_fast.rs`; reported rather than returning an
+    /// unverified number).
     #[error("covariance quadrature did not converge (dimension {dimension}, radius {radius})")]
     NoConvergence {
         /// 2 or 3.
@@ -199,6 +216,15 @@ pub enum CovarianceError {
 
 /// Relative tolerance of the adaptive rule on `p`, `q`, `∂p/∂R`, `∫|∇p|`.
 const TOLERANCE: f64 = 1e-14;
+/// Smallest scale the adaptive tolerance is relative to: below it the
+/// error bound is absolute, `TOLERANCE·FLOOR ≈ 2.2e-308` (the smallest
+/// normal number).
+const FLOOR: f64 = f64::MIN_POSITIVE / TOLERANCE;
+/// The error estimates of integrals of size `e^{−x}` cannot fall below
+/// about `eps·x` relative (the rounding of the exponents); the adaptive
+/// rule accepts `EXPONENT_NOISE·eps·x` (the accuracy target's `16·eps·cond`
+/// with `cond = x`, above `1e-14` for `x > 2.8`).
+const EXPONENT_NOISE: f64 = 16.0;
 /// Panel budget of one adaptive integral.
 const MAX_PANELS: usize = 400;
 /// Eigenvalues below this fraction of `λ_max` are treated as zero.
@@ -216,7 +242,7 @@ const LN_SQRT_2PI: f64 = 0.918_938_533_204_672_8;
 /// and `> 0`; `g` finite. Errors name the offending entry. Singular `Σ`
 /// uses the exact degenerate limit (the Gaussian on a line or a point).
 /// Fails with [`CovarianceError::NoConvergence`] only if the adaptive rule
-/// exhausts its budget (not observed).
+/// exhausts its budget (not observed on the sweep of `tests/covariance_fast.rs`).
 ///
 /// ```
 /// use nalgebra::{Matrix2, Vector2};
@@ -522,9 +548,41 @@ fn ln_add(a: f64, b: f64) -> f64 {
     hi + (lo - hi).exp().ln_1p()
 }
 
-/// `ln(Q(a) − Q(b))` for `0 ≤ a < b`, with `(b² − a²)/2 = half_diff`.
+/// Gauss–Legendre, 8 points on `[−1, 1]`: the positive nodes and weights.
+const GL8: [(f64, f64); 4] = [
+    (0.960_289_856_497_536_2, 0.101_228_536_290_376_26),
+    (0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
+    (0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
+];
+
+/// `ln(Q(a) − Q(b))` for `0 ≤ a < b`, with `(b² − a²)/2 = half_diff`
+/// (computed by the caller without cancellation).
+///
+/// Where the interval is narrow, `(b − a)·b ≤ 1`, the difference
+/// `1 − Q(b)/Q(a)` would cancel (its logarithm `ln(rb/ra) − half_diff`
+/// is then below 1 and loses `eps/|·|` relative, 1e-10 at the chord ends
+/// of a wide Gaussian), so `∫ₐᵇ φ` is taken by 8-point Gauss–Legendre on
+/// `φ(a)·e^{−(t − a)(t + a)/2}` instead: the exponent varies by at most
+/// `(b − a)·b ≤ 1` over the interval, where the rule's error is below
+/// 1e-20 relative.
 #[inline]
 fn ln_q_difference(a: f64, b: f64, half_diff: f64) -> f64 {
+    // b − a from the exact (b² − a²)/2, not as the difference of the
+    // rounded a and b (which loses eps·b/(b − a) relative: 1e-8 for
+    // a chord of 1e-7 standard deviations).
+    let width = 2.0 * half_diff / (a + b);
+    if width * b <= 1.0 {
+        let half = 0.5 * width;
+        let mut sum = 0.0;
+        for (x, w) in GL8 {
+            for t in [half * (1.0 - x), half * (1.0 + x)] {
+                // t is the distance from a: e^{−t(t + 2a)/2}.
+                sum += w * (-0.5 * t * (t + 2.0 * a)).exp();
+            }
+        }
+        return -0.5 * a * a - LN_SQRT_2PI + (half * sum).ln();
+    }
     let ra = super::special::erfcx(a * std::f64::consts::FRAC_1_SQRT_2);
     let rb = super::special::erfcx(b * std::f64::consts::FRAC_1_SQRT_2);
     // ln(Q(b)/Q(a)) = ln(rb/ra) − (b² − a²)/2 < 0.
@@ -640,10 +698,12 @@ pub(crate) fn disc(
     };
     let breaks = breakpoints(m1, s1, &[(m2.abs(), s2)], radius);
     let outside = (ln_q((radius - m1) / s1)).exp() + (ln_q((radius + m1) / s1)).exp();
-    let sums = adaptive(sample, &breaks, outside, 2).ok_or(CovarianceError::NoConvergence {
-        dimension: 2,
-        radius,
-    })?;
+    let sums = adaptive(sample, &breaks, outside, 2, disc_noise(s1, radius)).ok_or(
+        CovarianceError::NoConvergence {
+            dimension: 2,
+            radius,
+        },
+    )?;
     Ok(Disc {
         p: sums[0],
         q: sums[1] + outside,
@@ -706,7 +766,9 @@ fn ball(m: [f64; 3], s: [f64; 3], radius: f64) -> Result<Ball, CovarianceError> 
     let r23 = m2.hypot(m3);
     let breaks = breakpoints(m1, s1, &[(r23, s2), (r23, s3)], radius);
     let outside = (ln_q((radius - m1) / s1)).exp() + (ln_q((radius + m1) / s1)).exp();
-    let sums = adaptive(sample, &breaks, outside, 3);
+    // The slices' own accepted errors are noise to the outer rule.
+    let noise = disc_noise(s1, radius) + disc_noise(s2, radius) + TOLERANCE;
+    let sums = adaptive(sample, &breaks, outside, 3, noise);
     let sums = match sums {
         Some(s) if !failed => s,
         _ => {
@@ -721,6 +783,15 @@ fn ball(m: [f64; 3], s: [f64; 3], radius: f64) -> Result<Ball, CovarianceError> 
         q: sums[1] + outside,
         d_m: [sums[2], sums[3], sums[4]],
     })
+}
+
+/// Relative rounding noise of the disc integrands' samples: the argument
+/// `a = (R cos θ − m₁)/s₁` of the outer Gaussian is rounded by about
+/// `eps·2R/s₁`, which changes `e^{−a²/2}` by `|a|·eps·2R/s₁` relative;
+/// averaged over the Gaussian, about `eps·4R/s₁` (the chord's argument,
+/// scaled by `s₂ ≥ s₁`, adds less). Below `1e-14` only for `s₁ ≳ 0.1 R`.
+fn disc_noise(s1: f64, radius: f64) -> f64 {
+    4.0 * f64::EPSILON * radius / s1
 }
 
 /// Start-panel cuts in `θ ∈ (0, π)` where the outer integrand can change
@@ -838,6 +909,7 @@ fn adaptive(
     breaks: &[f64],
     outside: f64,
     dimension: usize,
+    noise: f64,
 ) -> Option<[f64; 6]> {
     let gradients = dimension;
     let mut panels: Vec<Panel> = Vec::with_capacity(64);
@@ -857,30 +929,41 @@ fn adaptive(
                 modulus[k] += p.modulus[k];
             }
         }
-        let tiny = f64::MIN_POSITIVE;
+        // Scales below `FLOOR` are raised to it, so that the tolerance
+        // stays a normal number (an error bound of `1e-14·2e-308` cannot be
+        // met by sums of subnormal samples).
         let mut scale = [0.0; 6];
-        scale[0] = value[0].max(tiny);
-        scale[1] = (value[1] + outside).max(tiny);
+        scale[0] = value[0].max(FLOOR);
+        scale[1] = (value[1] + outside).max(FLOOR);
+        // The Euclidean norm of the moduli without squaring them (squares
+        // underflow below 1e-154, which made the scale 0 and the tolerance
+        // unreachable in far tails).
         let grad_scale = (2..2 + gradients)
-            .map(|k| modulus[k] * modulus[k])
-            .sum::<f64>()
-            .sqrt()
-            .max(tiny);
+            .map(|k| modulus[k])
+            .fold(0.0, f64::hypot)
+            .max(FLOOR);
         for s in scale.iter_mut().skip(2).take(gradients) {
             *s = grad_scale;
         }
         if gradients == 2 {
-            scale[4] = value[4].max(tiny);
+            scale[4] = value[4].max(FLOOR);
         }
         let used = if gradients == 2 { 5 } else { 2 + gradients };
-        let converged = (0..used).all(|k| error[k] <= TOLERANCE * scale[k]);
+        // The attainable accuracy: `noise` (the rounding of the samples'
+        // arguments) plus `EXPONENT_NOISE·eps·|ln scale|` (the rounding of
+        // exponents of that size in the log-space factors, summed over a
+        // sample's several factors and amplified in `|K15 − G7|`).
+        let tolerance =
+            scale.map(|s| TOLERANCE.max(noise + EXPONENT_NOISE * f64::EPSILON * s.ln().abs()));
+        let converged = (0..used).all(|k| error[k] <= tolerance[k] * scale[k]);
         if converged {
             return Some(value);
         }
         if panels.len() >= MAX_PANELS {
-            // Rounding in y₁ = R cos θ limits very narrow outer Gaussians
-            // (σ₁ ≲ 1e-5 R) to estimates near 1e-12: accept up to 1e-10.
-            let close = (0..used).all(|k| error[k] <= 1e4 * TOLERANCE * scale[k]);
+            // Not reached on any tested input (the noise terms above
+            // cover the rounding); a result within 100 tolerances (1e-12
+            // where the tolerance is 1e-14) is returned, else none.
+            let close = (0..used).all(|k| error[k] <= 1e2 * tolerance[k] * scale[k]);
             return close.then_some(value);
         }
         // Split the panel with the largest normalised error.
@@ -888,7 +971,9 @@ fn adaptive(
             .iter()
             .enumerate()
             .map(|(i, p)| {
-                let e: f64 = (0..used).map(|k| p.error[k] / scale[k]).sum();
+                let e: f64 = (0..used)
+                    .map(|k| p.error[k] / (tolerance[k] * scale[k]))
+                    .sum();
                 (i, e)
             })
             .max_by(|x, y| x.1.total_cmp(&y.1))?;
