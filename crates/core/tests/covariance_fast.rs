@@ -426,10 +426,11 @@ fn routing_boundaries_are_continuous() {
 
 /// The sweep's grid: eigenvalue ratios `λ_max/λ_min` (1 is numerically
 /// isotropic: `s²·R Rᵀ` with rounding off the diagonal, not the exact
-/// isotropic route), smallest stds (units of R) and offsets (see
+/// isotropic route), smallest stds (units of R; 1e-5 beyond the brief's
+/// 1e-3, where the 3-D adaptive routine takes ~0.1–0.2 s) and offsets (see
 /// [`sweep_offset`]).
 const SWEEP_RATIOS: [f64; 8] = [1.0, 1.001, 3.0, 10.0, 100.0, 1e3, 1e4, 1e6];
-const SWEEP_STDS: [f64; 5] = [1e-3, 1e-2, 0.1, 1.0, 10.0];
+const SWEEP_STDS: [f64; 6] = [1e-5, 1e-3, 1e-2, 0.1, 1.0, 10.0];
 const SWEEP_OFFSETS: usize = 10;
 
 /// Offset length `k` of the sweep for smallest std `s` and largest `l`
@@ -683,7 +684,7 @@ fn check_isotropic(count: &mut SweepCount, dimension: u32, cases: &[(f64, f64, f
 }
 
 // Guards Part 1 of the convergence fix: no valid input of a systematic
-// sweep (ratios 1…1e6, smallest std 1e-3…10 R, offsets from the centre and
+// sweep (ratios 1…1e6, smallest std 1e-5…10 R, offsets from the centre and
 // deep inside to 30 largest stds outside, random rotations) is answered
 // with an error, by the public function or the adaptive routine, and the
 // two agree within max(1e-12, 16·eps·cond); the numerically isotropic

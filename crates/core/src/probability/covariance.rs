@@ -52,7 +52,9 @@
 //! and of exponents of size `|ln scale|` make the samples noisy at that
 //! level (the accuracy target `max(1e-12, 16·eps·cond)` of the tests);
 //! 3-D adds the slices' own tolerance and noise. Scales below `2.2e-294`
-//! count as that (absolute error `2.2e-308`). After 400 panels a result
+//! count as that (absolute error `2.2e-308`). Of `p` and `q` the larger
+//! is returned as one minus the smaller (whose absolute error is the
+//! smaller). After 400 panels a result
 //! within 100 tolerances is returned (not reached on any tested input),
 //! else [`CovarianceError::NoConvergence`].
 //!
@@ -62,7 +64,7 @@
 //! in 2-D, the slices of deep-inside 3-D problems), the rounding of the
 //! exponents kept estimates near `eps·|ln p|`, and narrow chords lost
 //! `eps·u/(u − l)`; `tests/covariance_fast.rs` sweeps ratios 1…1e6,
-//! smallest stds 1e-3…10 R and offsets from the centre to 30 largest stds
+//! smallest stds 1e-5…10 R and offsets from the centre to 30 largest stds
 //! outside and asserts that no input is refused.
 //!
 //! Exactly isotropic `Σ = s² I` (zero off-diagonal entries, equal diagonal)
@@ -704,9 +706,10 @@ pub(crate) fn disc(
             radius,
         },
     )?;
+    let (p, q) = complementary(sums[0], sums[1] + outside);
     Ok(Disc {
-        p: sums[0],
-        q: sums[1] + outside,
+        p,
+        q,
         d_m1: sums[2],
         d_m2: sums[3],
         d_r: sums[4],
@@ -778,11 +781,21 @@ fn ball(m: [f64; 3], s: [f64; 3], radius: f64) -> Result<Ball, CovarianceError> 
             });
         }
     };
+    let (p, q) = complementary(sums[0], sums[1] + outside);
     Ok(Ball {
-        p: sums[0],
-        q: sums[1] + outside,
+        p,
+        q,
         d_m: [sums[2], sums[3], sums[4]],
     })
+}
+
+/// `(p, q)` with the larger replaced by one minus the smaller: both are
+/// integrated to the same relative tolerance, so the smaller one's absolute
+/// error is the smaller, and the larger (≥ ½) inherits it instead of its
+/// own (which, at the noise floor `4·eps·R/σ₁`, reached 1e-11 for `p ≈ 1`
+/// at `σ₁ = 1e-6 R`); `p + q = 1` to rounding.
+fn complementary(p: f64, q: f64) -> (f64, f64) {
+    if q < p { (1.0 - q, q) } else { (p, 1.0 - p) }
 }
 
 /// Relative rounding noise of the disc integrands' samples: the argument
