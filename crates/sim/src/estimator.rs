@@ -177,6 +177,10 @@ fn ekf_range_bearing<const N: usize>(
     robot: &BodyBelief<N>,
     measured: &RangeBearing,
 ) {
+    if N == 3 {
+        ekf_range_bearing_3d(belief, robot, measured);
+        return;
+    }
     if N != 2 {
         return;
     }
@@ -212,6 +216,84 @@ fn ekf_range_bearing<const N: usize>(
     let mut mean = belief.mean;
     mean[0] += step[0];
     mean[1] += step[1];
+    *belief = BodyBelief::with_covariance(
+        mean,
+        SMatrix::<f64, N, N>::from_column_slice(posterior.as_slice()),
+    );
+}
+
+/// `h(d) = (|d|, atan2(d_y, d_x), atan2(d_z, |d_xy|))` and its Jacobian
+/// `∂h/∂d` for the 3-D range–azimuth–elevation sensor; `None` within
+/// 1e-9 of the vertical axis through the robot, where the azimuth is
+/// undefined.
+pub(crate) fn range_bearing_3d(
+    d: &nalgebra::Vector3<f64>,
+) -> Option<(nalgebra::Vector3<f64>, nalgebra::Matrix3<f64>)> {
+    let planar2 = d.x * d.x + d.y * d.y;
+    let planar = planar2.sqrt();
+    if planar < 1e-9 {
+        return None;
+    }
+    let rho2 = planar2 + d.z * d.z;
+    let rho = rho2.sqrt();
+    let h = nalgebra::Vector3::new(rho, d.y.atan2(d.x), d.z.atan2(planar));
+    let jacobian = nalgebra::Matrix3::new(
+        d.x / rho,
+        d.y / rho,
+        d.z / rho,
+        -d.y / planar2,
+        d.x / planar2,
+        0.0,
+        -d.x * d.z / (rho2 * planar),
+        -d.y * d.z / (rho2 * planar),
+        planar / rho2,
+    );
+    Some((h, jacobian))
+}
+
+/// [`ekf_range_bearing`] in 3-D: range, azimuth (`bearing`) and elevation,
+/// the two angles with the same noise variance; the same linearisation,
+/// robot-noise treatment and Joseph form. Skipped where
+/// [`range_bearing_3d`] is undefined.
+fn ekf_range_bearing_3d<const N: usize>(
+    belief: &mut BodyBelief<N>,
+    robot: &BodyBelief<N>,
+    measured: &RangeBearing,
+) {
+    use nalgebra::{Matrix3, Vector3};
+    let p = Matrix3::from_column_slice(belief.covariance_matrix().as_slice());
+    let p_robot = Matrix3::from_column_slice(robot.covariance_matrix().as_slice());
+    let d = Vector3::new(
+        belief.mean[0] - robot.mean[0],
+        belief.mean[1] - robot.mean[1],
+        belief.mean[2] - robot.mean[2],
+    );
+    let Some((predicted, h)) = range_bearing_3d(&d) else {
+        return;
+    };
+    let noise = Matrix3::from_diagonal(&Vector3::new(
+        measured.range_variance,
+        measured.bearing_variance,
+        measured.bearing_variance,
+    )) + h * p_robot * h.transpose();
+    let s = h * p * h.transpose() + noise;
+    let Some(inverse) = s.try_inverse() else {
+        return;
+    };
+    let gain = p * h.transpose() * inverse;
+    let innovation = Vector3::new(
+        measured.range - predicted[0],
+        wrap_angle(measured.bearing - predicted[1]),
+        measured.elevation - predicted[2],
+    );
+    let step = gain * innovation;
+    let keep = Matrix3::identity() - gain * h;
+    let posterior = keep * p * keep.transpose() + gain * noise * gain.transpose();
+    let posterior = (posterior + posterior.transpose()) * 0.5;
+    let mut mean = belief.mean;
+    for axis in 0..3 {
+        mean[axis] += step[axis];
+    }
     *belief = BodyBelief::with_covariance(
         mean,
         SMatrix::<f64, N, N>::from_column_slice(posterior.as_slice()),
@@ -368,5 +450,79 @@ mod tests {
         estimator.predict(&SVector::<f64, 2>::zeros(), 2.0);
         let grown = estimator.belief().robot.covariance.expect("full");
         assert!((grown - (tilted + SMatrix::<f64, 2, 2>::identity() * 0.5)).norm() < 1e-12);
+    }
+
+    // Guards the 3-D range–azimuth–elevation Jacobian against central
+    // differences (step 1e-6 at distances ~5: truncation ~1e-12, rounding
+    // ~1e-10; asserted to 1e-7), and the singular vertical axis.
+    #[test]
+    fn range_bearing_3d_jacobian() {
+        use nalgebra::Vector3;
+        for d in [
+            Vector3::new(3.0, 4.0, 1.0),
+            Vector3::new(-2.0, 0.5, -3.0),
+            Vector3::new(0.3, -4.0, 2.5),
+        ] {
+            let (_, jacobian) = range_bearing_3d(&d).expect("defined");
+            for axis in 0..3 {
+                let mut step = Vector3::zeros();
+                step[axis] = 1e-6;
+                let (plus, _) = range_bearing_3d(&(d + step)).expect("defined");
+                let (minus, _) = range_bearing_3d(&(d - step)).expect("defined");
+                let numeric = (plus - minus) / 2e-6;
+                for row in 0..3 {
+                    assert!(
+                        (numeric[row] - jacobian[(row, axis)]).abs() < 1e-7,
+                        "d = {d:?}, ∂h{row}/∂d{axis}: {} vs {}",
+                        numeric[row],
+                        jacobian[(row, axis)]
+                    );
+                }
+            }
+        }
+        assert!(range_bearing_3d(&Vector3::new(0.0, 0.0, 4.0)).is_none());
+    }
+
+    // Guards the 3-D EKF: noiseless measurements of a static obstacle from
+    // a robot that moves (so the line of sight turns) pull a wrong prior
+    // mean (off by 1.73) to the truth (within 5e-3 after 200 fixes: the
+    // linearisation at the early, wrong means leaves a bias that the later
+    // fixes, weighted by the shrunken covariance, remove slowly; measured
+    // 1.6e-3) and the posterior
+    // covariance is tight along the first line of sight (range noise 0.05)
+    // and wider across it (bearing noise 0.02 rad at range ~10: 0.2).
+    #[test]
+    fn range_bearing_3d_ekf() {
+        use nalgebra::{Matrix3, Vector3};
+        let truth = Vector3::new(6.0, 7.0, 3.0);
+        let mut obstacle = BodyBelief::<3>::new(Vector3::new(5.0, 8.0, 2.0), 2.0);
+        let robot_at = |t: f64| BodyBelief::<3>::new(Vector3::new(-2.0 + 0.02 * t, 0.0, 0.0), 0.0);
+        // One fix first: the covariance along and across the line of sight.
+        let robot = robot_at(0.0);
+        let measure = |robot: &BodyBelief<3>| {
+            let (h, _) = range_bearing_3d(&(truth - robot.mean)).expect("defined");
+            RangeBearing {
+                range: h[0],
+                bearing: h[1],
+                elevation: h[2],
+                range_variance: 0.05 * 0.05,
+                bearing_variance: 0.02 * 0.02,
+            }
+        };
+        ekf_range_bearing(&mut obstacle, &robot, &measure(&robot));
+        let p = Matrix3::from_column_slice(obstacle.covariance.expect("full").as_slice());
+        let sight = (truth - robot.mean).normalize();
+        let along = (sight.transpose() * p * sight)[0].sqrt();
+        let across_direction = sight.cross(&Vector3::z()).normalize();
+        let across = (across_direction.transpose() * p * across_direction)[0].sqrt();
+        assert!(
+            along < 0.06 && across > 0.1 && across < 0.3,
+            "along {along}, across {across}"
+        );
+        for step in 1..200 {
+            let robot = robot_at(step as f64);
+            ekf_range_bearing(&mut obstacle, &robot, &measure(&robot));
+        }
+        assert!((obstacle.mean - truth).norm() < 5e-3, "{:?}", obstacle.mean);
     }
 }

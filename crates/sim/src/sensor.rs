@@ -37,20 +37,26 @@ pub struct Observation<const N: usize> {
     /// The noise covariance of a per-axis sensor, `diag(σ_j²)`; `None`:
     /// isotropic `variance · I`.
     pub covariance: Option<SMatrix<f64, N, N>>,
-    /// A range–bearing measurement of an obstacle from the robot (2-D):
-    /// the estimator fuses it by an EKF instead of `position` (which is
-    /// then the implied centre at the believed robot position, for logs).
+    /// A range–bearing measurement of an obstacle from the robot (2-D:
+    /// range and bearing; 3-D: range, azimuth and elevation): the
+    /// estimator fuses it by an EKF instead of `position` (which is then
+    /// the implied centre at the believed robot position, for logs).
     pub range_bearing: Option<RangeBearing>,
 }
 
 /// One range–bearing measurement `z = (|d|, atan2(d_y, d_x)) + noise` of
-/// the offset `d` from the robot's true centre to an obstacle's.
+/// the offset `d` from the robot's true centre to an obstacle's; in 3-D
+/// also the elevation `atan2(d_z, |d_xy|) + noise` (the bearing is then the
+/// azimuth).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RangeBearing {
     /// Measured range, metres.
     pub range: f64,
-    /// Measured bearing, radians in (−π, π].
+    /// Measured bearing (3-D: azimuth), radians in (−π, π].
     pub bearing: f64,
+    /// Measured elevation above the x–y plane, radians in [−π/2, π/2]
+    /// (3-D; 0 in 2-D). Its noise variance is `bearing_variance`.
+    pub elevation: f64,
     /// Range noise variance.
     pub range_variance: f64,
     /// Bearing noise variance (rad²).
@@ -118,7 +124,7 @@ impl Sensor {
     }
 
     /// If a measurement is due at `time`, the range and bearing of
-    /// `target − origin` (2-D; the first two components) with noise.
+    /// `target − origin` with noise (3-D: range, azimuth and elevation).
     pub(crate) fn poll_range_bearing<const N: usize>(
         &mut self,
         time: f64,
@@ -136,9 +142,26 @@ impl Sensor {
             None => (0.0, 0.0),
         };
         let bearing = dy.atan2(dx) + bearing_std * n_bearing;
+        // 3-D: the elevation's noise is drawn after the 2-D pair, so a 2-D
+        // sensor's stream is what it always was.
+        let (range, elevation) = if N == 3 {
+            let n_elevation = match &self.noise {
+                Some(normal) => normal.sample(&mut self.rng),
+                None => 0.0,
+            };
+            let planar = dx.hypot(dy);
+            (
+                planar.hypot(offset[2]),
+                (offset[2].atan2(planar) + bearing_std * n_elevation)
+                    .clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2),
+            )
+        } else {
+            (dx.hypot(dy), 0.0)
+        };
         Some(RangeBearing {
-            range: (dx.hypot(dy) + range_std * n_range).max(0.0),
+            range: (range + range_std * n_range).max(0.0),
             bearing: wrap_angle(bearing),
+            elevation,
             range_variance: range_std * range_std,
             bearing_variance: bearing_std * bearing_std,
         })

@@ -374,7 +374,7 @@ fn range_bearing_sensor_keys() {
             "[simulation]\n",
             "[sensors]\nrobot = { range_std = 0.2, bearing_std = 0.05, rate = 2.0 }\n\n[simulation]\n"
         )),
-        "case.toml: sensors.robot.range_std: a range-bearing sensor exists for the obstacles of a 2-D scenario only, got 0.2"
+        "case.toml: sensors.robot.range_std: a range-bearing sensor exists for the obstacles only (observed from the robot), got 0.2"
     );
     assert_eq!(
         message(&range_bearing("{ rate = 2.0 }")),

@@ -354,9 +354,13 @@ impl<const N: usize> Simulation<N> {
                 // is the implied centre at the believed robot position.
                 if let Some(measured) = sensor.poll_range_bearing(time, &self.position, truth) {
                     let mut position = believed_robot;
-                    position[0] += measured.range * measured.bearing.cos();
+                    let planar = measured.range * measured.elevation.cos();
+                    position[0] += planar * measured.bearing.cos();
                     if N > 1 {
-                        position[1] += measured.range * measured.bearing.sin();
+                        position[1] += planar * measured.bearing.sin();
+                    }
+                    if N > 2 {
+                        position[2] += measured.range * measured.elevation.sin();
                     }
                     self.observations.push(Observation {
                         body: Body::Obstacle(index),

@@ -37,11 +37,11 @@ pub(super) fn sensors<const N: usize>(
                         "give either std or range_std and bearing_std, not both",
                     ));
                 }
-                if path != "sensors.obstacles" || N != 2 {
+                if path != "sensors.obstacles" {
                     return Err(check.invalid(
                         &format!("{path}.range_std"),
                         range,
-                        "a range-bearing sensor exists for the obstacles of a 2-D scenario only",
+                        "a range-bearing sensor exists for the obstacles only (observed from the robot)",
                     ));
                 }
                 Some([
