@@ -244,12 +244,13 @@ fn isotropic_only_settings_are_refused() {
         )),
         "case.toml: controller.confidence: is not supported: the scenario has anisotropic beliefs (cov, or std per axis); the paper's R_Δ assumes an isotropic belief (use max_collision_probability), got 0.9"
     );
-    assert_eq!(
-        message(&edit(
+    // A path-risk budget runs on the tube measure under Σ: accepted.
+    assert!(
+        parse(&edit(
             "max_collision_probability = 0.05",
             "path_risk = 0.05"
-        )),
-        "case.toml: controller.path_risk: is not supported: the scenario has anisotropic beliefs (cov, or std per axis); the path-risk tube measure assumes isotropic beliefs (use max_collision_probability), got 0.05"
+        ))
+        .is_ok()
     );
     // `k = "auto"` and the admissibility gate work on the star-shaped
     // Δ-regions (pnf_core::convergence): accepted.

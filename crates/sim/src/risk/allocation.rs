@@ -83,7 +83,7 @@ pub fn allocate<const N: usize>(
     let world = start.levels.threshold;
     let belief = super::planning::planning_belief(scenario);
     let mut peak = belief.clone();
-    peak.robot.variance = super::planning::peak_variance(scenario);
+    peak.robot = super::planning::peak_belief(scenario);
     let (low, high) = (LEVEL_RANGE.0.ln(), LEVEL_RANGE.1.ln());
     let evaluate = |x: &[f64]| -> Option<RiskPrediction> {
         let levels = ControllerLevels {

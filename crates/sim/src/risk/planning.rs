@@ -82,14 +82,26 @@ pub fn robot_belief_at<const N: usize>(
 /// a static estimator or a silent sensor): the Δ-regions breathe between
 /// the two as the filter predicts and updates.
 pub fn peak_variance<const N: usize>(scenario: &TypedScenario<'_, N>) -> f64 {
+    peak_belief(scenario).variance
+}
+
+/// The robot belief at the time of [`peak_variance`] (its full
+/// covariance there, for an anisotropic belief: the one whose largest
+/// eigenvalue peaks; the first such time on ties).
+pub fn peak_belief<const N: usize>(
+    scenario: &TypedScenario<'_, N>,
+) -> crate::belief::BodyBelief<N> {
     let start = planning_time(scenario);
     let rate = scenario.sensors().robot.rate;
     let dt = scenario.simulation().time_step;
-    let mut peak = robot_variance_at(scenario, start);
+    let mut peak = robot_belief_at(scenario, start);
     if rate > 0.0 && scenario.simulation().estimator != EstimatorKind::Static {
         let steps = ((1.0 / rate) / dt).ceil().clamp(1.0, 1000.0) as u64;
         for step in 1..=steps {
-            peak = peak.max(robot_variance_at(scenario, start + step as f64 * dt));
+            let candidate = robot_belief_at(scenario, start + step as f64 * dt);
+            if candidate.variance > peak.variance {
+                peak = candidate;
+            }
         }
     }
     peak

@@ -1,10 +1,10 @@
 //! What a scenario with anisotropic beliefs (a `cov`, a per-axis `std` of
 //! a body, or a per-axis sensor with the Kalman estimator) may ask for:
 //! only what handles a full covariance. The confidence threshold (the
-//! paper's `R_Δ`, an isotropic construction) and a path-risk budget are
-//! refused here rather than computed on isotropic numbers; `k = "auto"`
-//! and the admissibility gate work on the star-shaped Δ-regions
-//! (`pnf_core::convergence`).
+//! paper's `R_Δ`, an isotropic construction) is refused here rather than
+//! computed on isotropic numbers; `k = "auto"` and the admissibility gate
+//! work on the star-shaped Δ-regions (`pnf_core::convergence`), a
+//! path-risk budget on the tube measure under Σ (`pnf_core::risk`).
 
 use super::super::error::ScenarioError;
 use super::super::{ControllerSpec, ThresholdSpec};
@@ -31,10 +31,6 @@ pub(crate) fn threshold(check: &Check<'_>, threshold: ThresholdSpec) -> Result<(
             c,
             &format!("is not supported: {REASON}; the paper's R_Δ assumes an isotropic belief (use max_collision_probability)"),
         )),
-        ThresholdSpec::PathRisk { budget, .. } => Err(check.invalid(
-            "controller.path_risk",
-            budget,
-            &format!("is not supported: {REASON}; the path-risk tube measure assumes isotropic beliefs (use max_collision_probability)"),
-        )),
+        ThresholdSpec::PathRisk { .. } => Ok(()),
     }
 }
