@@ -244,3 +244,68 @@ fn path_risk_cov_combines_and_names_bad_covariances() {
         Err(RiskError::InvalidArgument { .. })
     ));
 }
+
+// Guards continuity at isotropy and the absence of NaN: a covariance
+// s²I + tiny tilt (eigenvalue ratio 1 + 1e-8) gives the isotropic measure
+// to 1e-7 relative, and 60 random 2-D inputs (eigenvalue ratios 1…1e5,
+// rotations, 2–6-point paths, means inside and outside the tube) give
+// finite p, 1 − p in [0, 1] summing to 1 within their error estimate.
+#[test]
+fn near_isotropic_is_continuous_and_random_inputs_are_finite() {
+    let path = [
+        Vector2::new(-3.0, 1.0),
+        Vector2::new(0.5, 2.0),
+        Vector2::new(3.0, 0.0),
+    ];
+    let mean = Vector2::new(0.2, -0.4);
+    let iso = tube_probability_with(&path, 0.7, &mean, 0.3, &options()).expect("iso");
+    let near = tube_probability_cov(
+        &path,
+        0.7,
+        &mean,
+        &tilted(0.3f64.sqrt() * (1.0 + 5e-9), 0.3f64.sqrt(), 0.4),
+        &options(),
+    )
+    .expect("near");
+    assert!(
+        (near.probability / iso.probability - 1.0).abs() < 1e-7,
+        "{near:?} vs {iso:?}"
+    );
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut uniform = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for case in 0..60 {
+        let across = 0.05 + 0.5 * uniform();
+        let ratio = 10f64.powf(5.0 * uniform());
+        let sigma = tilted(
+            across * ratio.sqrt(),
+            across,
+            std::f64::consts::TAU * uniform(),
+        );
+        let points = 2 + (case % 5);
+        let path: Vec<Vector2<f64>> = (0..points)
+            .map(|_| Vector2::new(8.0 * uniform() - 4.0, 8.0 * uniform() - 4.0))
+            .collect();
+        let mean = Vector2::new(10.0 * uniform() - 5.0, 10.0 * uniform() - 5.0);
+        let radius = 0.2 + uniform();
+        let options = TubeOptions {
+            relative_tolerance: 1e-6,
+            ..TubeOptions::default()
+        };
+        let p = tube_probability_cov(&path, radius, &mean, &sigma, &options)
+            .unwrap_or_else(|e| panic!("case {case}: {e}"));
+        assert!(
+            p.probability.is_finite() && p.complement.is_finite(),
+            "case {case}: {p:?}"
+        );
+        assert!((0.0..=1.0).contains(&p.probability) && (0.0..=1.0).contains(&p.complement));
+        assert!(
+            (p.probability + p.complement - 1.0).abs() <= 2.0 * p.error_estimate + 1e-12,
+            "case {case}: {p:?}"
+        );
+    }
+}
