@@ -15,7 +15,10 @@
 //!    regions pairwise disjoint (`|q_i − q_j| > r_i^Δ + r_j^Δ`) and away
 //!    from the boundary (`|q_i| + r_i^Δ < ρ_f`). In both threshold modes
 //!    `p_i` decreases with distance, so these balls are exactly the
-//!    complement of the free set.
+//!    complement of the free set. With a full covariance the regions are
+//!    no balls: the same conditions are checked on the star-shaped sets
+//!    `{β_i ≤ 0}` and `{β_0 > 0}` ([`StarRegion`], `regions.rs`), and
+//!    part 2 does not apply (only the certificate decides).
 //! 2. **The paper's bound** ([`paper_bound()`], [`PaperBound`], Eq. N
 //!    epsilon): `N(ε) = (1/(2ε)) · max√γ_d · Σ_{i=0..N} max‖∇β_i‖` with
 //!    `max√γ_d = ρ_0 + |q_d|` (the paper's "R_0 + ‖q_d‖") and the appendix
