@@ -344,3 +344,33 @@ fn three_dimensional_regions() {
     let report = admissibility(&field, &Vector3::new(-8.0, -3.0, 0.0)).expect("check");
     assert!(report.is_admissible(), "{report}");
 }
+
+// Guards determinism of the parallel certificate: one thread and three
+// threads give the identical certificate (critical points, counts, Morse
+// sums), on an anisotropic and an isotropic scene.
+#[test]
+fn certificate_does_not_depend_on_the_thread_count() {
+    let anisotropic = scene_2d(
+        [Vector2::new(4.0, 0.3), Vector2::new(-3.0, 5.0)],
+        [tilted(1.2, 0.2, 1.4), tilted(0.6, 0.3, 0.3)],
+        2.0,
+    );
+    let isotropic = Scene {
+        covariances: None,
+        ..anisotropic.clone()
+    };
+    for scene in [anisotropic, isotropic] {
+        let field = PnfField::new(&scene).expect("valid");
+        let run = |threads: usize| {
+            let options = CheckOptions {
+                seeds_per_axis: 8,
+                threads,
+                ..CheckOptions::default()
+            };
+            pnf_core::convergence::certify(&field, 19.0, &options).expect("certificate")
+        };
+        let one = run(1);
+        assert!(one.seeds > 0);
+        assert_eq!(one, run(3));
+    }
+}

@@ -28,6 +28,10 @@
 //!   `Σ (−1)^{index} = χ = 1 + M(−1)^{N−1}`; the certificate records both
 //!   sums.
 //! * **Pass.** No spurious minimum, no degenerate point, and the sums agree.
+//! * **Threads.** The seeds' searches are independent and run on
+//!   [`CheckOptions::threads`] threads; their outcomes are merged in seed
+//!   order, so the certificate is the same whatever the thread count
+//!   (tested).
 
 use super::regions::StarRegion;
 use super::{CheckError, CheckOptions, outward_direction, radius_and_variance};
@@ -160,25 +164,19 @@ pub fn certify<const N: usize>(
     };
     let mut seeds_all = seed_points::<N>(domain, options);
     seeds_all.extend(channel_points(field, domain)?);
-    for seed in seeds_all {
-        if !field.sample(&seed)?.free {
+    // Each seed's search is independent; they run on the available cores
+    // and are merged in seed order, so the result does not depend on the
+    // thread count.
+    for outcome in search_seeds(field, &seeds_all, domain, options) {
+        let Some((reached_target, points)) = outcome? else {
             continue;
-        }
+        };
         seeds += 1;
-        let end = flow(field, seed, domain, options)?;
-        let mut starts = vec![seed];
-        if end.reached {
+        if reached_target {
             reaching += 1;
-        } else {
-            starts.push(end.end);
         }
-        if let Some(slowest) = end.slowest {
-            starts.push(slowest);
-        }
-        for start in starts {
-            if let Some((q, (g, h))) = newton(field, start, domain, options)? {
-                record(classify(field, q, g, h)?, &mut found);
-            }
+        for point in points {
+            record(point, &mut found);
         }
     }
     let mut binding = 0i64;
@@ -198,6 +196,89 @@ pub fn certify<const N: usize>(
         morse_sum,
         expected_morse_sum,
     })
+}
+
+/// What one seed's search gives: `None` if the seed is not free, else
+/// whether its flow reached the target and the critical points its Newton
+/// searches accepted (in the order of their starts).
+type SeedOutcome<const N: usize> = Result<Option<(bool, Vec<CriticalPoint<N>>)>, CheckError>;
+
+/// The search from one seed (module docs): flow, then Newton from the
+/// seed, the flow's end (if it did not reach the target) and its slowest
+/// point.
+fn search_seed<const N: usize>(
+    field: &PnfField<N>,
+    seed: SVector<f64, N>,
+    domain: f64,
+    options: &CheckOptions,
+) -> SeedOutcome<N> {
+    if !field.sample(&seed)?.free {
+        return Ok(None);
+    }
+    let end = flow(field, seed, domain, options)?;
+    let mut starts = vec![seed];
+    if !end.reached {
+        starts.push(end.end);
+    }
+    if let Some(slowest) = end.slowest {
+        starts.push(slowest);
+    }
+    let mut points = Vec::new();
+    for start in starts {
+        if let Some((q, (g, h))) = newton(field, start, domain, options)? {
+            points.push(classify(field, q, g, h)?);
+        }
+    }
+    Ok(Some((end.reached, points)))
+}
+
+/// [`search_seed`] for every seed, on [`CheckOptions::threads`] threads
+/// (0: the available cores; seeds claimed one at a time from a shared
+/// counter); the outcomes are returned in seed order.
+fn search_seeds<const N: usize>(
+    field: &PnfField<N>,
+    seeds: &[SVector<f64, N>],
+    domain: f64,
+    options: &CheckOptions,
+) -> Vec<SeedOutcome<N>> {
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let threads = match options.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
+    .min(seeds.len().max(1));
+    if threads <= 1 {
+        return seeds
+            .iter()
+            .map(|&seed| search_seed(field, seed, domain, options))
+            .collect();
+    }
+    let next = AtomicUsize::new(0);
+    let outcomes: Mutex<Vec<Option<SeedOutcome<N>>>> =
+        Mutex::new((0..seeds.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| {
+                loop {
+                    let index = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&seed) = seeds.get(index) else {
+                        break;
+                    };
+                    let outcome = search_seed(field, seed, domain, options);
+                    if let Ok(mut slots) = outcomes.lock() {
+                        slots[index] = Some(outcome);
+                    }
+                }
+            });
+        }
+    });
+    outcomes
+        .into_inner()
+        .unwrap_or_default()
+        .into_iter()
+        .map(|outcome| outcome.unwrap_or(Ok(None)))
+        .collect()
 }
 
 /// `(−1)^{index}` of a critical point of `φ` in `N` dimensions (a maximum

@@ -140,10 +140,14 @@ pub struct CheckOptions {
     pub newton_iterations: usize,
     /// Accepted gradient-flow steps per start point before Newton polishing.
     pub flow_steps: usize,
+    /// Worker threads for the seeds' searches (0: the available cores).
+    /// The result does not depend on it: outcomes are merged in seed order.
+    pub threads: usize,
 }
 
 impl Default for CheckOptions {
-    /// 16 cells per axis, seed 1, `max_k = 1024`, 30 Newton iterations, 400 flow steps.
+    /// 16 cells per axis, seed 1, `max_k = 1024`, 30 Newton iterations, 400
+    /// flow steps, threads on every available core.
     fn default() -> Self {
         CheckOptions {
             seeds_per_axis: 16,
@@ -151,6 +155,7 @@ impl Default for CheckOptions {
             max_k: 1024.0,
             newton_iterations: 30,
             flow_steps: 400,
+            threads: 0,
         }
     }
 }
