@@ -33,7 +33,7 @@ j in {0, +-2, +-8, +-24}, clipped to [-r, r], and the y where
 the inner radius sqrt(r^2 - y^2) equals |m_inner| + j s_inner for each inner
 axis), then adaptive Gauss-Legendre (NODES points; a panel is accepted when
 its value and the sum of its halves agree to TOL of the level's total,
-component-wise, with a floor of 1e-12 of the sum of panel moduli for
+for p and q each, for the gradient and the Hessian norm-wise (max norm), with a floor of 1e-12 of the sum of panel moduli for
 components that cancel; both updated as panels are refined). Working precision DPS = 75 digits (mpmath with
 the gmpy2 backend); mpmath's exponent range is unbounded, so tails to
 1e-300 and below need no extra digits (every difference of normal CDFs is
@@ -66,6 +66,7 @@ Usage: python3 covariance_reference_conditional.py [first [last]] > part.csv
 import math
 import os
 import random
+import signal
 import sys
 import time
 
@@ -143,7 +144,19 @@ def erfc(x):
 
 def innermost(ctx, r, m, s, lam):
     """Axis in closed form over [-r, r]: (P, T, [dP], [dT], [[d2P]], [[d2T]]).
-    Two erfc calls, each CDF taken on the side where it is below 1/2."""
+    Two erfc calls, each CDF taken on the side where it is below 1/2. P and
+    dP are differences that cancel where the chord is short (u - v = 2r/s
+    small, and u, v carry the rounding of m): computed with
+    log2(s/r) + log2(|m|/r) + 10 extra bits there."""
+    extra = 10 + max(0, mp.mag(s) - mp.mag(r)) + max(0, mp.mag(m) - mp.mag(r))
+    with mp.extraprec(min(extra, 4000)):
+        out = _innermost(ctx, r, m, s)
+    return [+out[0], +out[1], [+out[2][0]], [+out[3][0]]] + (
+        [[[+out[4][0][0]]], [[+out[5][0][0]]]] if ctx.hess else []
+    )
+
+
+def _innermost(ctx, r, m, s):
     u = (r - m) / s
     v = (-r - m) / s  # v < u
     # the CDF with the larger |argument| is skipped (0) where it is below
@@ -255,6 +268,14 @@ def level(ctx, r, m, s, lam):
         check += list(range(2 + ng, 2 + 2 * ng))
         if hess:
             check += list(range(2 + 2 * ng + per, 2 + 2 * ng + 2 * per))
+    # components judged together (norm-wise, like the self-check): the
+    # gradient of each form, the Hessian of each form
+    groups = [[0], [1], list(range(2, 2 + ng)), list(range(2 + ng, 2 + 2 * ng))]
+    if hess:
+        base = 2 + 2 * ng
+        groups += [list(range(base, base + per)), list(range(base + per, base + 2 * per))]
+    check = [[i for i in grp if i in check] for grp in groups]
+    check = [grp for grp in check if grp]
     vals = adaptive(ctx, f, ts, check)
     P, T = vals[0], vals[1]
     gP = vals[2 : 2 + ng]
@@ -320,8 +341,9 @@ def adaptive(ctx, f, edges, check):
             total[i] += fine[i] - whole[i]
             mod[i] += abs(left[i]) + abs(right[i]) - abs(whole[i])
         if all(
-            abs(fine[i] - whole[i]) <= tol * max(abs(total[i]), floor * mod[i])
-            for i in check
+            max(abs(fine[i] - whole[i]) for i in grp)
+            <= tol * max(max(abs(total[i]) for i in grp), floor * max(mod[i] for i in grp))
+            for grp in check
         ):
             out = [o + fi for o, fi in zip(out, fine)]
         else:
@@ -582,7 +604,7 @@ def row(case):
         ";".join(fmt(x) for x in grad),
         mp.nstr(cp, 6),
         mp.nstr(cq, 6),
-        f"{ratio:g}",
+        f"{ratio:.10g}",
         regime,
     ]
     return ",".join(cells), checks
@@ -597,11 +619,20 @@ def main(argv):
     last = int(argv[2]) if len(argv) > 2 else len(todo)
     if first == 0:
         print(HEADER, flush=True)
+    limit = int(os.environ.get("ROW_TIME_LIMIT", "0"))  # seconds, 0: none
+
+    def alarm(signum, frame):
+        raise TimeoutError(f"over {limit} s")
+
+    signal.signal(signal.SIGALRM, alarm)
     for i in range(first, min(last, len(todo))):
         t0 = time.time()
         try:
+            signal.alarm(limit)
             line, checks = row(todo[i])
+            signal.alarm(0)
         except Exception as e:  # noqa: BLE001
+            signal.alarm(0)
             print(f"case {i} {todo[i]}: FAILED {e!r}", file=sys.stderr, flush=True)
             continue
         worst = max(checks.values())
