@@ -173,7 +173,7 @@ fn readme_example_is_what_the_tool_prints() {
     assert_eq!(printed.lines().collect::<Vec<_>>(), shown);
 }
 
-// Guards the full-covariance form end to end: every n = 2 row of the
+// Guards the full-covariance form end to end: every row of the
 // mpmath covariance table (crates/core/tests/data/covariance_reference.csv)
 // through text, p, q and the gradient within max(1e-12, 16·eps·cond), plus
 // a 3-D row with isotropic Σ equal to the isotropic form's output.
@@ -206,13 +206,22 @@ fn covariance_rows_match_the_reference_table_through_text() {
         let out: Vec<&str> = line.split(',').collect();
         assert_eq!(&out[..4], &r[..4], "inputs echoed");
         let tol = |cond: f64| (16.0 * f64::EPSILON * cond).max(1e-12);
+        // relative error; a truth below the double range (tails to 1e-28437
+        // in the table) parses as 0 and then the output must be 0 too
+        let relative = |got: f64, want: f64| {
+            if want == 0.0 {
+                got.abs()
+            } else {
+                ((got - want) / want).abs()
+            }
+        };
         let (cond_p, cond_q) = (parse(r[7]), parse(r[8]));
         assert!(
-            ((parse(out[4]) - parse(r[4])) / parse(r[4])).abs() <= tol(cond_p),
+            relative(parse(out[4]), parse(r[4])) <= tol(cond_p),
             "{line}"
         );
         assert!(
-            ((parse(out[5]) - parse(r[5])) / parse(r[5])).abs() <= tol(cond_q),
+            relative(parse(out[5]), parse(r[5])) <= tol(cond_q),
             "{line}"
         );
         let got: Vec<f64> = out[6].split(';').map(parse).collect();
