@@ -57,11 +57,15 @@ and the same over q, where R dp/dR = -g . grad p - tr(Sigma H) exactly
 
 Values printed to 50 significant digits. Deterministic (seeded cases).
 
+Cost: 2-D median 2 s per row (both orders and the condition pass, one
+core, 75 digits); 3-D about one inner 2-D quadrature per second at every
+outer node, i.e. half an hour or more per row (none computed yet).
+
 Usage: python3 covariance_reference_conditional.py [first [last]] > part.csv
-       (rows first..last-1 of cases(), header only when first == 0)
-       python3 covariance_reference_conditional.py old FILE
-       (recompute the inputs of FILE, print the largest disagreement with
-       its values)
+       (rows first..last-1 of cases(), header only when first == 0;
+       ROW_TIME_LIMIT=seconds skips, and reports on stderr, slower rows).
+       The committed table: rows 148..176 (the former polar inputs, lines
+       2-30), then 0..147, then the 3-D rows of covariance_reference_imhof.py.
 """
 import math
 import os
