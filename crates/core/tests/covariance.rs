@@ -6,9 +6,7 @@
 //!   order; the 3-D rows see tests/data/README.md); every row within
 //!   `max(1e-12, 16·eps·cond)` for p, q and, norm-wise, the gradient
 //!   (`cond` in the table: the sensitivity of p, or q, to relative
-//!   perturbations of g, R and every entry of Σ); rows the function does
-//!   not yet meet are in `covariance_reference_pending.csv`, checked by an
-//!   ignored test;
+//!   perturbations of g, R and every entry of Σ);
 //! * the gradient against central differences of p;
 //! * exactly and numerically isotropic Σ against `collision_probability`;
 //! * the degenerate limits (λ → 0) against the reduced problems;
@@ -177,22 +175,6 @@ fn check_table(text: &str) -> (usize, Vec<String>) {
 fn every_row_of_the_covariance_table_is_within_tolerance() {
     let (count, failures) = check_table(include_str!("data/covariance_reference.csv"));
     assert!(count >= 150, "{count} rows");
-    assert!(
-        failures.is_empty(),
-        "{} failing rows:\n{}",
-        failures.len(),
-        failures.join("\n")
-    );
-}
-
-// Guards the rows the function does not yet meet (moved out of the main
-// table so that the suite passes; see tests/data/README.md): 3-D deep
-// inside large balls (NoConvergence) and whatever else is listed there.
-#[test]
-#[ignore = "pending the cov3 fix (NoConvergence deep inside large balls, accuracy on the listed rows): un-ignore after it"]
-fn every_pending_row_of_the_covariance_table_is_within_tolerance() {
-    let (count, failures) = check_table(include_str!("data/covariance_reference_pending.csv"));
-    assert!(count >= 1, "{count} rows");
     assert!(
         failures.is_empty(),
         "{} failing rows:\n{}",
