@@ -15,7 +15,6 @@ robot's true paths.
 import math
 import os
 import sys
-import tempfile
 
 import matplotlib
 
@@ -23,31 +22,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
-from covariance_substitute import ROOT, ellipse, trace  # noqa: E402
+from covariance_substitute import ROOT, ellipse, substitute_copy, trace  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCENE = os.path.join(ROOT, "scenarios", "anisotropic-head-on.toml")
 MEAN, COV, RADIUS = (0.0, 0.0), ((4.0, 0.0), (0.0, 0.04)), 1.0
 
 
-def substitute_copy():
-    text = open(SCENE).read().split("[expect]")[0]
-    text = text.replace(
-        'max_collision_probability = 0.05',
-        'max_collision_probability = 0.05\ncovariance_model = "largest_eigenvalue"',
-        1,
-    )
-    handle = tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False)
-    handle.write(text)
-    handle.close()
-    return handle.name
-
-
 def main():
     binary = sys.argv[1] if len(sys.argv) > 1 else os.path.join(
         ROOT, "target", "release", "examples", "trace"
     )
-    substitute = substitute_copy()
+    substitute = substitute_copy(SCENE)
     exact = trace(binary, SCENE, "pnf")
     lmax = trace(binary, substitute, "pnf")
     os.unlink(substitute)

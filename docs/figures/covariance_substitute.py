@@ -46,12 +46,15 @@ def trace(binary, scene, controller):
     return xs, ys
 
 
-def substitute_copy():
-    text = open(SCENE).read()
+def substitute_copy(scene=SCENE):
+    """A temporary copy of `scene` (its [expect] dropped) that steers by the
+    lambda_max I substitute; the caller deletes it."""
+    text = open(scene).read()
     text = text.split("[expect]")[0]
     text = text.replace(
-        'admissibility = "ignore"',
-        'admissibility = "ignore"\ncovariance_model = "largest_eigenvalue"',
+        "[controller]\n",
+        '[controller]\ncovariance_model = "largest_eigenvalue"\n',
+        1,
     )
     handle = tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False)
     handle.write(text)

@@ -108,7 +108,7 @@ fn boundary_is_the_level_set_along_each_ray() {
     for k in 0..64 {
         let angle = 0.1 + k as f64 * std::f64::consts::TAU / 64.0;
         let u = Vector2::new(angle.cos(), angle.sin());
-        let r = region.radius_along(&field, &u).expect("root");
+        let r = region.radius_along(&u).expect("root");
         let beta = |t: f64| {
             field
                 .beta(1, &(region.centre() + u * (t * r)))
@@ -137,13 +137,13 @@ fn extents_match_dense_sampling() {
     let field = PnfField::new(&scene).expect("valid");
     for i in 0..2 {
         let region = StarRegion::obstacle(&field, i).expect("ok").expect("binds");
-        let (lo, hi) = region.extent(&field).expect("extent");
+        let (lo, hi) = region.extent().expect("extent");
         let mut dense_lo = f64::INFINITY;
         let mut dense_hi: f64 = 0.0;
         for k in 0..20_000 {
             let angle = k as f64 * std::f64::consts::TAU / 20_000.0;
             let r = region
-                .radius_along(&field, &Vector2::new(angle.cos(), angle.sin()))
+                .radius_along(&Vector2::new(angle.cos(), angle.sin()))
                 .expect("root");
             dense_lo = dense_lo.min(r);
             dense_hi = dense_hi.max(r);
@@ -319,7 +319,7 @@ fn three_dimensional_regions() {
     };
     let field = PnfField::new(&scene).expect("valid");
     let region = StarRegion::obstacle(&field, 0).expect("ok").expect("binds");
-    let (lo, hi) = region.extent(&field).expect("extent");
+    let (lo, hi) = region.extent().expect("extent");
     let mut state = 0x9E37_79B9_7F4A_7C15u64;
     let mut next = || {
         state ^= state << 13;
@@ -333,7 +333,7 @@ fn three_dimensional_regions() {
         let angle = std::f64::consts::TAU * next();
         let ring = (1.0 - z * z).sqrt();
         let u = Vector3::new(ring * angle.cos(), ring * angle.sin(), z);
-        let r = region.radius_along(&field, &u).expect("root");
+        let r = region.radius_along(&u).expect("root");
         let beta = field.beta(1, &(region.centre() + u * r)).expect("beta");
         assert!(beta.abs() < 1e-12 * 0.05);
         dense_lo = dense_lo.min(r);

@@ -52,15 +52,33 @@ fn assert_close(label: &str, got: f64, want: f64, estimate: f64) {
     );
 }
 
+/// A three-point path and a mean beside it (radius 0.7 and variance 0.3 in
+/// the tests that use it).
+fn three_point_scene() -> ([Vector2<f64>; 3], Vector2<f64>) {
+    (
+        [
+            Vector2::new(-3.0, 1.0),
+            Vector2::new(0.5, 2.0),
+            Vector2::new(3.0, 0.0),
+        ],
+        Vector2::new(0.2, -0.4),
+    )
+}
+
+/// Marsaglia's xorshift64 from `seed`: 53 random bits per call.
+fn xorshift(mut state: u64) -> impl FnMut() -> u64 {
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state >> 11
+    }
+}
+
 // Guards the isotropic route: Σ = s²I exactly gives the isotropic measure.
 #[test]
 fn isotropic_covariance_is_the_isotropic_measure() {
-    let path = [
-        Vector2::new(-3.0, 1.0),
-        Vector2::new(0.5, 2.0),
-        Vector2::new(3.0, 0.0),
-    ];
-    let mean = Vector2::new(0.2, -0.4);
+    let (path, mean) = three_point_scene();
     let iso = tube_probability_with(&path, 0.7, &mean, 0.3, &options()).expect("iso");
     let full = tube_probability_cov(&path, 0.7, &mean, &(Matrix2::identity() * 0.3), &options())
         .expect("full");
@@ -154,13 +172,9 @@ fn bent_path_matches_monte_carlo() {
     let radius = 0.5;
     let p = tube_probability_cov(&path, radius, &mean, &sigma, &options()).expect("p");
     let cholesky = sigma.cholesky().expect("SPD").l();
-    let mut state = 0x2545_F491_4F6C_DD1Du64;
-    let mut uniform = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    };
+    let mut bits = xorshift(0x2545_F491_4F6C_DD1D);
+    // In (0, 1): the logarithm below never sees 0.
+    let mut uniform = || (bits() as f64 + 0.5) / (1u64 << 53) as f64;
     let draws = 400_000;
     let mut hits = 0usize;
     for _ in 0..draws / 2 {
@@ -252,12 +266,7 @@ fn path_risk_cov_combines_and_names_bad_covariances() {
 // finite p, 1 − p in [0, 1] summing to 1 within their error estimate.
 #[test]
 fn near_isotropic_is_continuous_and_random_inputs_are_finite() {
-    let path = [
-        Vector2::new(-3.0, 1.0),
-        Vector2::new(0.5, 2.0),
-        Vector2::new(3.0, 0.0),
-    ];
-    let mean = Vector2::new(0.2, -0.4);
+    let (path, mean) = three_point_scene();
     let iso = tube_probability_with(&path, 0.7, &mean, 0.3, &options()).expect("iso");
     let near = tube_probability_cov(
         &path,
@@ -271,13 +280,8 @@ fn near_isotropic_is_continuous_and_random_inputs_are_finite() {
         (near.probability / iso.probability - 1.0).abs() < 1e-7,
         "{near:?} vs {iso:?}"
     );
-    let mut state = 0x9E37_79B9_7F4A_7C15u64;
-    let mut uniform = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut bits = xorshift(0x9E37_79B9_7F4A_7C15);
+    let mut uniform = || bits() as f64 / (1u64 << 53) as f64;
     for case in 0..60 {
         let across = 0.05 + 0.5 * uniform();
         let ratio = 10f64.powf(5.0 * uniform());

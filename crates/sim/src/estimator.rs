@@ -166,60 +166,79 @@ fn kalman_update_full<const N: usize>(
 
 /// EKF update of an obstacle `belief` with a range–bearing measurement
 /// taken from the robot, whose belief is `robot` (module docs): `h(x) =
-/// (|x − q̂|, atan2(x − q̂))` linearised at the obstacle mean,
+/// (|x − q̂|, atan2(x − q̂))` (3-D: range, azimuth, elevation,
+/// [`range_bearing_3d`]) linearised at the obstacle mean,
 /// `S = H (P + P_r) Hᵀ + R` (the robot's uncertainty enters as extra
 /// measurement noise; the filters are per body, without cross
-/// covariance), `K = P Hᵀ S⁻¹`, Joseph-form update with `R + H P_r Hᵀ`.
-/// Within 1e-9 of the robot mean the bearing is undefined: the measurement
-/// is skipped.
+/// covariance), `K = P Hᵀ S⁻¹`, Joseph-form update with `R + H P_r Hᵀ`;
+/// the angles share the bearing variance. Where the measurement model is
+/// undefined (within 1e-9 of the robot mean; in 3-D of the vertical axis
+/// through it) the measurement is skipped.
 fn ekf_range_bearing<const N: usize>(
     belief: &mut BodyBelief<N>,
     robot: &BodyBelief<N>,
     measured: &RangeBearing,
 ) {
-    if N == 3 {
-        ekf_range_bearing_3d(belief, robot, measured);
-        return;
-    }
-    if N != 2 {
-        return;
-    }
     let p = belief.covariance_matrix();
-    let p = nalgebra::Matrix2::from_column_slice(p.as_slice());
-    let p_robot = nalgebra::Matrix2::from_column_slice(robot.covariance_matrix().as_slice());
-    let (dx, dy) = (
-        belief.mean[0] - robot.mean[0],
-        belief.mean[1] - robot.mean[1],
-    );
-    let rho2 = dx * dx + dy * dy;
-    let rho = rho2.sqrt();
-    if rho < 1e-9 {
+    let p_robot = robot.covariance_matrix();
+    let Some((predicted, h)) = range_bearing_model(&(belief.mean - robot.mean)) else {
         return;
-    }
-    let h = nalgebra::Matrix2::new(dx / rho, dy / rho, -dy / rho2, dx / rho2);
-    let noise =
-        nalgebra::Matrix2::new(measured.range_variance, 0.0, 0.0, measured.bearing_variance)
-            + h * p_robot * h.transpose();
+    };
+    let noise = SMatrix::<f64, N, N>::from_diagonal(&SVector::<f64, N>::from_fn(|j, _| {
+        if j == 0 {
+            measured.range_variance
+        } else {
+            measured.bearing_variance
+        }
+    })) + h * p_robot * h.transpose();
     let s = h * p * h.transpose() + noise;
     let Some(inverse) = s.try_inverse() else {
         return;
     };
     let gain = p * h.transpose() * inverse;
-    let innovation = nalgebra::Vector2::new(
-        measured.range - rho,
-        wrap_angle(measured.bearing - dy.atan2(dx)),
-    );
+    let innovation = SVector::<f64, N>::from_fn(|j, _| match j {
+        0 => measured.range - predicted[0],
+        1 => wrap_angle(measured.bearing - predicted[1]),
+        _ => measured.elevation - predicted[2],
+    });
     let step = gain * innovation;
-    let keep = nalgebra::Matrix2::identity() - gain * h;
+    let keep = SMatrix::<f64, N, N>::identity() - gain * h;
     let posterior = keep * p * keep.transpose() + gain * noise * gain.transpose();
     let posterior = (posterior + posterior.transpose()) * 0.5;
-    let mut mean = belief.mean;
-    mean[0] += step[0];
-    mean[1] += step[1];
-    *belief = BodyBelief::with_covariance(
-        mean,
-        SMatrix::<f64, N, N>::from_column_slice(posterior.as_slice()),
-    );
+    *belief = BodyBelief::with_covariance(belief.mean + step, posterior);
+}
+
+/// The measurement `h(d)` of the offset `d` and its Jacobian in `N`
+/// dimensions: 2-D `(|d|, atan2(d_y, d_x))`, 3-D [`range_bearing_3d`];
+/// `None` where it is undefined (and for other dimensions).
+fn range_bearing_model<const N: usize>(
+    d: &SVector<f64, N>,
+) -> Option<(SVector<f64, N>, SMatrix<f64, N, N>)> {
+    match N {
+        2 => {
+            let (dx, dy) = (d[0], d[1]);
+            let rho2 = dx * dx + dy * dy;
+            let rho = rho2.sqrt();
+            if rho < 1e-9 {
+                return None;
+            }
+            let h = [rho, dy.atan2(dx)];
+            // Row-major rows (∂ρ/∂d, ∂θ/∂d).
+            let jacobian = [dx / rho, dy / rho, -dy / rho2, dx / rho2];
+            Some((
+                SVector::<f64, N>::from_fn(|i, _| h[i]),
+                SMatrix::<f64, N, N>::from_fn(|i, j| jacobian[2 * i + j]),
+            ))
+        }
+        3 => {
+            let (h, jacobian) = range_bearing_3d(&nalgebra::Vector3::new(d[0], d[1], d[2]))?;
+            Some((
+                SVector::<f64, N>::from_fn(|i, _| h[i]),
+                SMatrix::<f64, N, N>::from_fn(|i, j| jacobian[(i, j)]),
+            ))
+        }
+        _ => None,
+    }
 }
 
 /// `h(d) = (|d|, atan2(d_y, d_x), atan2(d_z, |d_xy|))` and its Jacobian
@@ -249,55 +268,6 @@ pub(crate) fn range_bearing_3d(
         planar / rho2,
     );
     Some((h, jacobian))
-}
-
-/// [`ekf_range_bearing`] in 3-D: range, azimuth (`bearing`) and elevation,
-/// the two angles with the same noise variance; the same linearisation,
-/// robot-noise treatment and Joseph form. Skipped where
-/// [`range_bearing_3d`] is undefined.
-fn ekf_range_bearing_3d<const N: usize>(
-    belief: &mut BodyBelief<N>,
-    robot: &BodyBelief<N>,
-    measured: &RangeBearing,
-) {
-    use nalgebra::{Matrix3, Vector3};
-    let p = Matrix3::from_column_slice(belief.covariance_matrix().as_slice());
-    let p_robot = Matrix3::from_column_slice(robot.covariance_matrix().as_slice());
-    let d = Vector3::new(
-        belief.mean[0] - robot.mean[0],
-        belief.mean[1] - robot.mean[1],
-        belief.mean[2] - robot.mean[2],
-    );
-    let Some((predicted, h)) = range_bearing_3d(&d) else {
-        return;
-    };
-    let noise = Matrix3::from_diagonal(&Vector3::new(
-        measured.range_variance,
-        measured.bearing_variance,
-        measured.bearing_variance,
-    )) + h * p_robot * h.transpose();
-    let s = h * p * h.transpose() + noise;
-    let Some(inverse) = s.try_inverse() else {
-        return;
-    };
-    let gain = p * h.transpose() * inverse;
-    let innovation = Vector3::new(
-        measured.range - predicted[0],
-        wrap_angle(measured.bearing - predicted[1]),
-        measured.elevation - predicted[2],
-    );
-    let step = gain * innovation;
-    let keep = Matrix3::identity() - gain * h;
-    let posterior = keep * p * keep.transpose() + gain * noise * gain.transpose();
-    let posterior = (posterior + posterior.transpose()) * 0.5;
-    let mut mean = belief.mean;
-    for axis in 0..3 {
-        mean[axis] += step[axis];
-    }
-    *belief = BodyBelief::with_covariance(
-        mean,
-        SMatrix::<f64, N, N>::from_column_slice(posterior.as_slice()),
-    );
 }
 
 fn apply_gain<const N: usize>(

@@ -181,11 +181,7 @@ impl Sensor {
 
     /// The noise covariance of a per-axis sensor (`None`: isotropic).
     pub(crate) fn covariance<const N: usize>(&self) -> Option<SMatrix<f64, N, N>> {
-        self.axes.map(|axes| {
-            SMatrix::<f64, N, N>::from_diagonal(&SVector::<f64, N>::from_fn(|j, _| {
-                axes[j] * axes[j]
-            }))
-        })
+        axes_covariance(self.axes)
     }
 
     /// If an observation is due at `time`, measure `truth`.
@@ -211,6 +207,15 @@ impl Sensor {
         };
         Some((truth + noise, self.variance))
     }
+}
+
+/// `diag(σ_j²)` of per-axis noise STDs (`None`: an isotropic sensor).
+pub(crate) fn axes_covariance<const N: usize>(
+    axes: Option<[f64; 3]>,
+) -> Option<SMatrix<f64, N, N>> {
+    axes.map(|axes| {
+        SMatrix::<f64, N, N>::from_diagonal(&SVector::<f64, N>::from_fn(|j, _| axes[j] * axes[j]))
+    })
 }
 
 /// `angle` wrapped into (−π, π].

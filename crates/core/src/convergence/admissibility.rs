@@ -87,6 +87,31 @@ pub struct Admissibility {
 }
 
 impl Admissibility {
+    /// The report from the extents (the radii are their largest values)
+    /// and the issues found, with the positions messages need.
+    fn new<const N: usize>(
+        scene: &crate::field::Scene<N>,
+        start: &SVector<f64, N>,
+        region_extents: Vec<Option<(f64, f64)>>,
+        free_world_extent: Option<(f64, f64)>,
+        issues: Vec<AdmissibilityIssue>,
+    ) -> Self {
+        Admissibility {
+            region_radii: region_extents.iter().map(|e| e.map(|e| e.1)).collect(),
+            free_world_radius: free_world_extent.map(|e| e.1),
+            region_extents,
+            free_world_extent,
+            issues,
+            start: start.iter().copied().collect(),
+            target: scene.target.iter().copied().collect(),
+            obstacle_means: scene
+                .obstacles
+                .iter()
+                .map(|o| o.mean.iter().copied().collect())
+                .collect(),
+        }
+    }
+
     /// Whether no condition is violated.
     pub fn is_admissible(&self) -> bool {
         self.issues.is_empty()
@@ -154,20 +179,13 @@ pub fn admissibility<const N: usize>(
             }
         }
     }
-    Ok(Admissibility {
-        region_extents: region_radii.iter().map(|r| r.map(|r| (r, r))).collect(),
-        free_world_extent: free_world_radius.map(|r| (r, r)),
-        region_radii,
-        free_world_radius,
+    Ok(Admissibility::new(
+        scene,
+        start,
+        region_radii.iter().map(|r| r.map(|r| (r, r))).collect(),
+        free_world_radius.map(|r| (r, r)),
         issues,
-        start: start.iter().copied().collect(),
-        target: scene.target.iter().copied().collect(),
-        obstacle_means: scene
-            .obstacles
-            .iter()
-            .map(|o| o.mean.iter().copied().collect())
-            .collect(),
-    })
+    ))
 }
 
 /// [`admissibility`] for a scene with a full covariance: the same
@@ -185,13 +203,13 @@ fn star_admissibility<const N: usize>(
             None
         }
         Some(world) => {
-            if !world.contains(field, start)? {
+            if !world.contains(start)? {
                 issues.push(AdmissibilityIssue::StartOutsideWorld);
             }
-            if !world.contains(field, &scene.target)? {
+            if !world.contains(&scene.target)? {
                 issues.push(AdmissibilityIssue::TargetOutsideWorld);
             }
-            Some(world.extent(field)?)
+            Some(world.extent()?)
         }
     };
     let mut regions = Vec::with_capacity(scene.obstacles.len());
@@ -199,25 +217,22 @@ fn star_admissibility<const N: usize>(
     for i in 0..scene.obstacles.len() {
         let region = StarRegion::obstacle(field, i)?;
         region_extents.push(match &region {
-            Some(r) => Some(r.extent(field)?),
+            Some(r) => Some(r.extent()?),
             None => None,
         });
         regions.push(region);
     }
     for (i, region) in regions.iter().enumerate() {
         let Some(region) = region else { continue };
-        if region.contains(field, start)? {
+        if region.contains(start)? {
             issues.push(AdmissibilityIssue::StartInRegion { obstacle: i });
         }
-        if region.contains(field, &scene.target)? {
+        if region.contains(&scene.target)? {
             issues.push(AdmissibilityIssue::TargetInRegion { obstacle: i });
         }
         if free_world.is_some() {
             let touches = field.beta(0, &region.centre())? <= 0.0
-                || region
-                    .minimum_on_boundary(field, |q| field.beta(0, q))?
-                    .value
-                    <= 0.0;
+                || region.minimum_on_boundary(|q| field.beta(0, q))?.value <= 0.0;
             if touches {
                 issues.push(AdmissibilityIssue::RegionTouchesBoundary { obstacle: i });
             }
@@ -231,12 +246,9 @@ fn star_admissibility<const N: usize>(
             if distance > 1.01 * (largest + other_largest) {
                 continue;
             }
-            let overlap = region.contains(field, &other.centre())?
-                || other.contains(field, &region.centre())?
-                || region
-                    .minimum_on_boundary(field, |q| field.beta(j + 1, q))?
-                    .value
-                    <= 0.0;
+            let overlap = region.contains(&other.centre())?
+                || other.contains(&region.centre())?
+                || region.minimum_on_boundary(|q| field.beta(j + 1, q))?.value <= 0.0;
             if overlap {
                 issues.push(AdmissibilityIssue::RegionsOverlap {
                     first: i,
@@ -245,20 +257,13 @@ fn star_admissibility<const N: usize>(
             }
         }
     }
-    Ok(Admissibility {
-        region_radii: region_extents.iter().map(|e| e.map(|e| e.1)).collect(),
-        free_world_radius: free_world_extent.map(|e| e.1),
+    Ok(Admissibility::new(
+        scene,
+        start,
         region_extents,
         free_world_extent,
         issues,
-        start: start.iter().copied().collect(),
-        target: scene.target.iter().copied().collect(),
-        obstacle_means: scene
-            .obstacles
-            .iter()
-            .map(|o| o.mean.iter().copied().collect())
-            .collect(),
-    })
+    ))
 }
 
 impl std::fmt::Display for AdmissibilityIssue {

@@ -385,17 +385,17 @@ fn star_channel_points<const N: usize>(
                 continue;
             }
             let u = (qb - qa) / d;
-            let ra = region.radius_along(field, &u)?;
-            let rb = other.radius_along(field, &(-u))?;
+            let ra = region.radius_along(&u)?;
+            let rb = other.radius_along(&(-u))?;
             if d > ra + rb {
                 out.push(qa + u * (ra + 0.5 * (d - ra - rb)));
             }
         }
         let norm = qa.norm();
         let direction = outward_direction(&qa);
-        let ra = region.radius_along(field, &direction)?;
+        let ra = region.radius_along(&direction)?;
         let outer = match &world {
-            Some(w) => w.radius_along(field, &direction)?,
+            Some(w) => w.radius_along(&direction)?,
             None => domain,
         };
         if norm + ra < outer {

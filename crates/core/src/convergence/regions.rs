@@ -37,6 +37,7 @@
 use crate::field::{FieldError, NavigationField, PnfField};
 use crate::roots::{RootFailure, brent};
 use nalgebra::SVector;
+use std::cell::OnceCell;
 
 /// Directions sampled on a 2-D boundary.
 pub const DIRECTIONS_2D: usize = 256;
@@ -49,15 +50,20 @@ const SMALLEST_STEP: f64 = 1e-9;
 /// Most pattern-search rounds per start (each tries `2(N − 1)` moves).
 const MAX_MOVES: usize = 400;
 
-/// A star-shaped set of the field: a Δ-region or the free world.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StarRegion<const N: usize> {
+/// A star-shaped set of a field: a Δ-region or the free world. Its
+/// boundary, sampled at the module's directions, is computed once (on
+/// first use) and shared by every extreme asked of it.
+#[derive(Debug, Clone)]
+pub struct StarRegion<'a, const N: usize> {
+    field: &'a PnfField<N>,
     /// The field term (0: workspace, `i + 1`: obstacle `i`).
     term: usize,
     /// The centre the set is star-shaped about.
     centre: SVector<f64, N>,
     /// A length scale to start the bracket from.
     scale: f64,
+    /// `(u, r(u))` at the sampled directions.
+    samples: OnceCell<Vec<(SVector<f64, N>, f64)>>,
 }
 
 /// A point on a boundary where a function of it is extreme.
@@ -69,10 +75,10 @@ pub struct BoundaryExtreme<const N: usize> {
     pub point: SVector<f64, N>,
 }
 
-impl<const N: usize> StarRegion<N> {
+impl<'a, const N: usize> StarRegion<'a, N> {
     /// Obstacle `i`'s Δ-region, or `None` when it is empty (`β_i > 0` at
     /// the mean, where `p_i` is largest).
-    pub fn obstacle(field: &PnfField<N>, i: usize) -> Result<Option<Self>, FieldError> {
+    pub fn obstacle(field: &'a PnfField<N>, i: usize) -> Result<Option<Self>, FieldError> {
         let scene = field.scene();
         let centre = scene.obstacles[i].mean;
         if field.beta(i + 1, &centre)? > 0.0 {
@@ -90,24 +96,28 @@ impl<const N: usize> StarRegion<N> {
             .max(0.0);
         let scale = scene.robot.radius + scene.obstacles[i].radius + 3.0 * spread;
         Ok(Some(StarRegion {
+            field,
             term: i + 1,
             centre,
             scale: scale.max(f64::MIN_POSITIVE),
+            samples: OnceCell::new(),
         }))
     }
 
     /// The free world, or `None` when it is empty (`β_0 ≤ 0` at the world
     /// centre, where leaving is least likely).
-    pub fn free_world(field: &PnfField<N>) -> Result<Option<Self>, FieldError> {
+    pub fn free_world(field: &'a PnfField<N>) -> Result<Option<Self>, FieldError> {
         let centre = SVector::<f64, N>::zeros();
         if field.beta(0, &centre)? <= 0.0 {
             return Ok(None);
         }
         let scene = field.scene();
         Ok(Some(StarRegion {
+            field,
             term: 0,
             centre,
             scale: (scene.world_radius - scene.robot.radius).max(f64::MIN_POSITIVE),
+            samples: OnceCell::new(),
         }))
     }
 
@@ -117,8 +127,8 @@ impl<const N: usize> StarRegion<N> {
     }
 
     /// Whether `q` is in the set (closed Δ-region; open free world).
-    pub fn contains(&self, field: &PnfField<N>, q: &SVector<f64, N>) -> Result<bool, FieldError> {
-        let beta = field.beta(self.term, q)?;
+    pub fn contains(&self, q: &SVector<f64, N>) -> Result<bool, FieldError> {
+        let beta = self.field.beta(self.term, q)?;
         Ok(if self.term == 0 {
             beta > 0.0
         } else {
@@ -136,15 +146,11 @@ impl<const N: usize> StarRegion<N> {
 
     /// `r(u)`: the distance from the centre to the boundary along the unit
     /// direction `u` (the module's rule).
-    pub fn radius_along(
-        &self,
-        field: &PnfField<N>,
-        u: &SVector<f64, N>,
-    ) -> Result<f64, FieldError> {
+    pub fn radius_along(&self, u: &SVector<f64, N>) -> Result<f64, FieldError> {
         // h < 0 inside, > 0 outside, increasing in r.
         let sign = if self.term == 0 { -1.0 } else { 1.0 };
         let h = |r: f64| -> Result<f64, FieldError> {
-            Ok(sign * field.beta(self.term, &(self.centre + u * r))?)
+            Ok(sign * self.field.beta(self.term, &(self.centre + u * r))?)
         };
         let failure = |reason: &'static str| FieldError::RegionBoundary {
             region: self.name(),
@@ -182,42 +188,60 @@ impl<const N: usize> StarRegion<N> {
     }
 
     /// The boundary point along `u`.
-    pub fn boundary_point(
-        &self,
-        field: &PnfField<N>,
-        u: &SVector<f64, N>,
-    ) -> Result<SVector<f64, N>, FieldError> {
-        Ok(self.centre + u * self.radius_along(field, u)?)
+    pub fn boundary_point(&self, u: &SVector<f64, N>) -> Result<SVector<f64, N>, FieldError> {
+        Ok(self.centre + u * self.radius_along(u)?)
+    }
+
+    /// `(u, r(u))` at the sampled directions, computed on first use.
+    fn samples(&self) -> Result<&[(SVector<f64, N>, f64)], FieldError> {
+        if self.samples.get().is_none() {
+            let sampled = directions::<N>()
+                .into_iter()
+                .map(|u| Ok((u, self.radius_along(&u)?)))
+                .collect::<Result<Vec<_>, FieldError>>()?;
+            // Set only here, after the `get` above: cannot be full.
+            let _ = self.samples.set(sampled);
+        }
+        Ok(self.samples.get().map_or(&[], Vec::as_slice))
     }
 
     /// The smallest value of `objective(boundary point)` over the boundary
     /// (numerical, module docs).
     pub fn minimum_on_boundary(
         &self,
-        field: &PnfField<N>,
         objective: impl Fn(&SVector<f64, N>) -> Result<f64, FieldError>,
     ) -> Result<BoundaryExtreme<N>, FieldError> {
-        let value_at = |u: &SVector<f64, N>| -> Result<(f64, SVector<f64, N>), FieldError> {
-            let point = self.boundary_point(field, u)?;
-            Ok((objective(&point)?, point))
-        };
-        let (_, value, point) = minimize_over_directions(value_at)?;
+        let value_at =
+            |u: &SVector<f64, N>, r: f64| -> Result<(f64, SVector<f64, N>), FieldError> {
+                let point = self.centre + u * r;
+                Ok((objective(&point)?, point))
+            };
+        let (value, point) = self.minimize(value_at)?;
         Ok(BoundaryExtreme { value, point })
     }
 
     /// `(smallest, largest)` distance from the centre to the boundary
     /// (numerical, module docs).
-    pub fn extent(&self, field: &PnfField<N>) -> Result<(f64, f64), FieldError> {
-        let radius = |u: &SVector<f64, N>| -> Result<(f64, SVector<f64, N>), FieldError> {
-            let r = self.radius_along(field, u)?;
-            Ok((r, self.centre + u * r))
-        };
-        let (_, smallest, _) = minimize_over_directions(radius)?;
-        let (_, negated, _) = minimize_over_directions(|u| {
-            let (r, p) = radius(u)?;
-            Ok((-r, p))
-        })?;
+    pub fn extent(&self) -> Result<(f64, f64), FieldError> {
+        let (smallest, _) = self.minimize(|u, r| Ok((r, self.centre + u * r)))?;
+        let (negated, _) = self.minimize(|u, r| Ok((-r, self.centre + u * r)))?;
         Ok((smallest, -negated))
+    }
+
+    /// The smallest `f(u, r(u)).0` over the boundary: at the cached
+    /// samples, then refined from the [`REFINED`] best local minima by a
+    /// pattern search (module docs). Returns the value and `f`'s point.
+    fn minimize(
+        &self,
+        f: impl Fn(&SVector<f64, N>, f64) -> Result<(f64, SVector<f64, N>), FieldError>,
+    ) -> Result<(f64, SVector<f64, N>), FieldError> {
+        let samples = self.samples()?;
+        let values = samples
+            .iter()
+            .map(|(u, r)| f(u, *r))
+            .collect::<Result<Vec<_>, FieldError>>()?;
+        let directions: Vec<SVector<f64, N>> = samples.iter().map(|(u, _)| *u).collect();
+        refine(&directions, &values, |u| f(u, self.radius_along(u)?))
     }
 }
 
@@ -292,39 +316,35 @@ fn tangent_basis<const N: usize>(u: &SVector<f64, N>) -> Vec<SVector<f64, N>> {
     basis
 }
 
-/// The smallest `f(u).0` over unit directions: sampled, then the
-/// [`REFINED`] best local minima of the samples refined by a pattern search
-/// (module docs). Returns the direction, the value and `f`'s point.
-#[allow(clippy::type_complexity)]
-fn minimize_over_directions<const N: usize>(
+/// The smallest of `values` (`(value, point)` at the unit `directions`),
+/// refined from the [`REFINED`] best local minima of the samples by a
+/// pattern search on `f` (module docs). Returns the value and its point.
+fn refine<const N: usize>(
+    directions: &[SVector<f64, N>],
+    values: &[(f64, SVector<f64, N>)],
     f: impl Fn(&SVector<f64, N>) -> Result<(f64, SVector<f64, N>), FieldError>,
-) -> Result<(SVector<f64, N>, f64, SVector<f64, N>), FieldError> {
-    let samples = directions::<N>();
-    let mut values = Vec::with_capacity(samples.len());
-    for u in &samples {
-        values.push(f(u)?);
-    }
+) -> Result<(f64, SVector<f64, N>), FieldError> {
     // Local minima of the samples: no better sample within 1.5 spacings.
     let spacing = spacing::<N>();
-    let mut order: Vec<usize> = (0..samples.len()).collect();
+    let mut order: Vec<usize> = (0..directions.len()).collect();
     order.sort_by(|&a, &b| values[a].0.total_cmp(&values[b].0));
     let mut starts: Vec<usize> = Vec::new();
     for &index in &order {
         if starts.len() == REFINED {
             break;
         }
-        let u = &samples[index];
+        let u = &directions[index];
         let is_local = order
             .iter()
             .take_while(|&&other| values[other].0 < values[index].0)
-            .all(|&other| samples[other].dot(u) < (1.5 * spacing).cos());
+            .all(|&other| directions[other].dot(u) < (1.5 * spacing).cos());
         if is_local {
             starts.push(index);
         }
     }
-    let mut best = (samples[order[0]], values[order[0]].0, values[order[0]].1);
+    let mut best = values[order[0]];
     for start in starts {
-        let mut u = samples[start];
+        let mut u = directions[start];
         let (mut value, mut point) = values[start];
         let mut step = spacing;
         let mut moves = 0;
@@ -347,8 +367,8 @@ fn minimize_over_directions<const N: usize>(
                 step *= 0.5;
             }
         }
-        if value < best.1 {
-            best = (u, value, point);
+        if value < best.0 {
+            best = (value, point);
         }
     }
     Ok(best)

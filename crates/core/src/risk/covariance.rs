@@ -180,7 +180,7 @@ const HERMITE_ORDERS: [usize; 7] = [8, 12, 16, 24, 32, 48, 64];
 /// normal weight `φ` (Golub–Welsch: the eigenvalues of the Jacobi matrix
 /// with off-diagonal `√k` are the nodes, the squared first eigenvector
 /// components the weights; they sum to 1).
-fn hermite_rule(n: usize) -> (Vec<f64>, Vec<f64>) {
+fn build_hermite_rule(n: usize) -> (Vec<f64>, Vec<f64>) {
     let jacobi = nalgebra::DMatrix::<f64>::from_fn(n, n, |i, j| {
         if i + 1 == j || j + 1 == i {
             (i.max(j) as f64).sqrt()
@@ -201,6 +201,18 @@ fn hermite_rule(n: usize) -> (Vec<f64>, Vec<f64>) {
 /// first whose difference (plus the weighted inner errors) is within the
 /// goal is returned, its error estimate that difference. `None`: no
 /// order converged (the adaptive quadrature takes over).
+/// The rules of [`HERMITE_ORDERS`], built once (an eigen-decomposition
+/// of up to 64 × 64 each).
+fn hermite_rules() -> &'static [(Vec<f64>, Vec<f64>)] {
+    static RULES: std::sync::OnceLock<Vec<(Vec<f64>, Vec<f64>)>> = std::sync::OnceLock::new();
+    RULES.get_or_init(|| {
+        HERMITE_ORDERS
+            .iter()
+            .map(|&n| build_hermite_rule(n))
+            .collect()
+    })
+}
+
 fn hermite<const N: usize>(
     conditional: &mut Conditional<'_, N>,
     mean: &SVector<f64, N>,
@@ -210,8 +222,7 @@ fn hermite<const N: usize>(
         ..conditional.options
     };
     let mut previous: Option<Level> = None;
-    for n in HERMITE_ORDERS {
-        let (nodes, weights) = hermite_rule(n);
+    for (n, (nodes, weights)) in HERMITE_ORDERS.iter().copied().zip(hermite_rules()) {
         let dims = conditional.directions.len();
         let total = n.pow(dims as u32);
         // Weights below this are bounded (their sum stays below 1 % of

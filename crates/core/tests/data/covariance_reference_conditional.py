@@ -76,6 +76,12 @@ import time
 
 import mpmath as mp
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# The case-drawing helpers (not the integration) are shared with the polar
+# generator, so both draw the same kind of rotations and matrices.
+import covariance_reference as polar  # noqa: E402
+from covariance_reference import covariance, rotation  # noqa: E402
+
 DPS = 75
 TOL = mp.mpf(10) ** -62
 SELF_CHECK = mp.mpf(10) ** -45
@@ -447,29 +453,6 @@ def values(g, S, R, use_q):
 # ---------------------------------------------------------------- cases
 
 
-def rotation(n, rng):
-    if n == 2:
-        t = rng.uniform(0, 2 * math.pi)
-        return [[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]]
-    a, b, c, d = (rng.gauss(0, 1) for _ in range(4))
-    s = math.sqrt(a * a + b * b + c * c + d * d)
-    a, b, c, d = a / s, b / s, c / s, d / s
-    return [
-        [a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c)],
-        [2 * (b * c + a * d), a * a - b * b + c * c - d * d, 2 * (c * d - a * b)],
-        [2 * (b * d - a * c), 2 * (c * d + a * b), a * a - b * b - c * c + d * d],
-    ]
-
-
-def covariance(n, lambdas, rot):
-    S = [[0.0] * n for _ in range(n)]
-    for i in range(n):
-        for j in range(i, n):
-            v = sum(rot[i][k] * lambdas[k] * rot[j][k] for k in range(n))
-            S[i][j] = S[j][i] = float(v)
-    return S
-
-
 RATIOS = [1.0, 1.0 + 1e-8, 10.0, 1e2, 1e4, 1e6]
 REGIMES = [
     "deep-inside",
@@ -572,9 +555,6 @@ def cases():
             for ratio in RATIOS if regime != "degenerate" else [1e10]:
                 out.append(make_case(2, ratio, regime, rng, "-"))
     out.append((2, [30.0, 0.0], [[1.0, 0.0], [0.0, 2.0]], 50.0, 2.0, "q-tail"))
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    import covariance_reference as polar
-
     out += [c for c in polar.cases() if c[0] == 2][:29]
     # 3-D
     out.append(

@@ -222,29 +222,25 @@ pub(crate) fn predict_on<const N: usize>(
     let (risk, start_overlap) = if anisotropic {
         // Full covariances: the tube measure of N(μ_i, Σ_i + Σ_e), the
         // start overlap as the one-point tube (the ball) of the prior.
-        let full = |b: &crate::belief::BodyBelief<N>| {
-            b.covariance
-                .unwrap_or_else(|| nalgebra::SMatrix::<f64, N, N>::identity() * b.variance)
-        };
         let with_covariance: Vec<RiskObstacleCov<N>> = obstacles
             .iter()
             .zip(&belief.obstacles)
             .map(|(o, b)| RiskObstacleCov {
                 mean: o.mean,
-                covariance: full(b),
+                covariance: b.covariance_matrix(),
                 radius: o.radius,
             })
             .collect();
         let risk = path_risk_cov(
             &simplified,
             &with_covariance,
-            &full(&belief.robot),
+            &belief.robot.covariance_matrix(),
             &PREDICTION_TOLERANCE,
         )?;
         let at_start = path_risk_cov(
             &[start],
             &with_covariance,
-            &full(&prior_robot),
+            &prior_robot.covariance_matrix(),
             &PREDICTION_TOLERANCE,
         )?;
         (risk, at_start.joint)

@@ -48,11 +48,7 @@ pub fn robot_belief_at<const N: usize>(
         return prior.robot;
     }
     let sensor = scenario.sensors().robot;
-    let axes = scenario.sensors().robot_axes.map(|axes| {
-        nalgebra::SMatrix::<f64, N, N>::from_diagonal(&SVector::<f64, N>::from_fn(|j, _| {
-            axes[j] * axes[j]
-        }))
-    });
+    let axes = crate::sensor::axes_covariance::<N>(scenario.sensors().robot_axes);
     let dt = simulation.time_step;
     let steps = (time / dt).ceil().max(0.0) as u64;
     let mut estimator = Estimator::new(simulation.estimator, simulation.process_noise, prior);
