@@ -294,9 +294,16 @@ fn cov2(
     }
     if fast && s[0] > 0.0 {
         if let Some(v) = fast::disc(m[0], m[1], s[0], s[1], radius, fast::DISC_START) {
-            let d_m = v.d_m.map(|d| unscale(d, v.shift_g));
+            // The chord rule's p and gradient share one shift: one e^{shift}.
+            let mut gradient = fast::Unscaler::new(v.shift_g);
+            let d_m = v.d_m.map(|d| gradient.apply(d));
+            let probability = if v.shift_p == v.shift_g {
+                gradient.apply(v.p)
+            } else {
+                unscale(v.p, v.shift_p)
+            };
             return Ok(CovarianceProbability {
-                probability: unscale(v.p, v.shift_p).clamp(0.0, 1.0),
+                probability: probability.clamp(0.0, 1.0),
                 complement: unscale(v.q, v.shift_q).clamp(0.0, 1.0),
                 gradient: vectors[0] * d_m[0] + vectors[1] * d_m[1],
             });

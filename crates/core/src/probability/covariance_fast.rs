@@ -130,6 +130,33 @@ pub(crate) fn unscale(mantissa: f64, shift: f64) -> f64 {
     }
 }
 
+/// [`unscale`] for several mantissas of one shift: `e^{shift}` is computed
+/// once, on first use (the results are those of [`unscale`], bit for bit).
+pub(crate) struct Unscaler {
+    shift: f64,
+    exp: Option<f64>,
+}
+
+impl Unscaler {
+    /// An unscaler for `shift`.
+    pub(crate) fn new(shift: f64) -> Self {
+        Self { shift, exp: None }
+    }
+
+    /// `mantissa · e^{shift}`, as [`unscale`].
+    #[inline]
+    pub(crate) fn apply(&mut self, mantissa: f64) -> f64 {
+        let shift = self.shift;
+        if mantissa == 0.0 || shift == 0.0 {
+            mantissa
+        } else if shift > -600.0 && mantissa.abs() > 1e-30 && mantissa.abs() < 1e30 {
+            mantissa * *self.exp.get_or_insert_with(|| shift.exp())
+        } else {
+            mantissa.signum() * (mantissa.abs().ln() + shift).exp()
+        }
+    }
+}
+
 /// Whether a level is certified from its value and those of the half and
 /// quarter levels (every second and fourth node of the same evaluation),
 /// `e₁ = |T_N − T_{N/2}|`, `e₂ = |T_{N/2} − T_{N/4}|`:
@@ -274,21 +301,21 @@ fn chord_level(
     let mu = m2.abs();
     let (inv1, inv2) = (1.0 / s1, 1.0 / s2);
     // Pass 1: each node's exponent bound (its terms are at most 2R times
-    // its exponential); the largest becomes the shift.
-    // (A Vec, not a zeroed stack array of the largest level: cheaper.)
-    let mut exponents = Vec::with_capacity(n + 1);
-    let mut shift = f64::NEG_INFINITY;
-    for k in 0..=n {
-        let (c, s) = circle[k * step];
+    // its exponential); the largest becomes the shift. Pass 2 recomputes
+    // the same expression (bit for bit) instead of storing it.
+    let exponent = |c: f64, s: f64| {
         let a = (radius * c - m1) * inv1;
         let u = (radius * s - mu) * inv2;
-        let e = if u > 0.0 {
+        if u > 0.0 {
             -0.5 * a * a
         } else {
             -0.5 * (a * a + u * u)
-        };
-        exponents.push(e);
-        shift = shift.max(e);
+        }
+    };
+    let mut shift = f64::NEG_INFINITY;
+    for k in 0..=n {
+        let (c, s) = circle[k * step];
+        shift = shift.max(exponent(c, s));
     }
     if !shift.is_finite() {
         return None;
@@ -298,10 +325,10 @@ fn chord_level(
     let mut sums = [[0.0f64; 4]; 3];
     let mut modulus = [0.0f64; 2];
     for k in 0..=n {
-        if exponents[k] < shift - NEGLIGIBLE {
+        let (c, s) = circle[k * step];
+        if exponent(c, s) < shift - NEGLIGIBLE {
             continue;
         }
-        let (c, s) = circle[k * step];
         let h = radius * s;
         let a = (radius * c - m1) * inv1;
         let u = (h - mu) * inv2;
@@ -327,14 +354,18 @@ fn chord_level(
         let flux = eu + eb;
         // E_b − E_u directly: where it cancels (small h|m₂|) its rounding,
         // eps·E_u, is far below the gradient scale the check uses.
-        let terms = [h * d, -flux * c, h * (eb - eu), flux];
-        let weight = if k == 0 || k == n { 0.5 } else { 1.0 };
-        modulus[0] += weight * terms[1].abs();
-        modulus[1] += weight * terms[2].abs();
+        let mut terms = [h * d, -flux * c, h * (eb - eu), flux];
+        // The trapezoid's end weights ½ (interior weights 1 are exact and
+        // not multiplied).
+        if k == 0 || k == n {
+            terms = terms.map(|t| 0.5 * t);
+        }
+        modulus[0] += terms[1].abs();
+        modulus[1] += terms[2].abs();
         // By residue class: 0 = k ≡ 0 (mod 4), 1 = k ≡ 2 (mod 4), 2 = odd.
         let class = if k % 2 == 1 { 2 } else { (k / 2) % 2 };
         for (sum, term) in sums[class].iter_mut().zip(terms) {
-            *sum += weight * term;
+            *sum += term;
         }
     }
     // Level sums: T_N over all nodes, T_{N/2} over the even, T_{N/4} over
@@ -661,11 +692,14 @@ fn ball_level(
     Some(Some(Ball {
         p: unscale(constant * sums[0][0], sp),
         q,
-        d_m: [
-            unscale(constant * sums[0][2], sg),
-            unscale(constant * sums[0][3], sg),
-            unscale(constant * sums[0][4], sg),
-        ],
+        d_m: {
+            let mut gradient = Unscaler::new(sg);
+            [
+                gradient.apply(constant * sums[0][2]),
+                gradient.apply(constant * sums[0][3]),
+                gradient.apply(constant * sums[0][4]),
+            ]
+        },
     }))
 }
 

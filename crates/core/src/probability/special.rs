@@ -308,6 +308,7 @@ pub fn erf_small(x: f64) -> f64 {
 /// that already hold `e^{−x²}` accurately get `erfc(x)` as their product with
 /// one exponential instead of the two inside `libm::erfc`.
 #[allow(clippy::excessive_precision)] // Cody's coefficients as published
+#[inline]
 pub fn erfcx(x: f64) -> f64 {
     const C: [f64; 9] = [
         5.64188496988670089e-1,
