@@ -117,6 +117,12 @@
 //!   `Im α = ±atanh(s₁/s₂)`, so the trapezoid rule starts at `36/atanh(s₁/s₂)`
 //!   directions. Used when the chord rule finds `q < 1/64`, and first when
 //!   the depth `(R − |m|)/s₂ ≥ √(2 ln 64)` makes that certain.
+//! * **3-D, first** — Laplace inversion of the moment generating function of
+//!   `Σ λ_j (Z_j + b_j)²` on a Talbot-type contour through the saddle point
+//!   (`covariance_contour`, whose module doc has the method and its
+//!   certification): a 1-D integral, so its cost does not grow as `σ₁/R`
+//!   shrinks; about 70 nodes on the benchmark range. Where it cannot certify
+//!   (≈ 5 % of those inputs), the nested rule below.
 //! * **3-D** — Fejér's second rule in `y₁ ∈ (−R, R)` (nodes `R cos(kπ/N)`):
 //!   `p = ∫ φ₁ P₂(ρ) dy₁`, `q = Q((R − m₁)/s₁) + Q((R + m₁)/s₁) + ∫ φ₁ Q₂(ρ)
 //!   dy₁`, `∂p/∂m₁ = −∫ φ₁ y₁ (∂P₂/∂ρ)/ρ dy₁` (by parts), `∂p/∂m₂,₃ = ∫ φ₁
@@ -131,8 +137,8 @@
 //! routine (`collision_probability_cov2/3_adaptive`) on 6000 random inputs
 //! in and beyond the benchmark range and checks the routing boundaries.
 //!
-//! Cost (`BENCHMARKS.md`): about 1 µs in 2-D and tens of µs in 3-D on the
-//! benchmark range; the adaptive fallback, a few hundred integrand samples
+//! Cost (`BENCHMARKS.md`): about 1 µs in 2-D and 10 µs in 3-D on the
+//! benchmark range (the nested 3-D rule alone: ~46 µs); the adaptive fallback, a few hundred integrand samples
 //! in 2-D (~100 µs), milliseconds in 3-D (it nests the 2-D routine).
 
 use super::covariance_fast::{self as fast, unscale};
@@ -388,6 +394,13 @@ fn cov3(
         return Ok(result);
     }
     if fast && s[0] > 0.0 {
+        if let Some(v) = super::covariance_contour::invert(m, lambda, radius) {
+            return Ok(CovarianceProbability {
+                probability: v.p.clamp(0.0, 1.0),
+                complement: v.q.clamp(0.0, 1.0),
+                gradient: vectors[0] * v.d_m[0] + vectors[1] * v.d_m[1] + vectors[2] * v.d_m[2],
+            });
+        }
         if let Some(v) = fast::ball(m, s, radius) {
             return Ok(CovarianceProbability {
                 probability: v.p.clamp(0.0, 1.0),

@@ -38,6 +38,7 @@
 
 mod asymptotic;
 mod covariance;
+mod covariance_contour;
 mod covariance_fast;
 #[cfg(test)]
 mod cross_checks;

@@ -1,0 +1,467 @@
+//! The 3-D fast path: Laplace inversion of the quadratic form's moment
+//! generating function on a Talbot-type contour through the saddle point.
+//!
+//! In the eigenbasis of `Σ` the coordinates `y_j ~ N(m_j, λ_j)` are
+//! independent and `p = P(Q ≤ R²)`, `Q = Σ_j y_j²`, a weighted noncentral χ².
+//! In units `R = 1` (`λ_j/R²`, `m_j/R`) its cumulant generating function is
+//!
+//! `K(s) = Σ_j [−½ ln(1 − 2λ_j s) + m_j² s/(1 − 2λ_j s)]`, `s < s_b =
+//! 1/(2λ_max)`,
+//!
+//! and the Bromwich integral `V = (1/2πi) ∫ e^{φ(s)} ds/s`, `φ = K(s) − s`,
+//! on a contour crossing the real axis at `c < s_b`, is `q` for `c > 0`,
+//! `q − 1 = −p` for `c < 0` (the pole at 0 has residue `e^{K(0)} = 1`) and,
+//! as a principal value, `q − ½` for `c = 0`. The gradient has no pole:
+//! `∂q/∂m_j = (1/2πi) ∫ e^{φ(s)} 2m_j/(1 − 2λ_j s) ds` on the same contour.
+//!
+//! **Where the contour crosses.** At the saddle point `ŝ` (`K'(ŝ) = 1`, by
+//! Newton's method on `ln K'`, which is increasing and convex) when
+//! `φ(ŝ) ≤ −`[`PRINCIPAL_DEPTH`]: then `p` (`ŝ < 0`) or `q` (`ŝ > 0`) is a
+//! tail below about 1e-3 and comes out to full relative accuracy, the other
+//! as its complement. Otherwise at `c = 0`, as a principal value (the pole's
+//! real part cancels between `±θ`; the `θ = 0` node takes its limit), which
+//! gives `p` and `q` to absolute accuracy `~1e-16`, relative `≤ 1e-13`
+//! since neither is below ~1e-3 there.
+//!
+//! **Contour.** In `t = 1 − 2λ_max s` every singularity lies on `(−∞, 0]`
+//! (the branch points and essential singularities `t_j = 1 − λ_max/λ_j` of
+//! the terms), the pole `s = 0` at `t = 1`, and `e^{−s}` decays as `Re t →
+//! −∞`: the setting of Talbot's method. The contour is `t(θ) = σ + μ(θ cot θ +
+//! iνθ)`, `θ ∈ (−π, π)`, through `t_c = σ + μ` with
+//!
+//! * the curvature radius `3μν²/2` of the steepest-descent path through the
+//!   saddle point, `λ_max/γ` with `γ = K‴/(6K″)` (at least twice the
+//!   Gaussian width `w_t = 2λ_max/√K″`, which keeps the pole at `t = 1` off
+//!   the contour's far side);
+//! * `σ = t_c − μ ≤ −2λ_max·`[`WRAP_DEPTH`], so that beyond `θ = π/2`
+//!   (`Re t ≤ σ`) the factor `e^{t/(2λ_max)}` is below `e^{−WRAP_DEPTH}` of
+//!   its value at the crossing;
+//! * a height `πμν` at least `A_j/(2·`[`CLEARANCE_BUDGET`]`)` for every term
+//!   `j` with `λ_j < λ_max`, `A_j = m_j²λ_max/(2λ_j²)` the strength of its
+//!   essential singularity `e^{A_j/(t − t_j)}`, so that passing it the
+//!   integrand grows by at most `e^{CLEARANCE_BUDGET}`.
+//!
+//! **Rule.** The integrands satisfy `f(−θ) = −conj f(θ)`, so `V = −(1/π)
+//! ∫₀^π Im f dθ` (the contour runs downwards in `θ`), by the trapezoid rule
+//! with step `h` = [`FIRST_STEP`] Gaussian widths (`w_t/(μν)` in `θ`), less
+//! where the pole at `s = 0` (residue `e^{−φ(c)}` relative to the scaled
+//! integrand, `|c|/w` widths away) would alias above `e^{−37}`; the sum stops
+//! where the node moduli fall below `e^{−`[`TRUNCATION`]`}` of the largest.
+//! The result is accepted when, for `p`/`q` and for the gradient (relative to
+//! their own sizes), the full and half levels agree to `1e-9` and the
+//! geometric estimate `e₁²/e₂` (`e₁ = |T_h − T_{2h}|`, `e₂ = |T_{2h} −
+//! T_{4h}|`) is below `1e-15` — an estimate that is an upper bound for both
+//! the Gaussian-type `exp(−c/h²)` and the geometric `exp(−c/h)` rates —
+//! and when the terms' moduli do not exceed the result by more than
+//! [`MAX_CANCELLATION`]; else `h` halves, reusing the nodes, at most
+//! [`HALVINGS`] times; else `None` and the caller falls back. Every factor is
+//! scaled by `e^{−φ(c)}`, so tails down to 1e-300 keep their relative
+//! accuracy.
+//!
+//! **Node.** `e^{φ(s) − φ(c)} = e^{Σ_j m_j² s u_j − s − ψ_c} Π_j (z_j(s)/
+//! z_j(c))^{−1/2}` with `z_j = 1 − 2λ_j s`, `u_j = 1/z_j` and `ψ_c = φ(c) + ½
+//! Σ ln z_j(c)`: principal square roots (for `θ ≥ 0`, `Im z_j ≥ 0`, so each
+//! factor stays off the branch cut) instead of logarithms and arguments,
+//! one exponential and one sine–cosine per node (about 100 ns).
+//!
+//! **Cost** (`BENCHMARKS.md`): about 70 nodes on the benchmark range (a
+//! first level of ~35, often one or two halvings where a branch point lies
+//! ~2 widths from the real axis), ~7 µs, against ~46 µs for the nested
+//! Fejér rule it precedes; about 5 % of those inputs are refused and go to
+//! that rule.
+
+use super::covariance_fast::unscale;
+use nalgebra::Complex;
+use std::f64::consts::PI;
+
+/// A saddle point within `PRINCIPAL_DEPTH` Gaussian widths of the pole at 0
+/// (neither tail below ~0.05): the principal value through 0.
+const PRINCIPAL_DEPTH: f64 = 1.5;
+/// The first step, in Gaussian widths.
+const FIRST_STEP: f64 = 0.5;
+/// Halvings of the step before giving up.
+const HALVINGS: usize = 3;
+/// Node moduli below `e^{−TRUNCATION}` of the largest end the sum.
+const TRUNCATION: f64 = 41.0;
+/// Beyond `θ = π/2` the factor `e^{t/(2λ_max)}` is below `e^{−WRAP_DEPTH}`.
+const WRAP_DEPTH: f64 = 10.0;
+/// Largest growth exponent allowed from another term's essential
+/// singularity where the contour passes it.
+const CLEARANCE_BUDGET: f64 = 4.0;
+/// Smallest curvature radius of the contour, in Gaussian widths.
+const MIN_CURVATURE_RADIUS: f64 = 2.0;
+/// Largest ratio of the summed term moduli to the result (rounding).
+const MAX_CANCELLATION: f64 = 100.0;
+/// Newton iterations for the saddle point.
+const MAX_NEWTON: usize = 60;
+/// Most nodes on `(0, π)`.
+const MAX_NODES: usize = 1024;
+
+/// `p`, `q` and `∂p/∂m` in the eigenbasis (physical units).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Inverted<const N: usize> {
+    /// `p`.
+    pub p: f64,
+    /// `q`.
+    pub q: f64,
+    /// `∂p/∂m_j`.
+    pub d_m: [f64; N],
+    /// Nodes evaluated (the tests' statistics).
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub nodes: usize,
+}
+
+/// `K'`, `K''`, `K'''` at a real `s` (units `R = 1`).
+#[inline]
+fn derivatives<const N: usize>(lambda: &[f64; N], a: &[f64; N], s: f64) -> [f64; 3] {
+    let mut d = [0.0; 3];
+    for j in 0..N {
+        let u = 1.0 / (1.0 - 2.0 * lambda[j] * s);
+        let lu = lambda[j] * u;
+        let au2 = a[j] * u * u;
+        d[0] += lu + au2;
+        d[1] += 2.0 * lu * lu + 4.0 * lu * au2;
+        d[2] += 8.0 * lu * lu * lu + 24.0 * lu * lu * au2;
+    }
+    d
+}
+
+/// `φ(s) = K(s) − s` at a real `s < s_b`.
+#[inline]
+fn phi_real<const N: usize>(lambda: &[f64; N], a: &[f64; N], s: f64) -> f64 {
+    let mut v = -s;
+    for j in 0..N {
+        let z = 1.0 - 2.0 * lambda[j] * s;
+        v += -0.5 * z.ln() + a[j] * s / z;
+    }
+    v
+}
+
+/// The saddle point `K'(ŝ) = 1` by Newton's method on `ln K'` (increasing
+/// and convex: from the right of the root the iterates decrease to it; a
+/// step past `s_b` is replaced by the midpoint). `None` if it does not
+/// settle to a thousandth of the Gaussian width.
+fn saddle<const N: usize>(lambda: &[f64; N], a: &[f64; N], s_b: f64) -> Option<f64> {
+    let mut s = 0.0f64;
+    for _ in 0..MAX_NEWTON {
+        let d = derivatives(lambda, a, s);
+        let f = d[0].ln();
+        let mut next = s - f * d[0] / d[1];
+        if next >= s_b {
+            next = 0.5 * (s + s_b);
+        }
+        if !next.is_finite() {
+            return None;
+        }
+        if (next - s).abs() * d[1].sqrt() < 1e-3 || f.abs() < 1e-13 {
+            return Some(next);
+        }
+        s = next;
+    }
+    None
+}
+
+/// The principal square root of `z` (branch cut on the negative real axis),
+/// without cancellation.
+#[inline]
+fn principal_sqrt(z: Complex<f64>) -> Complex<f64> {
+    let modulus = (z.re * z.re + z.im * z.im).sqrt();
+    if z.re >= 0.0 {
+        let t = (0.5 * (modulus + z.re)).sqrt();
+        if t == 0.0 {
+            return Complex::new(0.0, 0.0);
+        }
+        Complex::new(t, 0.5 * z.im / t)
+    } else {
+        let t = (0.5 * (modulus - z.re)).sqrt();
+        Complex::new(0.5 * z.im.abs() / t, t.copysign(z.im))
+    }
+}
+
+/// `1 − θ cot θ` and its derivative `(θ − sin θ cos θ)/sin²θ` for `θ ∈
+/// [0, π)`, by their Taylor series below `θ = 0.1` (both cancel there;
+/// truncation below 1e-17 relative).
+#[inline]
+fn one_minus_theta_cot(theta: f64) -> (f64, f64) {
+    if theta < 0.1 {
+        let t2 = theta * theta;
+        let value = t2
+            * (1.0 / 3.0
+                + t2 * (1.0 / 45.0
+                    + t2 * (2.0 / 945.0 + t2 * (1.0 / 4725.0 + t2 * (2.0 / 93555.0)))));
+        let slope = theta
+            * (2.0 / 3.0
+                + t2 * (4.0 / 45.0
+                    + t2 * (12.0 / 945.0 + t2 * (8.0 / 4725.0 + t2 * (20.0 / 93555.0)))));
+        (value, slope)
+    } else {
+        let (sin, cos) = theta.sin_cos();
+        (1.0 - theta * cos / sin, (theta - sin * cos) / (sin * sin))
+    }
+}
+
+/// `P(Σ y_j² ≤ R²)`, `y_j ~ N(m_j, λ_j)`, every `λ_j > 0`, `N ≤ 3`, by the
+/// contour rule of the module doc; `None` when it cannot certify its result.
+pub(crate) fn invert<const N: usize>(
+    m: [f64; N],
+    lambda: [f64; N],
+    radius: f64,
+) -> Option<Inverted<N>> {
+    if N > 3 {
+        return None;
+    }
+    let x = radius * radius;
+    let lam: [f64; N] = std::array::from_fn(|j| lambda[j] / x);
+    let mr: [f64; N] = std::array::from_fn(|j| m[j] / radius);
+    let a: [f64; N] = std::array::from_fn(|j| mr[j] * mr[j]);
+    let lam_max = lam.iter().copied().fold(0.0, f64::max);
+    if !(lam_max.is_finite() && lam.iter().all(|&l| l > 0.0) && a.iter().all(|v| v.is_finite())) {
+        return None;
+    }
+    let s_b = 0.5 / lam_max;
+    let s_hat = saddle(&lam, &a, s_b)?;
+    let w_hat = 1.0 / derivatives(&lam, &a, s_hat)[1].sqrt();
+    let principal = s_hat.abs() < PRINCIPAL_DEPTH * w_hat;
+    let c = if principal { 0.0 } else { s_hat };
+    let d = derivatives(&lam, &a, c);
+    let w = 1.0 / d[1].sqrt();
+    let phi_c = phi_real(&lam, &a, c);
+    // The contour (module doc).
+    let t_c = 1.0 - 2.0 * lam_max * c;
+    let w_t = 2.0 * lam_max * w;
+    let curvature_radius = (lam_max * 6.0 * d[1] / d[2]).max(MIN_CURVATURE_RADIUS * w_t);
+    let mut height = 0.0f64;
+    for j in 0..N {
+        if lam[j] < lam_max {
+            let strength = a[j] * lam_max / (2.0 * lam[j] * lam[j]);
+            height = height.max(strength / (2.0 * CLEARANCE_BUDGET));
+        }
+    }
+    let mu = (t_c + 2.0 * lam_max * WRAP_DEPTH)
+        .max(3.0 * height * height / (2.0 * curvature_radius * PI * PI));
+    let nu = (2.0 * curvature_radius / (3.0 * mu)).sqrt();
+    let to_s = 1.0 / (2.0 * lam_max);
+    let z_c_inverse: [f64; N] = std::array::from_fn(|j| 1.0 / (1.0 - 2.0 * lam[j] * c));
+    // ψ_c = φ(c) + ½ Σ ln z_j(c).
+    let psi_c = phi_c - 0.5 * z_c_inverse.iter().map(|v| v.ln()).sum::<f64>();
+    if !(w.is_finite() && nu.is_finite() && nu > 0.0 && phi_c.is_finite() && t_c > 0.0) {
+        return None;
+    }
+    // [Im f for V, Im of the gradient integrands (3), node modulus bound].
+    let node = |theta: f64| -> [f64; 5] {
+        // s = (1 − t)/(2λ_max) = c + μ(1 − θ cot θ)/(2λ_max) − iμνθ/(2λ_max),
+        // formed without σ so that s(0) = c exactly (at the principal value
+        // the pole must sit exactly on the node θ = 0).
+        let (bend, bend_slope) = one_minus_theta_cot(theta);
+        let s = Complex::new(c + mu * bend * to_s, -mu * nu * theta * to_s);
+        let ds = Complex::new(mu * bend_slope * to_s, -mu * nu * to_s);
+        // e^{φ(s) − φ(c)} = e^{Σ a_j s u_j − s − ψ_c} Π (z_j(s)/z_j(c))^{−1/2},
+        // ψ_c the non-logarithmic part of φ(c); principal square roots
+        // (Im z_j ≥ 0 for θ ≥ 0, so each is continuous along the contour).
+        let mut exponent = -s - psi_c;
+        let mut root = Complex::new(1.0, 0.0);
+        let mut u = [Complex::new(0.0, 0.0); 3];
+        for j in 0..N {
+            let z = Complex::new(1.0 - 2.0 * lam[j] * s.re, -2.0 * lam[j] * s.im);
+            let norm = z.norm_sqr();
+            let inverse = Complex::new(z.re / norm, -z.im / norm);
+            u[j] = inverse;
+            exponent += s * inverse * a[j];
+            root *= principal_sqrt(z * z_c_inverse[j]);
+        }
+        let modulus = exponent.re.exp();
+        let (sin_phase, cos_phase) = exponent.im.sin_cos();
+        let root_norm = root.norm_sqr();
+        let inverse_root = Complex::new(root.re / root_norm, -root.im / root_norm);
+        let e_ds = Complex::new(modulus * cos_phase, modulus * sin_phase) * inverse_root * ds;
+        let modulus = modulus / root_norm.sqrt();
+        let mut out = [0.0; 5];
+        out[0] = if theta == 0.0 && principal {
+            // lim_{θ→0} Im(e^φ s'/s) through the pole (t_c = 1).
+            -(d[0] - 1.0) * mu * nu * to_s + 1.0 / (3.0 * nu)
+        } else {
+            (e_ds / s).im
+        };
+        // The node's modulus bound in L1 norms (no square roots).
+        let l1 = |z: Complex<f64>| z.re.abs() + z.im.abs();
+        let mut largest = 0.0f64;
+        for j in 0..N {
+            out[1 + j] = (e_ds * u[j]).im * 2.0 * mr[j];
+            largest = largest.max(l1(u[j]) * mr[j].abs());
+        }
+        let inverse_s = if theta == 0.0 && principal {
+            0.0
+        } else {
+            1.0 / (s.re.abs().max(s.im.abs()))
+        };
+        out[4] = modulus * l1(ds) * (inverse_s + 2.0 * largest);
+        out
+    };
+    let zero = node(0.0);
+    let width_theta = w_t / (mu * nu);
+    let mut step_widths = FIRST_STEP;
+    if !principal {
+        // Aliasing of the pole: e^{−φ(c)}·(|c|/w)·e^{−2π(|c|/w)/h} ≤ e^{−37}.
+        let distance = c.abs() / w;
+        step_widths =
+            step_widths.min(2.0 * PI * distance / (37.0 - phi_c + distance.max(1.0).ln()));
+    }
+    let mut h = (step_widths * width_theta).min(PI / 16.0);
+    let negligible = (-TRUNCATION).exp();
+    let mut reference = zero[4].max(zero[..4].iter().map(|v| v.abs()).fold(0.0, f64::max));
+    // values[i] is the node at θ = (i + 1) h.
+    let mut values: Vec<[f64; 5]> = Vec::with_capacity(32);
+    loop {
+        let theta = (values.len() + 1) as f64 * h;
+        if theta >= PI {
+            break;
+        }
+        let v = node(theta);
+        reference = reference.max(v[4]);
+        values.push(v);
+        if (theta > 3.0 * width_theta && v[4] < negligible * reference) || values.len() >= MAX_NODES
+        {
+            break;
+        }
+    }
+    if values.len() >= MAX_NODES {
+        return None;
+    }
+    let mut nodes = values.len() + 1;
+    let reach = values.len() as f64 * h;
+    for halving in 0..=HALVINGS {
+        // V = −(h/π) [½ Im f(0) + Σ_k Im f(kh)] at steps h, 2h, 4h.
+        let level = |stride: usize| -> [f64; 4] {
+            let mut sum: [f64; 4] = std::array::from_fn(|t| 0.5 * zero[t]);
+            let mut i = stride - 1;
+            while i < values.len() {
+                for (acc, v) in sum.iter_mut().zip(values[i]) {
+                    *acc += v;
+                }
+                i += stride;
+            }
+            sum.map(|v| -v * h * stride as f64 / PI)
+        };
+        let (full, half, quarter) = (level(1), level(2), level(4));
+        let mut moduli = [0.5 * zero[0].abs(), 0.0];
+        for v in &values {
+            moduli[0] += v[0].abs();
+            moduli[1] += v[1].abs() + v[2].abs() + v[3].abs();
+        }
+        let moduli = moduli.map(|v| v * h / PI);
+        let (scale, p, q) = if principal {
+            let q = full[0] + 0.5;
+            let p = 0.5 - full[0];
+            (p.min(q), p, q)
+        } else if c > 0.0 {
+            let q = unscale(full[0], phi_c);
+            (full[0].abs(), 1.0 - q, q)
+        } else {
+            let p = -unscale(full[0], phi_c);
+            (full[0].abs(), p, 1.0 - p)
+        };
+        let gradient_scale = full[1..].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let ok = |t: usize, scale: f64| {
+            let e1 = (full[t] - half[t]).abs();
+            let e2 = (half[t] - quarter[t]).abs();
+            if e1 <= 1e-15 * scale || (e1 <= 1e-9 * scale && e1 * e1 <= 1e-15 * scale * e2) {
+                return true;
+            }
+            // A rate clearly faster than geometric (d₁/d₂ ≥ 2.5, with the
+            // quarter level itself converged to 1e-2): exp(min(d₁/d₂, 3)·d₁).
+            if !(e1 <= 1e-5 * scale && e2 <= 1e-2 * scale && e2 > e1) {
+                return false;
+            }
+            let (d1, d2) = ((e1 / scale).ln(), (e2 / scale).ln());
+            d1 / d2 >= 2.5 && (d1 / d2).min(3.0) * d1 <= -34.5
+        };
+        let certified = scale > 0.0
+            && moduli[0] <= MAX_CANCELLATION * scale
+            && ok(0, scale)
+            && (gradient_scale == 0.0
+                || (moduli[1] <= MAX_CANCELLATION * gradient_scale
+                    && (1..=N).all(|t| ok(t, gradient_scale))));
+        if certified && p.is_finite() && q.is_finite() {
+            let mut gradient = super::covariance_fast::Unscaler::new(phi_c);
+            let d_m: [f64; N] = std::array::from_fn(|j| -gradient.apply(full[1 + j]) / radius);
+            return Some(Inverted { p, q, d_m, nodes });
+        }
+        if halving == HALVINGS {
+            break;
+        }
+        h /= 2.0;
+        let count = ((reach / h).ceil() as usize).max(2 * values.len());
+        let mut finer = Vec::with_capacity(count);
+        for i in 0..count {
+            if i % 2 == 1 {
+                finer.push(values[i / 2]);
+            } else {
+                finer.push(node((i + 1) as f64 * h));
+                nodes += 1;
+            }
+        }
+        values = finer;
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    // Guards the speed premise of the 3-D fast path: on the benchmark's
+    // inputs (`benches/covariance.rs`, same generator and seed) the contour
+    // rule certifies at least 90 % of the inputs (the rest go to the nested
+    // Fejér rule) with at most 120 nodes on average, and what it certifies
+    // agrees with the adaptive routine to 1e-12 (p, q relative; the gradient
+    // relative to its norm). Accuracy over wider ranges is checked through
+    // the public function in `tests/covariance_fast.rs` and the reference
+    // table in `tests/covariance.rs`.
+    #[test]
+    fn benchmark_inputs_take_the_contour_rule() {
+        use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
+        use rand::{RngExt, SeedableRng, rngs::StdRng};
+        let mut rng = StdRng::seed_from_u64(54321);
+        let (mut certified, mut nodes, mut worst) = (0usize, 0usize, 0.0f64);
+        let count = 64;
+        for _ in 0..count {
+            let s_min: f64 = rng.random_range(0.1..1.0);
+            let ratio = 10f64.powf(rng.random_range(0.0..2.0));
+            let mid = 10f64.powf(rng.random_range(0.0..ratio.log10()));
+            let rot = Rotation3::from_euler_angles(
+                rng.random_range(0.0..6.3),
+                rng.random_range(0.0..6.3),
+                rng.random_range(0.0..6.3),
+            )
+            .into_inner();
+            let v = s_min * s_min;
+            let lambda = Matrix3::from_diagonal(&Vector3::new(v, v * mid, v * ratio));
+            let sigma = rot * lambda * rot.transpose();
+            let sigma = 0.5 * (sigma + sigma.transpose());
+            let d = rng.random_range(0.0..5.0) * s_min * ratio.sqrt();
+            let g = rot * Vector3::new(d, 0.0, 0.0);
+            let e = SymmetricEigen::new(sigma);
+            let mut order = [0usize, 1, 2];
+            order.sort_by(|&x, &y| e.eigenvalues[x].total_cmp(&e.eigenvalues[y]));
+            let vectors = order.map(|j| e.eigenvectors.column(j).into_owned());
+            let m = vectors.map(|c| c.dot(&g));
+            let l = order.map(|j| e.eigenvalues[j]);
+            let Some(r) = super::invert(m, l, 1.0) else {
+                continue;
+            };
+            certified += 1;
+            nodes += r.nodes;
+            let reference =
+                crate::probability::collision_probability_cov3_adaptive(&g, &sigma, 1.0)
+                    .expect("valid input");
+            let gradient = vectors[0] * r.d_m[0] + vectors[1] * r.d_m[1] + vectors[2] * r.d_m[2];
+            worst = worst
+                .max((r.p - reference.probability).abs() / reference.probability)
+                .max((r.q - reference.complement).abs() / reference.complement)
+                .max((gradient - reference.gradient).norm() / reference.gradient.norm());
+        }
+        let mean_nodes = nodes as f64 / certified as f64;
+        assert!(
+            certified * 10 >= count * 9 && mean_nodes <= 120.0 && worst <= 1e-12,
+            "certified {certified} of {count}, mean nodes {mean_nodes:.1}, worst error {worst:.1e}"
+        );
+    }
+}
