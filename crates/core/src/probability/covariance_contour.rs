@@ -328,6 +328,17 @@ pub(crate) fn invert<const N: usize>(
         return None;
     }
     let mut nodes = values.len() + 1;
+    // The rounding floor of the node values: each exponent, of size about
+    // |ψ_c| + |c| + Σ m_j²|c u_j(c)|, is rounded to a relative eps, which is
+    // an absolute error of the exponential's relative accuracy; levels that
+    // agree to 8 times that are as good as the arithmetic allows.
+    let exponent_size = 1.0
+        + psi_c.abs()
+        + c.abs()
+        + (0..N)
+            .map(|j| a[j] * (c * z_c_inverse[j]).abs())
+            .sum::<f64>();
+    let floor = (8.0 * f64::EPSILON * exponent_size).max(1e-15);
     let reach = values.len() as f64 * h;
     for halving in 0..=HALVINGS {
         // V = −(h/π) [½ Im f(0) + Σ_k Im f(kh)] at steps h, 2h, 4h.
@@ -364,7 +375,7 @@ pub(crate) fn invert<const N: usize>(
         let ok = |t: usize, scale: f64| {
             let e1 = (full[t] - half[t]).abs();
             let e2 = (half[t] - quarter[t]).abs();
-            if e1 <= 1e-15 * scale || (e1 <= 1e-9 * scale && e1 * e1 <= 1e-15 * scale * e2) {
+            if e1 <= floor * scale || (e1 <= 1e-9 * scale && e1 * e1 <= 1e-15 * scale * e2) {
                 return true;
             }
             // A rate clearly faster than geometric (d₁/d₂ ≥ 2.5, with the
