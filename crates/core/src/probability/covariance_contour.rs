@@ -386,12 +386,14 @@ pub(crate) fn invert<const N: usize>(
             let (d1, d2) = ((e1 / scale).ln(), (e2 / scale).ln());
             d1 / d2 >= 2.5 && (d1 / d2).min(3.0) * d1 <= -34.5
         };
-        let certified = scale > 0.0
-            && moduli[0] <= MAX_CANCELLATION * scale
-            && ok(0, scale)
-            && (gradient_scale == 0.0
-                || (moduli[1] <= MAX_CANCELLATION * gradient_scale
-                    && (1..=N).all(|t| ok(t, gradient_scale))));
+        // Cancellation does not shrink with the step: refuse at once.
+        if !(scale > 0.0 && moduli[0] <= MAX_CANCELLATION * scale)
+            || (gradient_scale > 0.0 && moduli[1] > MAX_CANCELLATION * gradient_scale)
+        {
+            return None;
+        }
+        let certified =
+            ok(0, scale) && (gradient_scale == 0.0 || (1..=N).all(|t| ok(t, gradient_scale)));
         if certified && p.is_finite() && q.is_finite() {
             let mut gradient = super::covariance_fast::Unscaler::new(phi_c);
             let d_m: [f64; N] = std::array::from_fn(|j| -gradient.apply(full[1 + j]) / radius);
