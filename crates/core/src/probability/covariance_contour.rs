@@ -64,11 +64,11 @@
 //! factor stays off the branch cut) instead of logarithms and arguments,
 //! one exponential and one sine–cosine per node (about 100 ns).
 //!
-//! **Cost** (`BENCHMARKS.md`): about 70 nodes on the benchmark range (a
-//! first level of ~35, often one or two halvings where a branch point lies
-//! ~2 widths from the real axis), ~7 µs, against ~46 µs for the nested
-//! Fejér rule it precedes; about 5 % of those inputs are refused and go to
-//! that rule.
+//! **Cost** (`BENCHMARKS.md`): about 60 nodes on the benchmark range (a
+//! first level of 20–40; one to three halvings for principal values near
+//! the largest eigenvalue's branch point, whose integrands have long
+//! wings), 5.8 µs a call, against 46 µs for the nested Fejér rule it
+//! precedes; 1 of the 64 benchmark inputs is refused and goes to that rule.
 
 use super::covariance_fast::unscale;
 use nalgebra::Complex;
