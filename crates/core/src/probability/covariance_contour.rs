@@ -301,8 +301,23 @@ pub(crate) fn invert<const N: usize>(
     let width_theta = w_t / (mu * nu);
     let mut step_widths = FIRST_STEP;
     if !principal {
-        // Aliasing of the pole: e^{−φ(c)}·(|c|/w)·e^{−2π(|c|/w)/h} ≤ e^{−37}.
-        let distance = c.abs() / w;
+        // Aliasing of the pole: e^{−φ(c)}·d·e^{−2πd/h} ≤ e^{−37}, d the
+        // pole's distance from the real θ axis in widths: the root of
+        // s(θ) = 0 nearest to it with 1 − θ cot θ ≈ θ²/3, i.e. of
+        // Aθ² − iBθ + c = 0, A = μ/(6λ_max), B = μν/(2λ_max) (for c < 0 the
+        // wrap of the contour brings the pole's image no nearer than B/(2A)).
+        let (quad_a, quad_b) = (mu * to_s / 3.0, mu * nu * to_s);
+        let root = if c < 0.0 {
+            let discriminant = quad_b * quad_b - 4.0 * quad_a * c.abs();
+            if discriminant >= 0.0 {
+                2.0 * c.abs() / (quad_b + discriminant.sqrt())
+            } else {
+                quad_b / (2.0 * quad_a)
+            }
+        } else {
+            2.0 * c / ((quad_b * quad_b + 4.0 * quad_a * c).sqrt() + quad_b)
+        };
+        let distance = root / width_theta;
         step_widths =
             step_widths.min(2.0 * PI * distance / (37.0 - phi_c + distance.max(1.0).ln()));
     }
