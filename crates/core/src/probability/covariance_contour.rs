@@ -45,7 +45,9 @@
 //! ∫₀^π Im f dθ` (the contour runs downwards in `θ`), by the trapezoid rule
 //! with step `h` = [`FIRST_STEP`] Gaussian widths (`w_t/(μν)` in `θ`), less
 //! where the pole at `s = 0` (residue `e^{−φ(c)}` relative to the scaled
-//! integrand, `|c|/w` widths away) would alias above `e^{−37}`; the sum stops
+//! integrand, at the θ where the contour's quadratic approximation reaches
+//! `s = 0`, about `|c|/w` widths off the real axis) would alias above
+//! `e^{−37}`; the sum stops
 //! where the node moduli fall below `e^{−`[`TRUNCATION`]`}` of the largest.
 //! The result is accepted when, for `p`/`q` and for the gradient (relative to
 //! their own sizes), the full and half levels agree to `1e-9` and the
