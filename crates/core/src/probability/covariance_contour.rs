@@ -209,6 +209,28 @@ pub(crate) fn invert<const N: usize>(
     lambda: [f64; N],
     radius: f64,
 ) -> Option<Inverted<N>> {
+    let mut was_principal = false;
+    invert_at(m, lambda, radius, true, &mut was_principal).or_else(|| {
+        // A principal value refused (e.g. its terms cancel where the
+        // contour through 0 passes an essential singularity): the
+        // saddle-point contour instead, with its pole-limited step.
+        if was_principal {
+            invert_at(m, lambda, radius, false, &mut was_principal)
+        } else {
+            None
+        }
+    })
+}
+
+/// [`invert`] with the principal value allowed (`allow_principal`) or not;
+/// `principal_used` reports whether it was used.
+fn invert_at<const N: usize>(
+    m: [f64; N],
+    lambda: [f64; N],
+    radius: f64,
+    allow_principal: bool,
+    principal_used: &mut bool,
+) -> Option<Inverted<N>> {
     if N > 3 {
         return None;
     }
@@ -223,7 +245,12 @@ pub(crate) fn invert<const N: usize>(
     let s_b = 0.5 / lam_max;
     let s_hat = saddle(&lam, &a, s_b)?;
     let w_hat = 1.0 / derivatives(&lam, &a, s_hat)[1].sqrt();
-    let principal = s_hat.abs() < PRINCIPAL_DEPTH * w_hat;
+    let principal = allow_principal && s_hat.abs() < PRINCIPAL_DEPTH * w_hat;
+    *principal_used = principal;
+    if !allow_principal && s_hat.abs() < 0.25 * w_hat {
+        // Too near the pole for a saddle-point contour.
+        return None;
+    }
     let c = if principal { 0.0 } else { s_hat };
     let d = derivatives(&lam, &a, c);
     let w = 1.0 / d[1].sqrt();
