@@ -15,13 +15,15 @@
 //! `∂q/∂m_j = (1/2πi) ∫ e^{φ(s)} 2m_j/(1 − 2λ_j s) ds` on the same contour.
 //!
 //! **Where the contour crosses.** At the saddle point `ŝ` (`K'(ŝ) = 1`, by
-//! Newton's method on `ln K'`, which is increasing and convex) when
-//! `φ(ŝ) ≤ −`[`PRINCIPAL_DEPTH`]: then `p` (`ŝ < 0`) or `q` (`ŝ > 0`) is a
-//! tail below about 1e-3 and comes out to full relative accuracy, the other
-//! as its complement. Otherwise at `c = 0`, as a principal value (the pole's
-//! real part cancels between `±θ`; the `θ = 0` node takes its limit), which
-//! gives `p` and `q` to absolute accuracy `~1e-16`, relative `≤ 1e-13`
-//! since neither is below ~1e-3 there.
+//! Newton's method on `ln K'`, which is increasing and convex) when it is
+//! at least [`PRINCIPAL_DEPTH`] Gaussian widths `w = K''(ŝ)^{−1/2}` from
+//! the pole at 0: then `p` (`ŝ < 0`) or `q` (`ŝ > 0`) comes out directly, to
+//! full relative accuracy in its tail, the other as its complement.
+//! Nearer, at `c = 0`, as a principal value (the pole's real part cancels
+//! between `±θ`; the `θ = 0` node takes its limit), which gives `p` and `q`
+//! to an absolute ~1e-15 — neither is a deep tail there (about `Φ(−1)` for
+//! a Gaussian-like `Q`). A principal value that is refused is retried on
+//! the saddle-point contour (unless `ŝ` lies within a quarter width of 0).
 //!
 //! **Contour.** In `t = 1 − 2λ_max s` every singularity lies on `(−∞, 0]`
 //! (the branch points and essential singularities `t_j = 1 − λ_max/λ_j` of
@@ -76,9 +78,10 @@ use super::covariance_fast::unscale;
 use nalgebra::Complex;
 use std::f64::consts::PI;
 
-/// A saddle point within `PRINCIPAL_DEPTH` Gaussian widths of the pole at 0
-/// (neither tail below ~0.05): the principal value through 0.
-const PRINCIPAL_DEPTH: f64 = 1.5;
+/// A saddle point within `PRINCIPAL_DEPTH` Gaussian widths of the pole at 0:
+/// the principal value through 0 (1.0 had the fewest nodes on the
+/// benchmark inputs among 0.5, 0.75, 1.0, 1.5, 2.0).
+const PRINCIPAL_DEPTH: f64 = 1.0;
 /// The first step, in Gaussian widths.
 const FIRST_STEP: f64 = 0.5;
 /// Halvings of the step before giving up.
