@@ -764,3 +764,99 @@ fn deep_inside_3d_converges_and_is_scale_invariant() {
         scaled
     );
 }
+
+// Guards the certification of the 3-D contour rule (`covariance_contour`):
+// inputs on which an earlier version certified wrong sums, found by a
+// held-out sweep (radii 1e-2…1e2, smallest std 1e-2…10 R, eigenvalue
+// ratios to 1e6; seeds 13 and 7 of a generator unlike this file's
+// families). The first two: an integrand that blew up alike on every level
+// (p = 0 against 0.022 and 0.76; now refused by the Chernoff bound on the
+// tail and the Cauchy–Schwarz bound on ∇p). The last two: a finer level
+// worse than a coarser one, so that the extrapolated rate lied (q off by
+// 7e-12, ∇p by 3e-11; now the two finest levels must agree to 5e-13).
+// Each must agree with the adaptive routine to this file's tolerances.
+#[test]
+fn contour_certification_regressions() {
+    let cases: [([f64; 3], [f64; 6], f64); 4] = [
+        (
+            [
+                -0.05915605268471175,
+                0.16424952379301658,
+                0.05907326234886785,
+            ],
+            [
+                0.15610216430933424,
+                -0.36786240045269586,
+                0.37924015360671287,
+                0.8671122810568108,
+                -0.8938991421235184,
+                0.9215841773887364,
+            ],
+            0.16877153903447684,
+        ),
+        (
+            [0.22544308312201694, -1.9846767399754948, 0.974654116508512],
+            [
+                0.009241668491838299,
+                0.00979980908798203,
+                0.022752630828966173,
+                0.011911908005378202,
+                0.027698901318893042,
+                0.07533674256931948,
+            ],
+            2.2759193140009017,
+        ),
+        (
+            [
+                0.004462156412432137,
+                0.0018937929811180577,
+                0.002536993191693063,
+            ],
+            [
+                0.15906992060072825,
+                -0.010636700666396787,
+                -0.18128528226019905,
+                0.0007149244181416112,
+                0.012123039254588706,
+                0.20663759434286746,
+            ],
+            0.02757123992185378,
+        ),
+        (
+            [
+                0.0025327431959975403,
+                0.00570579481762417,
+                -0.0037714890042267113,
+            ],
+            [
+                3.929062503569458e-7,
+                5.309812562105158e-9,
+                -8.514962307949642e-8,
+                5.150922484750563e-7,
+                2.3301766814124996e-7,
+                5.702441304926598e-7,
+            ],
+            0.0174151932736084,
+        ),
+    ];
+    for (g, s, radius) in cases {
+        let g = Vector3::from(g);
+        let sigma = Matrix3::new(s[0], s[1], s[2], s[1], s[3], s[4], s[2], s[4], s[5]);
+        let fast = collision_probability_cov3(&g, &sigma, radius).expect("valid input");
+        let exact = collision_probability_cov3_adaptive(&g, &sigma, radius).expect("valid input");
+        let largest_std = sigma.symmetric_eigenvalues().max().sqrt();
+        let scale = exact.gradient.norm().max(exact.probability / largest_std);
+        assert!(
+            value_ok(fast.probability, exact.probability)
+                && value_ok(fast.complement, exact.complement)
+                && (fast.gradient - exact.gradient).norm() <= 1e-11 * scale,
+            "g {g:?} Σ {sigma:?} R {radius}: p {} vs {}, q {} vs {}, ∇p {:?} vs {:?}",
+            fast.probability,
+            exact.probability,
+            fast.complement,
+            exact.complement,
+            fast.gradient,
+            exact.gradient
+        );
+    }
+}

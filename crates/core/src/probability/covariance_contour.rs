@@ -52,15 +52,20 @@
 //! `e^{−37}`; the sum stops
 //! where the node moduli fall below `e^{−`[`TRUNCATION`]`}` of the largest.
 //! The result is accepted when, for `p`/`q` and for the gradient (relative to
-//! their own sizes), the full and half levels agree to `1e-9` and the
-//! geometric estimate `e₁²/e₂` (`e₁ = |T_h − T_{2h}|`, `e₂ = |T_{2h} −
-//! T_{4h}|`) is below `1e-15` — an estimate that is an upper bound for both
-//! the Gaussian-type `exp(−c/h²)` and the geometric `exp(−c/h)` rates —
-//! and when the terms' moduli do not exceed the result by more than
-//! [`MAX_CANCELLATION`]; else `h` halves, reusing the nodes, at most
-//! [`HALVINGS`] times; else `None` and the caller falls back. Every factor is
-//! scaled by `e^{−φ(c)}`, so tails down to 1e-300 keep their relative
-//! accuracy.
+//! their own sizes), the full and the half level (`2h`, every second node)
+//! agree to [`AGREEMENT`] (or to the rounding floor `8·eps·|exponent|` where
+//! that is larger). No convergence rate is extrapolated: before the
+//! asymptotic regime a finer level can be worse than a coarser one (an
+//! earlier version, which estimated the error as `e₁²/e₂` from the quarter
+//! level, certified a q off by 7e-12 that way). The terms' moduli must not
+//! exceed the result by more than [`MAX_CANCELLATION`] (else refused at once),
+//! and the result must obey bounds every correct one does: `p, q ∈ [0, 1]`,
+//! the directly computed tail at most its Chernoff bound `e^{φ(c)}`, and
+//! `|∂p/∂m_j| ≤ √(min(p, q)/λ_j)` (Cauchy–Schwarz) — against an integrand
+//! that blew up alike on every level (seen: p = 0 certified against 0.76).
+//! Otherwise `h` halves, reusing the nodes, at most [`HALVINGS`] times; else
+//! `None` and the caller falls back. Every factor is scaled by `e^{−φ(c)}`,
+//! so tails down to 1e-300 keep their relative accuracy.
 //!
 //! **Node.** `e^{φ(s) − φ(c)} = e^{Σ_j m_j² s u_j − s − ψ_c} Π_j (z_j(s)/
 //! z_j(c))^{−1/2}` with `z_j = 1 − 2λ_j s`, `u_j = 1/z_j` and `ψ_c = φ(c) + ½
@@ -82,14 +87,20 @@ use std::f64::consts::PI;
 /// the principal value through 0 (1.0 had the fewest nodes on the
 /// benchmark inputs among 0.5, 0.75, 1.0, 1.5, 2.0).
 const PRINCIPAL_DEPTH: f64 = 1.0;
+/// The smallest `min(p, q)` a principal value is trusted with (its
+/// absolute error, ~1e-15, is then below 1e-13 relative).
+const PRINCIPAL_SMALLEST: f64 = 0.02;
+/// The two finest levels must agree to this (relative to the result, and
+/// the gradient to its norm), or to the rounding floor where that is larger.
+const AGREEMENT: f64 = 5e-13;
 /// The first step, in Gaussian widths.
 const FIRST_STEP: f64 = 0.5;
 /// Halvings of the step before giving up.
-const HALVINGS: usize = 3;
+const HALVINGS: usize = 4;
 /// Node moduli below `e^{−TRUNCATION}` of the largest end the sum.
 const TRUNCATION: f64 = 41.0;
 /// Beyond `θ = π/2` the factor `e^{t/(2λ_max)}` is below `e^{−WRAP_DEPTH}`.
-const WRAP_DEPTH: f64 = 10.0;
+const WRAP_DEPTH: f64 = 5.0;
 /// Largest growth exponent allowed from another term's essential
 /// singularity where the contour passes it.
 const CLEARANCE_BUDGET: f64 = 4.0;
@@ -385,7 +396,7 @@ fn invert_at<const N: usize>(
         + (0..N)
             .map(|j| a[j] * (c * z_c_inverse[j]).abs())
             .sum::<f64>();
-    let floor = (8.0 * f64::EPSILON * exponent_size).max(1e-15);
+    let tolerance = (8.0 * f64::EPSILON * exponent_size).max(AGREEMENT);
     let reach = values.len() as f64 * h;
     for halving in 0..=HALVINGS {
         // V = −(h/π) [½ Im f(0) + Σ_k Im f(kh)] at steps h, 2h, 4h.
@@ -400,7 +411,7 @@ fn invert_at<const N: usize>(
             }
             sum.map(|v| -v * h * stride as f64 / PI)
         };
-        let (full, half, quarter) = (level(1), level(2), level(4));
+        let (full, half) = (level(1), level(2));
         let mut moduli = [0.5 * zero[0].abs(), 0.0];
         for v in &values {
             moduli[0] += v[0].abs();
@@ -419,20 +430,11 @@ fn invert_at<const N: usize>(
             (full[0].abs(), p, 1.0 - p)
         };
         let gradient_scale = full[1..].iter().map(|v| v * v).sum::<f64>().sqrt();
-        let ok = |t: usize, scale: f64| {
-            let e1 = (full[t] - half[t]).abs();
-            let e2 = (half[t] - quarter[t]).abs();
-            if e1 <= floor * scale || (e1 <= 1e-9 * scale && e1 * e1 <= 1e-15 * scale * e2) {
-                return true;
-            }
-            // A rate clearly faster than geometric (d₁/d₂ ≥ 2.5, with the
-            // quarter level itself converged to 1e-2): exp(min(d₁/d₂, 3)·d₁).
-            if !(e1 <= 1e-5 * scale && e2 <= 1e-2 * scale && e2 > e1) {
-                return false;
-            }
-            let (d1, d2) = ((e1 / scale).ln(), (e2 / scale).ln());
-            d1 / d2 >= 2.5 && (d1 / d2).min(3.0) * d1 <= -34.5
-        };
+        // Accepted when the two finest levels agree to the target (or to the
+        // rounding floor): pre-asymptotically the trapezoid errors need not
+        // fall monotonically (a finer level can be worse than a coarser
+        // one), so no rate is extrapolated from the quarter level.
+        let ok = |t: usize, scale: f64| (full[t] - half[t]).abs() <= tolerance * scale;
         // Cancellation does not shrink with the step: refuse at once.
         if !(scale > 0.0 && moduli[0] <= MAX_CANCELLATION * scale)
             || (gradient_scale > 0.0 && moduli[1] > MAX_CANCELLATION * gradient_scale)
@@ -441,9 +443,30 @@ fn invert_at<const N: usize>(
         }
         let certified =
             ok(0, scale) && (gradient_scale == 0.0 || (1..=N).all(|t| ok(t, gradient_scale)));
-        if certified && p.is_finite() && q.is_finite() {
+        if certified {
             let mut gradient = super::covariance_fast::Unscaler::new(phi_c);
             let d_m: [f64; N] = std::array::from_fn(|j| -gradient.apply(full[1 + j]) / radius);
+            // Bounds every correct result obeys, against a consistent but
+            // wrong sum (an integrand that blew up on every level alike):
+            // p, q in [0, 1]; the tail computed directly below its
+            // Chernoff bound e^{φ(c)} (scaled: V ∈ [0, 1] for c > 0, −V for
+            // c < 0); and |∂p/∂m_j| ≤ √(min(p, q)/λ_j) (Cauchy–Schwarz on
+            // ∂p/∂m = E[1_ball Λ⁻¹(Y − m)], likewise for q).
+            let chernoff = principal || (if c > 0.0 { full[0] } else { -full[0] }) <= 1.0 + 1e-9;
+            let smaller = p.min(q).max(0.0);
+            let gradient_ok = d_m.iter().zip(lambda).all(|(g, l)| {
+                g.is_finite() && g.abs() <= (smaller / l).sqrt() * (1.0 + 1e-9) + 1e-300
+            });
+            let valid = (0.0..=1.0).contains(&p) && (0.0..=1.0).contains(&q);
+            // A principal value has an absolute error of ~1e-15: where the
+            // smaller of p, q is below PRINCIPAL_SMALLEST the saddle-point
+            // contour (the caller's retry) gives it to relative accuracy.
+            if principal && smaller < PRINCIPAL_SMALLEST {
+                return None;
+            }
+            if !(chernoff && gradient_ok && valid) {
+                return None;
+            }
             return Some(Inverted { p, q, d_m, nodes });
         }
         if halving == HALVINGS {
