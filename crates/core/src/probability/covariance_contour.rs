@@ -73,11 +73,11 @@
 //! factor stays off the branch cut) instead of logarithms and arguments,
 //! one exponential and one sine–cosine per node (about 100 ns).
 //!
-//! **Cost** (`BENCHMARKS.md`): about 60 nodes on the benchmark range (a
-//! first level of 20–40; one to three halvings for principal values near
-//! the largest eigenvalue's branch point, whose integrands have long
-//! wings), 5.8 µs a call, against 46 µs for the nested Fejér rule it
-//! precedes; 1 of the 64 benchmark inputs is refused and goes to that rule.
+//! **Cost** (`BENCHMARKS.md`): about 58 nodes on the benchmark range (a
+//! first level of 20–40; more where the step is limited by the pole or
+//! the integrand has long wings near the largest eigenvalue's branch
+//! point), 5.3 µs a call, against 46 µs for the nested Fejér rule it
+//! precedes; all 64 benchmark inputs certify.
 
 use super::covariance_fast::unscale;
 use nalgebra::Complex;
