@@ -44,7 +44,7 @@ Why arb (python-flint 0.9) rather than mpmath: the cost of a 3-D row is
 (outer nodes) x (middle nodes) closed-form evaluations, some 10^5-10^6.
 arb's erfc at 220 bits takes 4-9 us against about 1 ms for mpmath's at 75
 digits, and its arithmetic is 5-10x cheaper, so a row takes seconds to
-minutes instead of an hour (committed rows: median 8 s, at most 118 s; the
+minutes instead of an hour (committed rows: median 10 s, at most 129 s; the
 p-tail, q-tail and degenerate cases tried took over 240 s). Two further gains: (1) arb tracks the rounding error of
 every operation (ball radius), so the working precision need not be
 padded blindly: PREC = 224 bits (67 digits), plus, in the closed-form axis,
