@@ -121,8 +121,9 @@
 //!   `Σ λ_j (Z_j + b_j)²` on a Talbot-type contour through the saddle point
 //!   (`covariance_contour`, whose module doc has the method and its
 //!   certification): a 1-D integral, so its cost does not grow as `σ₁/R`
-//!   shrinks; about 70 nodes on the benchmark range. Where it cannot certify
-//!   (≈ 5 % of those inputs), the nested rule below.
+//!   shrinks; about 58 nodes on the benchmark range. Where it cannot certify
+//!   (none of the benchmark inputs; some far outside that range), the
+//!   nested rule below.
 //! * **3-D** — Fejér's second rule in `y₁ ∈ (−R, R)` (nodes `R cos(kπ/N)`):
 //!   `p = ∫ φ₁ P₂(ρ) dy₁`, `q = Q((R − m₁)/s₁) + Q((R + m₁)/s₁) + ∫ φ₁ Q₂(ρ)
 //!   dy₁`, `∂p/∂m₁ = −∫ φ₁ y₁ (∂P₂/∂ρ)/ρ dy₁` (by parts), `∂p/∂m₂,₃ = ∫ φ₁
