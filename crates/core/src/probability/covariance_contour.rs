@@ -399,7 +399,7 @@ fn invert_at<const N: usize>(
     let tolerance = (8.0 * f64::EPSILON * exponent_size).max(AGREEMENT);
     let reach = values.len() as f64 * h;
     for halving in 0..=HALVINGS {
-        // V = −(h/π) [½ Im f(0) + Σ_k Im f(kh)] at steps h, 2h, 4h.
+        // V = −(h/π) [½ Im f(0) + Σ_k Im f(kh)] at steps h and 2h.
         let level = |stride: usize| -> [f64; 4] {
             let mut sum: [f64; 4] = std::array::from_fn(|t| 0.5 * zero[t]);
             let mut i = stride - 1;
@@ -500,34 +500,12 @@ mod tests {
     // table in `tests/covariance.rs`.
     #[test]
     fn benchmark_inputs_take_the_contour_rule() {
-        use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
-        use rand::{RngExt, SeedableRng, rngs::StdRng};
-        let mut rng = StdRng::seed_from_u64(54321);
+        let cases = crate::probability::covariance_fast::benchmark_inputs3();
+        let count = cases.len();
         let (mut certified, mut nodes, mut worst) = (0usize, 0usize, 0.0f64);
-        let count = 64;
-        for _ in 0..count {
-            let s_min: f64 = rng.random_range(0.1..1.0);
-            let ratio = 10f64.powf(rng.random_range(0.0..2.0));
-            let mid = 10f64.powf(rng.random_range(0.0..ratio.log10()));
-            let rot = Rotation3::from_euler_angles(
-                rng.random_range(0.0..6.3),
-                rng.random_range(0.0..6.3),
-                rng.random_range(0.0..6.3),
-            )
-            .into_inner();
-            let v = s_min * s_min;
-            let lambda = Matrix3::from_diagonal(&Vector3::new(v, v * mid, v * ratio));
-            let sigma = rot * lambda * rot.transpose();
-            let sigma = 0.5 * (sigma + sigma.transpose());
-            let d = rng.random_range(0.0..5.0) * s_min * ratio.sqrt();
-            let g = rot * Vector3::new(d, 0.0, 0.0);
-            let e = SymmetricEigen::new(sigma);
-            let mut order = [0usize, 1, 2];
-            order.sort_by(|&x, &y| e.eigenvalues[x].total_cmp(&e.eigenvalues[y]));
-            let vectors = order.map(|j| e.eigenvectors.column(j).into_owned());
-            let m = vectors.map(|c| c.dot(&g));
-            let l = order.map(|j| e.eigenvalues[j]);
-            let Some(r) = super::invert(m, l, 1.0) else {
+        for case in cases {
+            let (g, sigma, vectors) = (case.g, case.sigma, case.vectors);
+            let Some(r) = super::invert(case.m, case.lambda, 1.0) else {
                 continue;
             };
             certified += 1;

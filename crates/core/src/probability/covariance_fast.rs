@@ -703,14 +703,71 @@ fn ball_level(
     }))
 }
 
+/// One 3-D input of `benches/covariance.rs` in the eigenbasis (tests only).
+#[cfg(test)]
+pub(crate) struct BenchmarkCase3 {
+    /// The offset.
+    pub g: nalgebra::Vector3<f64>,
+    /// The covariance.
+    pub sigma: nalgebra::Matrix3<f64>,
+    /// Eigenvectors, by ascending eigenvalue.
+    pub vectors: [nalgebra::Vector3<f64>; 3],
+    /// The offset in the eigenbasis.
+    pub m: [f64; 3],
+    /// Eigenvalues, ascending.
+    pub lambda: [f64; 3],
+}
+
+/// The 64 3-D inputs of `benches/covariance.rs` (same generator and seed),
+/// with their eigen-decomposition, for the tests that guard the
+/// benchmark's premises.
+#[cfg(test)]
+pub(crate) fn benchmark_inputs3() -> Vec<BenchmarkCase3> {
+    use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
+    use rand::{RngExt, SeedableRng, rngs::StdRng};
+    let mut rng = StdRng::seed_from_u64(54321);
+    (0..64)
+        .map(|_| {
+            let s_min: f64 = rng.random_range(0.1..1.0);
+            let ratio = 10f64.powf(rng.random_range(0.0..2.0));
+            let mid = 10f64.powf(rng.random_range(0.0..ratio.log10()));
+            let rot = Rotation3::from_euler_angles(
+                rng.random_range(0.0..6.3),
+                rng.random_range(0.0..6.3),
+                rng.random_range(0.0..6.3),
+            )
+            .into_inner();
+            let v = s_min * s_min;
+            let lambda = Matrix3::from_diagonal(&Vector3::new(v, v * mid, v * ratio));
+            let sigma = rot * lambda * rot.transpose();
+            let sigma = 0.5 * (sigma + sigma.transpose());
+            let d = rng.random_range(0.0..5.0) * s_min * ratio.sqrt();
+            let g = rot * Vector3::new(d, 0.0, 0.0);
+            let e = SymmetricEigen::new(sigma);
+            let mut order = [0usize, 1, 2];
+            order.sort_by(|&x, &y| e.eigenvalues[x].total_cmp(&e.eigenvalues[y]));
+            let vectors = order.map(|j| e.eigenvectors.column(j).into_owned());
+            BenchmarkCase3 {
+                g,
+                sigma,
+                vectors,
+                m: vectors.map(|c| c.dot(&g)),
+                lambda: order.map(|j| e.eigenvalues[j]),
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
+    use super::benchmark_inputs3;
+
     // Guards the benchmark's premise: every input of
     // `benches/covariance.rs` (same generators and seeds) is certified by
     // the fast path, none falls back to the adaptive routine.
     #[test]
     fn benchmark_inputs_take_the_fast_path() {
-        use nalgebra::{Matrix2, Matrix3, Rotation2, Rotation3, SymmetricEigen, Vector2, Vector3};
+        use nalgebra::{Matrix2, Rotation2, Vector2};
         use rand::{RngExt, SeedableRng, rngs::StdRng};
         let mut rng = StdRng::seed_from_u64(12345);
         let mut fails = 0;
@@ -736,31 +793,11 @@ mod tests {
                 fails += 1;
             }
         }
-        let mut rng = StdRng::seed_from_u64(54321);
         let mut fails3 = 0;
-        for _ in 0..64 {
-            let s_min: f64 = rng.random_range(0.1..1.0);
-            let ratio = 10f64.powf(rng.random_range(0.0..2.0));
-            let mid = 10f64.powf(rng.random_range(0.0..ratio.log10()));
-            let rot = Rotation3::from_euler_angles(
-                rng.random_range(0.0..6.3),
-                rng.random_range(0.0..6.3),
-                rng.random_range(0.0..6.3),
-            )
-            .into_inner();
-            let v = s_min * s_min;
-            let lambda = Matrix3::from_diagonal(&Vector3::new(v, v * mid, v * ratio));
-            let sigma = rot * lambda * rot.transpose();
-            let sigma = 0.5 * (sigma + sigma.transpose());
-            let d = rng.random_range(0.0..5.0) * s_min * ratio.sqrt();
-            let g = rot * Vector3::new(d, 0.0, 0.0);
-            let e = SymmetricEigen::new(sigma);
-            let mut order = [0usize, 1, 2];
-            order.sort_by(|&x, &y| e.eigenvalues[x].total_cmp(&e.eigenvalues[y]));
-            let m = order.map(|j| e.eigenvectors.column(j).dot(&g));
-            let s = order.map(|j| e.eigenvalues[j].sqrt());
-            let far = (g.norm() - 1.0) / s[2] > 3f64.sqrt() + 37.2;
-            if !far && super::ball(m, s, 1.0).is_none() {
+        for case in benchmark_inputs3() {
+            let s = case.lambda.map(f64::sqrt);
+            let far = (case.g.norm() - 1.0) / s[2] > 3f64.sqrt() + 37.2;
+            if !far && super::ball(case.m, s, 1.0).is_none() {
                 fails3 += 1;
             }
         }
