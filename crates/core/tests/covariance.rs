@@ -271,10 +271,10 @@ fn isotropic_covariance_equals_the_isotropic_function() {
         let sigma3 = 0.5 * (sigma3 + sigma3.transpose());
         let g3 = rot3 * Vector3::new(d, 0.0, 0.0);
         let v3 = collision_probability_cov3(&g3, &sigma3, r).expect("valid input");
-        // 3-D: the contour rule's principal value gives p and q to an
-        // absolute ~1e-15 (a few dozen terms of size ≤ 1 summed), so the
-        // relative tolerance at p ≈ 0.06 is 5e-14, not 1e-14.
-        let tol = |x: f64| if x < 1e-10 { 1e-13 } else { 5e-14 };
+        // 3-D: the same tolerances as in 2-D (the contour rule's crossing
+        // left of the pole near moderate p gives p directly; an earlier
+        // principal value through the pole, absolute ~1e-15, needed 5e-14).
+        let tol = |x: f64| if x < 1e-10 { 1e-13 } else { 1e-14 };
         assert!(
             relative(v3.probability, iso3.probability) <= tol(iso3.probability),
             "3-D p {d} {r} {s2}: {} vs {}",

@@ -9,21 +9,29 @@
 //! 1/(2λ_max)`,
 //!
 //! and the Bromwich integral `V = (1/2πi) ∫ e^{φ(s)} ds/s`, `φ = K(s) − s`,
-//! on a contour crossing the real axis at `c < s_b`, is `q` for `c > 0`,
-//! `q − 1 = −p` for `c < 0` (the pole at 0 has residue `e^{K(0)} = 1`) and,
-//! as a principal value, `q − ½` for `c = 0`. The gradient has no pole:
-//! `∂q/∂m_j = (1/2πi) ∫ e^{φ(s)} 2m_j/(1 − 2λ_j s) ds` on the same contour.
+//! on a contour crossing the real axis at `c < s_b`, is `q` for `c > 0` and
+//! `q − 1 = −p` for `c < 0` (the pole at 0 has residue `e^{K(0)} = 1`). The
+//! gradient has no pole: `∂q/∂m_j = (1/2πi) ∫ e^{φ(s)} 2m_j/(1 − 2λ_j s) ds`
+//! on the same contour.
 //!
 //! **Where the contour crosses.** At the saddle point `ŝ` (`K'(ŝ) = 1`, by
-//! Newton's method on `ln K'`, which is increasing and convex) when it is
-//! at least [`PRINCIPAL_DEPTH`] Gaussian widths `w = K''(ŝ)^{−1/2}` from
-//! the pole at 0: then `p` (`ŝ < 0`) or `q` (`ŝ > 0`) comes out directly, to
-//! full relative accuracy in its tail, the other as its complement.
-//! Nearer, at `c = 0`, as a principal value (the pole's real part cancels
-//! between `±θ`; the `θ = 0` node takes its limit), which gives `p` and `q`
-//! to an absolute ~1e-15 — neither is a deep tail there (about `Φ(−1)` for
-//! a Gaussian-like `Q`). A principal value that is refused is retried on
-//! the saddle-point contour (unless `ŝ` lies within a quarter width of 0).
+//! Newton's method on `ln K'`, which is increasing and convex), with `w =
+//! K''(ŝ)^{−1/2}` its Gaussian width: then `p` (`ŝ < 0`) or `q` (`ŝ > 0`)
+//! comes out directly, to full relative accuracy in its tail, the other as
+//! its complement. Near the pole — `ŝ` less than [`OFFSET_ABOVE`] widths
+//! right of it or [`OFFSET_BELOW`] left of it — the pole's aliasing limits
+//! the step (and where the largest eigenvalue's branch point lies within a
+//! width as well, the integrand is far from Gaussian): there the contour
+//! crosses at `c = min(ŝ, 0) − `[`OFFSET_DEPTH`]`·w` instead, left of the
+//! pole by three widths, and gives `p` directly (`q = 1 − p ≳ 0.16` where
+//! `ŝ > 0`). Its terms are about `e^{φ(c) − φ(ŝ)} ≈ e^{4.5}` times the
+//! result, a digit and a half of rounding, well within the agreement
+//! target. On 2000 random inputs of the benchmark range this took the mean
+//! node count from 66 to 37 (from 107 to 44 where `min(p, q) > 0.02`) at
+//! unchanged accuracy; it replaces an earlier principal value through the
+//! pole (absolute error ~1e-15). An offset crossing that is refused is
+//! retried on the saddle-point contour (unless `ŝ` lies within a quarter
+//! width of 0).
 //!
 //! **Contour.** In `t = 1 − 2λ_max s` every singularity lies on `(−∞, 0]`
 //! (the branch points and essential singularities `t_j = 1 − λ_max/λ_j` of
@@ -73,23 +81,28 @@
 //! factor stays off the branch cut) instead of logarithms and arguments,
 //! one exponential and one sine–cosine per node (about 100 ns).
 //!
-//! **Cost** (`BENCHMARKS.md`): about 58 nodes on the benchmark range (a
-//! first level of 20–40; more where the step is limited by the pole or
-//! the integrand has long wings near the largest eigenvalue's branch
-//! point), 5.3 µs a call, against 46 µs for the nested Fejér rule it
-//! precedes; all 64 benchmark inputs certify.
+//! **Cost** (`BENCHMARKS.md`): about 46 nodes on the benchmark inputs (a
+//! first level of 12–25; 70–200 in `q`-tails whose saddle point sits
+//! `1/√2` widths from the largest eigenvalue's branch point, as it does
+//! wherever that eigenvalue dominates the upper tail, and ~100 in deep
+//! `p`-tails where `φ(ŝ)` runs into the hundreds), against 46 µs for the
+//! nested Fejér rule it precedes; all 64 benchmark inputs certify.
 
 use super::covariance_fast::unscale;
 use nalgebra::Complex;
 use std::f64::consts::PI;
 
-/// A saddle point within `PRINCIPAL_DEPTH` Gaussian widths of the pole at 0:
-/// the principal value through 0 (1.0 had the fewest nodes on the
-/// benchmark inputs among 0.5, 0.75, 1.0, 1.5, 2.0).
-const PRINCIPAL_DEPTH: f64 = 1.0;
-/// The smallest `min(p, q)` a principal value is trusted with (its
-/// absolute error, ~1e-15, is then below 1e-13 relative).
-const PRINCIPAL_SMALLEST: f64 = 0.02;
+/// A saddle point less than `OFFSET_ABOVE` Gaussian widths right of the pole
+/// at 0 or `OFFSET_BELOW` left of it: the contour crosses at `min(ŝ, 0) −
+/// OFFSET_DEPTH·w` instead of `ŝ` (module doc, "Where the contour crosses";
+/// the values had the fewest nodes on 2000 random inputs of the benchmark
+/// range with no loss of accuracy, among 1–2, 1–1000 and 1.5–3 for the
+/// first two, 1.5–6 for the third).
+const OFFSET_ABOVE: f64 = 1.0;
+/// See [`OFFSET_ABOVE`].
+const OFFSET_BELOW: f64 = 3.0;
+/// See [`OFFSET_ABOVE`].
+const OFFSET_DEPTH: f64 = 3.0;
 /// The two finest levels must agree to this (relative to the result, and
 /// the gradient to its norm), or to the rounding floor where that is larger.
 const AGREEMENT: f64 = 5e-13;
@@ -223,27 +236,27 @@ pub(crate) fn invert<const N: usize>(
     lambda: [f64; N],
     radius: f64,
 ) -> Option<Inverted<N>> {
-    let mut was_principal = false;
-    invert_at(m, lambda, radius, true, &mut was_principal).or_else(|| {
-        // A principal value refused (e.g. its terms cancel where the
-        // contour through 0 passes an essential singularity): the
-        // saddle-point contour instead, with its pole-limited step.
-        if was_principal {
-            invert_at(m, lambda, radius, false, &mut was_principal)
+    let mut was_offset = false;
+    invert_at(m, lambda, radius, true, &mut was_offset).or_else(|| {
+        // An offset crossing refused (e.g. its terms cancel where the
+        // contour passes an essential singularity): the saddle-point
+        // contour instead, with its pole-limited step.
+        if was_offset {
+            invert_at(m, lambda, radius, false, &mut was_offset)
         } else {
             None
         }
     })
 }
 
-/// [`invert`] with the principal value allowed (`allow_principal`) or not;
-/// `principal_used` reports whether it was used.
+/// [`invert`] with the offset crossing allowed (`allow_offset`) or not;
+/// `offset_used` reports whether it was used.
 fn invert_at<const N: usize>(
     m: [f64; N],
     lambda: [f64; N],
     radius: f64,
-    allow_principal: bool,
-    principal_used: &mut bool,
+    allow_offset: bool,
+    offset_used: &mut bool,
 ) -> Option<Inverted<N>> {
     if N > 3 {
         return None;
@@ -259,13 +272,17 @@ fn invert_at<const N: usize>(
     let s_b = 0.5 / lam_max;
     let s_hat = saddle(&lam, &a, s_b)?;
     let w_hat = 1.0 / derivatives(&lam, &a, s_hat)[1].sqrt();
-    let principal = allow_principal && s_hat.abs() < PRINCIPAL_DEPTH * w_hat;
-    *principal_used = principal;
-    if !allow_principal && s_hat.abs() < 0.25 * w_hat {
+    let offset = allow_offset && s_hat < OFFSET_ABOVE * w_hat && s_hat > -OFFSET_BELOW * w_hat;
+    *offset_used = offset;
+    if !allow_offset && s_hat.abs() < 0.25 * w_hat {
         // Too near the pole for a saddle-point contour.
         return None;
     }
-    let c = if principal { 0.0 } else { s_hat };
+    let c = if offset {
+        s_hat.min(0.0) - OFFSET_DEPTH * w_hat
+    } else {
+        s_hat
+    };
     let d = derivatives(&lam, &a, c);
     let w = 1.0 / d[1].sqrt();
     let phi_c = phi_real(&lam, &a, c);
@@ -293,8 +310,7 @@ fn invert_at<const N: usize>(
     // [Im f for V, Im of the gradient integrands (3), node modulus bound].
     let node = |theta: f64| -> [f64; 5] {
         // s = (1 − t)/(2λ_max) = c + μ(1 − θ cot θ)/(2λ_max) − iμνθ/(2λ_max),
-        // formed without σ so that s(0) = c exactly (at the principal value
-        // the pole must sit exactly on the node θ = 0).
+        // formed without σ so that s(0) = c exactly.
         let (bend, bend_slope) = one_minus_theta_cot(theta);
         let s = Complex::new(c + mu * bend * to_s, -mu * nu * theta * to_s);
         let ds = Complex::new(mu * bend_slope * to_s, -mu * nu * to_s);
@@ -319,12 +335,7 @@ fn invert_at<const N: usize>(
         let e_ds = Complex::new(modulus * cos_phase, modulus * sin_phase) * inverse_root * ds;
         let modulus = modulus / root_norm.sqrt();
         let mut out = [0.0; 5];
-        out[0] = if theta == 0.0 && principal {
-            // lim_{θ→0} Im(e^φ s'/s) through the pole (t_c = 1).
-            -(d[0] - 1.0) * mu * nu * to_s + 1.0 / (3.0 * nu)
-        } else {
-            (e_ds / s).im
-        };
+        out[0] = (e_ds / s).im;
         // The node's modulus bound in L1 norms (no square roots).
         let l1 = |z: Complex<f64>| z.re.abs() + z.im.abs();
         let mut largest = 0.0f64;
@@ -332,38 +343,30 @@ fn invert_at<const N: usize>(
             out[1 + j] = (e_ds * u[j]).im * 2.0 * mr[j];
             largest = largest.max(l1(u[j]) * mr[j].abs());
         }
-        let inverse_s = if theta == 0.0 && principal {
-            0.0
-        } else {
-            1.0 / (s.re.abs().max(s.im.abs()))
-        };
+        let inverse_s = 1.0 / (s.re.abs().max(s.im.abs()));
         out[4] = modulus * l1(ds) * (inverse_s + 2.0 * largest);
         out
     };
     let zero = node(0.0);
     let width_theta = w_t / (mu * nu);
-    let mut step_widths = FIRST_STEP;
-    if !principal {
-        // Aliasing of the pole: e^{−φ(c)}·d·e^{−2πd/h} ≤ e^{−37}, d the
-        // pole's distance from the real θ axis in widths: the root of
-        // s(θ) = 0 nearest to it with 1 − θ cot θ ≈ θ²/3, i.e. of
-        // Aθ² − iBθ + c = 0, A = μ/(6λ_max), B = μν/(2λ_max) (for c < 0 the
-        // wrap of the contour brings the pole's image no nearer than B/(2A)).
-        let (quad_a, quad_b) = (mu * to_s / 3.0, mu * nu * to_s);
-        let root = if c < 0.0 {
-            let discriminant = quad_b * quad_b - 4.0 * quad_a * c.abs();
-            if discriminant >= 0.0 {
-                2.0 * c.abs() / (quad_b + discriminant.sqrt())
-            } else {
-                quad_b / (2.0 * quad_a)
-            }
+    // Aliasing of the pole: e^{−φ(c)}·d·e^{−2πd/h} ≤ e^{−37}, d the
+    // pole's distance from the real θ axis in widths: the root of
+    // s(θ) = 0 nearest to it with 1 − θ cot θ ≈ θ²/3, i.e. of
+    // Aθ² − iBθ + c = 0, A = μ/(6λ_max), B = μν/(2λ_max) (for c < 0 the
+    // wrap of the contour brings the pole's image no nearer than B/(2A)).
+    let (quad_a, quad_b) = (mu * to_s / 3.0, mu * nu * to_s);
+    let root = if c < 0.0 {
+        let discriminant = quad_b * quad_b - 4.0 * quad_a * c.abs();
+        if discriminant >= 0.0 {
+            2.0 * c.abs() / (quad_b + discriminant.sqrt())
         } else {
-            2.0 * c / ((quad_b * quad_b + 4.0 * quad_a * c).sqrt() + quad_b)
-        };
-        let distance = root / width_theta;
-        step_widths =
-            step_widths.min(2.0 * PI * distance / (37.0 - phi_c + distance.max(1.0).ln()));
-    }
+            quad_b / (2.0 * quad_a)
+        }
+    } else {
+        2.0 * c / ((quad_b * quad_b + 4.0 * quad_a * c).sqrt() + quad_b)
+    };
+    let distance = root / width_theta;
+    let step_widths = FIRST_STEP.min(2.0 * PI * distance / (37.0 - phi_c + distance.max(1.0).ln()));
     let mut h = (step_widths * width_theta).min(PI / 16.0);
     let negligible = (-TRUNCATION).exp();
     let mut reference = zero[4].max(zero[..4].iter().map(|v| v.abs()).fold(0.0, f64::max));
@@ -418,11 +421,7 @@ fn invert_at<const N: usize>(
             moduli[1] += v[1].abs() + v[2].abs() + v[3].abs();
         }
         let moduli = moduli.map(|v| v * h / PI);
-        let (scale, p, q) = if principal {
-            let q = full[0] + 0.5;
-            let p = 0.5 - full[0];
-            (p.min(q), p, q)
-        } else if c > 0.0 {
+        let (scale, p, q) = if c > 0.0 {
             let q = unscale(full[0], phi_c);
             (full[0].abs(), 1.0 - q, q)
         } else {
@@ -452,18 +451,12 @@ fn invert_at<const N: usize>(
             // Chernoff bound e^{φ(c)} (scaled: V ∈ [0, 1] for c > 0, −V for
             // c < 0); and |∂p/∂m_j| ≤ √(min(p, q)/λ_j) (Cauchy–Schwarz on
             // ∂p/∂m = E[1_ball Λ⁻¹(Y − m)], likewise for q).
-            let chernoff = principal || (if c > 0.0 { full[0] } else { -full[0] }) <= 1.0 + 1e-9;
+            let chernoff = (if c > 0.0 { full[0] } else { -full[0] }) <= 1.0 + 1e-9;
             let smaller = p.min(q).max(0.0);
             let gradient_ok = d_m.iter().zip(lambda).all(|(g, l)| {
                 g.is_finite() && g.abs() <= (smaller / l).sqrt() * (1.0 + 1e-9) + 1e-300
             });
             let valid = (0.0..=1.0).contains(&p) && (0.0..=1.0).contains(&q);
-            // A principal value has an absolute error of ~1e-15: where the
-            // smaller of p, q is below PRINCIPAL_SMALLEST the saddle-point
-            // contour (the caller's retry) gives it to relative accuracy.
-            if principal && smaller < PRINCIPAL_SMALLEST {
-                return None;
-            }
             if !(chernoff && gradient_ok && valid) {
                 return None;
             }
@@ -493,7 +486,8 @@ mod tests {
     // Guards the speed premise of the 3-D fast path: on the benchmark's
     // inputs (`benches/covariance.rs`, same generator and seed) the contour
     // rule certifies at least 90 % of the inputs (the rest go to the nested
-    // Fejér rule) with at most 120 nodes on average, and what it certifies
+    // Fejér rule) with at most 55 nodes on average (46 measured; 58 before
+    // the offset crossing near the pole), and what it certifies
     // agrees with the adaptive routine to 1e-12 (p, q relative; the gradient
     // relative to its norm). Accuracy over wider ranges is checked through
     // the public function in `tests/covariance_fast.rs` and the reference
@@ -521,7 +515,7 @@ mod tests {
         }
         let mean_nodes = nodes as f64 / certified as f64;
         assert!(
-            certified * 10 >= count * 9 && mean_nodes <= 120.0 && worst <= 1e-12,
+            certified * 10 >= count * 9 && mean_nodes <= 55.0 && worst <= 1e-12,
             "certified {certified} of {count}, mean nodes {mean_nodes:.1}, worst error {worst:.1e}"
         );
     }
