@@ -8,7 +8,7 @@
 //! ("Fast path"); the constants are here.
 
 use super::special::{ERF_SMALL_LIMIT, erf_small, erfcx};
-use std::f64::consts::{FRAC_1_SQRT_2, PI};
+use std::f64::consts::{FRAC_1_SQRT_2, LN_2, PI};
 use std::sync::OnceLock;
 
 /// Points of the node table on the full circle (`3·2¹⁰`, so that levels
@@ -32,6 +32,8 @@ const CHECK_GEOMETRIC: f64 = 1e-7;
 const TOLERANCE_GEOMETRIC: f64 = 1e-14;
 /// Target relative error of an accepted level.
 const TOLERANCE: f64 = 1e-15;
+/// `ln` [`TOLERANCE`].
+const LN_TOLERANCE: f64 = -34.538_776_394_910_684;
 /// Starting level of the 2-D chord rule: `N ≥ 5.4/w` intervals on `[0, π]`
 /// and at least 16 (the fewest instructions on the benchmark inputs).
 pub(crate) const DISC_START: (f64, usize) = (5.4, 16);
@@ -60,6 +62,17 @@ struct Tables {
     /// Fejér's second rule on `[−1, 1]` for `N = 2^L` intervals
     /// (`fejer[L]`, nodes `cos(kπ/N)`, `k = 1..N−1`).
     fejer: Vec<Vec<f64>>,
+    /// The chord rule's nodes `(cos, sin)(kπ/n)`, `k = 0..=n`, for each
+    /// level `n` of [`flexible_level`] up to [`MAX_CHORD`], contiguous (the
+    /// same values as `circle`, read in order instead of with a stride).
+    chord_circles: Vec<Vec<(f64, f64)>>,
+}
+
+/// Index of a [`flexible_level`] `n` (`2^k` or `3·2^k`) in
+/// `Tables::chord_circles`.
+fn chord_circle_index(n: usize) -> usize {
+    let k = n.trailing_zeros() as usize;
+    2 * k + usize::from(n >> k == 3)
 }
 
 /// The shared [`Tables`] (built on first use, ~1 ms).
@@ -92,7 +105,28 @@ fn tables() -> &'static Tables {
             fejer.push(weights);
             n *= 2;
         }
-        Tables { circle, fejer }
+        let mut chord_circles = Vec::new();
+        for k in 2..usize::BITS as usize {
+            for n in [1usize << k, 3usize << k] {
+                if (8..=MAX_CHORD).contains(&n) {
+                    debug_assert!(GRID % (2 * n) == 0, "GRID must hold the level {n}");
+                    let index = chord_circle_index(n);
+                    if chord_circles.len() <= index {
+                        chord_circles.resize(index + 1, Vec::new());
+                    }
+                    let step = GRID / (2 * n);
+                    chord_circles[index] = (0..=n).map(|j| circle[j * step]).collect();
+                }
+            }
+            if 1usize << k > MAX_CHORD {
+                break;
+            }
+        }
+        Tables {
+            circle,
+            fejer,
+            chord_circles,
+        }
     })
 }
 
@@ -189,9 +223,41 @@ fn certified(full: f64, half: f64, quarter: f64, scale: f64, geometric: bool) ->
     if !(e1 <= CHECK * scale && e2 > e1) {
         return false;
     }
-    let d1 = (e1 / scale).ln();
-    let d2 = (e2 / scale).ln();
-    (d1 / d2).min(MAX_RATE) * d1 <= tolerance.ln()
+    let (x1, x2) = (e1 / scale, e2 / scale);
+    // Decided from the binary exponents where that is certain (the same
+    // decision as with the logarithms, without two `ln` calls): with
+    // `d ∈ [k ln 2, (k + 1) ln 2)` for `x ∈ [2^k, 2^{k+1})`, the estimate
+    // `min(d₁/d₂, 3)·d₁` is bracketed, and only a bracket that straddles
+    // `ln tol` needs the logarithms.
+    if let (Some(k1), Some(k2)) = (binary_exponent(x1), binary_exponent(x2)) {
+        let (lo1, hi1) = (k1 * LN_2, (k1 + 1.0) * LN_2);
+        let (lo2, hi2) = (k2 * LN_2, (k2 + 1.0) * LN_2);
+        // d₁, d₂ < 0 (x < 1): the ratio d₁/d₂ lies in [hi1/lo2, lo1/hi2]
+        // when hi1, hi2 < 0, the estimate in [min(r_max, 3)·lo1, min(r_min,
+        // 3)·hi1].
+        if hi1 < 0.0 && hi2 < 0.0 {
+            let (r_min, r_max) = (hi1 / lo2, lo1 / hi2);
+            let most = r_min.min(MAX_RATE) * hi1;
+            let least = r_max.min(MAX_RATE) * lo1;
+            // A margin of 1e-9 in the logarithm covers their rounding.
+            if most <= LN_TOLERANCE - 1e-9 {
+                return true;
+            }
+            if least > LN_TOLERANCE + 1e-9 {
+                return false;
+            }
+        }
+    }
+    let d1 = x1.ln();
+    let d2 = x2.ln();
+    (d1 / d2).min(MAX_RATE) * d1 <= LN_TOLERANCE
+}
+
+/// `⌊log₂ x⌋` for a positive normal `x`, from its bits (`None` otherwise).
+#[inline]
+fn binary_exponent(x: f64) -> Option<f64> {
+    let biased = (x.to_bits() >> 52) & 0x7ff;
+    (x > 0.0 && biased != 0 && biased != 0x7ff).then_some(biased as f64 - 1023.0)
 }
 
 /// Smallest power of two `≥ NODES_PER_WIDTH_OUTER/w`, at least `minimum`.
@@ -209,7 +275,11 @@ fn flexible_level(want: f64, minimum: usize, maximum: usize) -> Option<usize> {
     if want.is_nan() || want > maximum as f64 {
         return None;
     }
-    let want = (want.ceil() as usize).max(minimum).max(8);
+    // ⌈want⌉ without a `ceil` call (a library call on the baseline target).
+    let truncated = want as usize;
+    let want = (truncated + usize::from((truncated as f64) < want))
+        .max(minimum)
+        .max(8);
     let power = want.next_power_of_two();
     let triple = 3 * want.div_ceil(3).next_power_of_two();
     let n = power.min(triple);
@@ -296,8 +366,7 @@ fn chord_level(
     radius: f64,
     n: usize,
 ) -> Option<Option<Scaled>> {
-    let circle = &tables().circle;
-    let step = GRID / (2 * n);
+    let circle = tables().chord_circles[chord_circle_index(n)].as_slice();
     let mu = m2.abs();
     let (inv1, inv2) = (1.0 / s1, 1.0 / s2);
     // Pass 1: each node's exponent bound (its terms are at most 2R times
@@ -313,8 +382,7 @@ fn chord_level(
         }
     };
     let mut shift = f64::NEG_INFINITY;
-    for k in 0..=n {
-        let (c, s) = circle[k * step];
+    for &(c, s) in circle {
         shift = shift.max(exponent(c, s));
     }
     if !shift.is_finite() {
@@ -324,8 +392,7 @@ fn chord_level(
     // nodes, accumulated by residue class of k (mod 4) for the three levels.
     let mut sums = [[0.0f64; 4]; 3];
     let mut modulus = [0.0f64; 2];
-    for k in 0..=n {
-        let (c, s) = circle[k * step];
+    for (k, &(c, s)) in circle.iter().enumerate() {
         if exponent(c, s) < shift - NEGLIGIBLE {
             continue;
         }
@@ -761,6 +828,83 @@ pub(crate) fn benchmark_inputs3() -> Vec<BenchmarkCase3> {
 #[cfg(test)]
 mod tests {
     use super::benchmark_inputs3;
+
+    // Guards the chord rule's contiguous node tables: every level the rule
+    // can reach (`flexible_level` starts, doubled up to MAX_CHORD) has one,
+    // holding exactly the strided values of the full circle.
+    #[test]
+    fn chord_tables_cover_every_level() {
+        let t = super::tables();
+        let mut n = 8usize;
+        let mut levels = Vec::new();
+        while n <= super::MAX_CHORD {
+            levels.push(n);
+            if n % 3 != 0 && 3 * n / 2 <= super::MAX_CHORD && (3 * n / 2) % 4 == 0 {
+                levels.push(3 * n / 2);
+            }
+            n *= 2;
+        }
+        for want in [
+            1.0, 7.5, 8.0, 9.0, 13.0, 17.0, 25.0, 33.0, 50.0, 97.0, 200.0, 385.0, 700.0,
+        ] {
+            let mut n = super::flexible_level(want, 16, super::MAX_CHORD).expect("within the cap");
+            while n <= super::MAX_CHORD {
+                levels.push(n);
+                n *= 2;
+            }
+        }
+        for n in levels {
+            let table = &t.chord_circles[super::chord_circle_index(n)];
+            assert_eq!(table.len(), n + 1, "level {n}");
+            let step = super::GRID / (2 * n);
+            for (k, value) in table.iter().enumerate() {
+                assert_eq!(value, &t.circle[k * step], "level {n}, node {k}");
+            }
+        }
+    }
+
+    // Guards the log-free shortcut in `certified`: on random and boundary
+    // pairs of level differences it decides exactly as the formula with
+    // the logarithms, `min(d₁/d₂, 3)·d₁ ≤ ln 1e-15`.
+    #[test]
+    fn certified_shortcut_decides_as_the_logarithms() {
+        use rand::{RngExt, SeedableRng, rngs::StdRng};
+        let by_logs = |e1: f64, e2: f64, scale: f64| {
+            if e1 <= super::TOLERANCE * scale {
+                return true;
+            }
+            if !(e1 <= super::CHECK * scale && e2 > e1) {
+                return false;
+            }
+            let d1 = (e1 / scale).ln();
+            let d2 = (e2 / scale).ln();
+            (d1 / d2).min(super::MAX_RATE) * d1 <= super::TOLERANCE.ln()
+        };
+        let mut rng = StdRng::seed_from_u64(99);
+        let (mut trues, mut falses) = (0, 0);
+        for i in 0..200_000 {
+            let scale = 10f64.powf(rng.random_range(-300.0..300.0));
+            let x1 = 10f64.powf(rng.random_range(-16.0..-2.5));
+            let x2 = if i % 2 == 0 {
+                10f64.powf(rng.random_range(-16.0..0.5))
+            } else {
+                // Near the boundary: x₂ with min(d₁/d₂, 3)·d₁ ≈ ln tol.
+                let d1 = x1.ln();
+                let d2 = d1 * d1 / super::TOLERANCE.ln();
+                (d2 * (1.0 + rng.random_range(-1e-6..1e-6))).exp()
+            };
+            let (e1, e2) = (x1 * scale, x2 * scale);
+            // full = e₁, half = 0, quarter = e₂: the differences are e₁, e₂.
+            let fast = super::certified(e1, 0.0, e2, scale, false);
+            let slow = by_logs(e1, e2, scale);
+            assert_eq!(fast, slow, "e1 {e1:e} e2 {e2:e} scale {scale:e}");
+            if fast { trues += 1 } else { falses += 1 }
+        }
+        assert!(
+            trues > 10_000 && falses > 10_000,
+            "{trues} accepted, {falses} refused"
+        );
+    }
 
     // Guards the benchmark's premise: every input of
     // `benches/covariance.rs` (same generators and seeds) is certified by
