@@ -2,7 +2,9 @@
 //! evaluation (p, q and ∇p together) for n = 2 and 3 over the issue's
 //! realistic range — eigenvalue ratios uniform in log over [1, 100], random
 //! rotations, R = 1, the smallest standard deviation uniform in [0.1, 1]·R
-//! and offsets uniform in [0, 5] of the largest standard deviation.
+//! and offsets uniform in [0, 5] of the largest standard deviation — in a
+//! random direction in 2-D, along the smallest-variance axis in 3-D (the
+//! middle eigenvalue log-uniform between the other two).
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix2, Matrix3, Rotation2, Rotation3, Vector2, Vector3};
 use pnf_core::probability::{collision_probability_cov2, collision_probability_cov3};
