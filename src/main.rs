@@ -16,14 +16,10 @@ fn main() -> ExitCode {
         Err(error) => {
             // Print the whole chain once: "error: <top>\n  caused by: <cause>…",
             // skipping a cause whose text the previous line already shows.
-            eprintln!("error: {error}");
-            let mut previous = error.to_string();
-            for cause in error.chain().skip(1) {
-                let text = cause.to_string();
-                if !previous.contains(&text) {
-                    eprintln!("  caused by: {text}");
-                }
-                previous = text;
+            let lines = cli::error_lines(&error);
+            eprintln!("error: {}", lines[0]);
+            for cause in &lines[1..] {
+                eprintln!("  caused by: {cause}");
             }
             ExitCode::from(2)
         }

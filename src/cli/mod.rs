@@ -409,6 +409,22 @@ fn parse_controller(word: Option<&str>) -> Result<Option<pnf_sim::ControllerKind
     })
 }
 
+/// The lines an error is reported with: its message, then each cause whose
+/// text the cause before it does not already show (`main` prints them as
+/// `error: …` and `  caused by: …`; `pnf trials --json` joins them).
+pub fn error_lines(error: &anyhow::Error) -> Vec<String> {
+    let mut lines = vec![error.to_string()];
+    let mut previous = lines[0].clone();
+    for cause in error.chain().skip(1) {
+        let text = cause.to_string();
+        if !previous.contains(&text) {
+            lines.push(text.clone());
+        }
+        previous = text;
+    }
+    lines
+}
+
 /// Parses the process arguments and runs the command.
 ///
 /// Usage errors exit through clap with code 2; every other error is

@@ -178,6 +178,75 @@ fn csv_and_recorded_failures_reproduce() {
     }
 }
 
+// Guards the JSON document of a study that fails part-way (exit 2): it is
+// still closed, so the rows handed on before the failure parse, with
+// `complete: false`, the error as printed on stderr and the logs recorded
+// so far, and no summary. The failure is injected by a directory standing
+// where the third trial's log is to be written (`--record all`).
+#[test]
+fn a_study_failing_part_way_closes_its_json() {
+    let dir = TempDir::new("trials-abort");
+    let file = scenario("paper-table1.toml");
+    let args = |record_dir: &'static str| {
+        [
+            "trials",
+            file.as_str(),
+            "--trials",
+            "4",
+            "--controllers",
+            "pnf",
+            "--jobs",
+            "1",
+            "--json",
+            "--record",
+            "all",
+            "--record-dir",
+            record_dir,
+        ]
+    };
+    let full = json(&pnf(&args("first"), dir.path()));
+    let names: Vec<String> = full["recorded"]
+        .as_array()
+        .expect("recorded")
+        .iter()
+        .map(|p| {
+            let path = Path::new(p.as_str().expect("path"));
+            path.file_name()
+                .expect("name")
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    assert_eq!(names.len(), 4);
+    std::fs::create_dir_all(dir.join("second").join(&names[2])).expect("blocker");
+    let failed = pnf(&args("second"), dir.path());
+    assert_eq!(failed.status.code(), Some(2), "{}", stderr(&failed));
+    let value: serde_json::Value =
+        serde_json::from_slice(&failed.stdout).expect("the document is closed and parses");
+    assert_eq!(value["complete"], false);
+    assert!(value.get("summary").is_none(), "no partial summary");
+    let message = value["error"].as_str().expect("error");
+    assert!(message.contains(names[2].as_str()), "{message}");
+    // As on stderr: each cause once.
+    assert_eq!(
+        message.matches("os error").count(),
+        stderr(&failed).matches("os error").count(),
+        "{message}"
+    );
+    assert!(
+        stderr(&failed).contains(names[2].as_str()),
+        "{}",
+        stderr(&failed)
+    );
+    // The rows before the failing one, identical to the full study's.
+    let rows = value["rows"].as_array().expect("rows");
+    assert!(!rows.is_empty() && rows.len() <= 3, "{} rows", rows.len());
+    for (row, reference) in rows.iter().zip(full["rows"].as_array().expect("rows")) {
+        assert_eq!(row, reference);
+    }
+    assert_eq!(value["recorded"].as_array().expect("recorded").len(), 2);
+}
+
 // Guards argument validation: --trials 0 and a malformed --shard exit 2.
 #[test]
 fn bad_arguments_exit_2() {

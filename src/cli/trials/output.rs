@@ -11,9 +11,13 @@
 //! finish — then `complete`, `recorded`, `summary` and, with `--timings`
 //! only, `timings` (`wall_seconds`): everything but `timings` is
 //! deterministic. Every numeric seed has a `seed_hex` string beside it
-//! (`0x` and 16 hex digits), exact in JavaScript and jq. If a run fails
-//! mid-study (exit 2) the document stops after the rows handed on so far
-//! and is not closed: the exit status, not a partial summary, reports it.
+//! (`0x` and 16 hex digits), exact in JavaScript and jq. If the study fails
+//! part-way (exit 2: a run or a recorded log could not be written, …) the
+//! document is still closed, so that the rows handed on so far stay
+//! readable: after `rows` come `complete` (false), `error` (the message
+//! and its causes as printed on stderr, joined by `: `) and `recorded`, and
+//! no `summary` — a summary of
+//! part of a study would read like a result.
 
 use super::record::{record_trial, trial_log_name};
 use super::{Record, TrialsArgs};
@@ -43,6 +47,8 @@ pub(super) struct Output<'a> {
     csv: Option<(PathBuf, BufWriter<File>)>,
     json: Option<BufWriter<std::io::StdoutLock<'static>>>,
     rows_written: u64,
+    /// Whether the JSON header (up to `"rows": [`) has been written.
+    begun: bool,
     recording: Option<Recording<'a>>,
     k: f64,
     /// Logs written so far (one path per recorded run).
@@ -76,6 +82,7 @@ impl<'a> Output<'a> {
             csv,
             json: json.then(|| BufWriter::new(std::io::stdout().lock())),
             rows_written: 0,
+            begun: false,
             recording,
             k: f64::NAN,
             recorded: Vec::new(),
@@ -108,6 +115,38 @@ impl<'a> Output<'a> {
             if let Some(timings) = timings {
                 write_entry(out, "timings", &timings)?;
             }
+            writeln!(out, "\n}}")?;
+            out.flush()?;
+        }
+        Ok(())
+    }
+}
+
+impl Output<'_> {
+    /// Ends the outputs of a study that failed part-way: flushes the CSV
+    /// and closes the JSON document with `complete: false`, `error` and
+    /// `recorded` (module doc); a study that failed before its first line
+    /// of JSON (bad options, an unreadable shard) writes none. The caller
+    /// still reports `error`.
+    pub(super) fn abort(&mut self, error: &anyhow::Error) -> Result<()> {
+        if let Some((path, writer)) = &mut self.csv {
+            writer
+                .flush()
+                .with_context(|| format!("{}: cannot write", path.display()))?;
+        }
+        let recorded = serde_json::json!(self.recorded);
+        if let Some(out) = &mut self.json
+            && self.begun
+        {
+            if self.rows_written == 0 {
+                write!(out, "]")?;
+            } else {
+                write!(out, "\n  ]")?;
+            }
+            write_entry(out, "complete", &serde_json::json!(false))?;
+            let message = crate::cli::error_lines(error).join(": ");
+            write_entry(out, "error", &serde_json::json!(message))?;
+            write_entry(out, "recorded", &recorded)?;
             writeln!(out, "\n}}")?;
             out.flush()?;
         }
@@ -149,6 +188,7 @@ impl StudySink for Output<'_> {
                 .unwrap_or(&text)
                 .trim_end();
             write!(out, "{open},\n  \"rows\": [")?;
+            self.begun = true;
         }
         if let Some(lengths) = &mut self.lengths {
             *lengths = info.controllers.iter().map(|c| (*c, Vec::new())).collect();
