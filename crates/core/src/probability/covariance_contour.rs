@@ -57,7 +57,8 @@
 //! where the pole at `s = 0` (residue `e^{−φ(c)}` relative to the scaled
 //! integrand, at the θ where the contour's quadratic approximation reaches
 //! `s = 0`, about `|c|/w` widths off the real axis) would alias above
-//! `e^{−37}`; the sum stops
+//! `e^{−37}` — times [`POLE_STEP_FACTOR`], since that isolated-pole
+//! estimate is far too pessimistic where the residue is huge; the sum stops
 //! where the node moduli fall below `e^{−`[`TRUNCATION`]`}` of the largest.
 //! The result is accepted when, for `p`/`q` and for the gradient (relative to
 //! their own sizes), the full and the half level (`2h`, every second node)
@@ -81,12 +82,11 @@
 //! factor stays off the branch cut) instead of logarithms and arguments,
 //! one exponential and one sine–cosine per node (about 100 ns).
 //!
-//! **Cost** (`BENCHMARKS.md`): about 46 nodes on the benchmark inputs (a
+//! **Cost** (`BENCHMARKS.md`): about 38 nodes on the benchmark inputs (a
 //! first level of 12–25; 70–200 in `q`-tails whose saddle point sits
 //! `1/√2` widths from the largest eigenvalue's branch point, as it does
-//! wherever that eigenvalue dominates the upper tail, and ~100 in deep
-//! `p`-tails where `φ(ŝ)` runs into the hundreds), against 46 µs for the
-//! nested Fejér rule it precedes; all 64 benchmark inputs certify.
+//! wherever that eigenvalue dominates the upper tail), against 46 µs for
+//! the nested Fejér rule it precedes; all 64 benchmark inputs certify.
 
 use super::covariance_fast::unscale;
 use nalgebra::Complex;
@@ -108,6 +108,17 @@ const OFFSET_DEPTH: f64 = 3.0;
 const AGREEMENT: f64 = 5e-13;
 /// The first step, in Gaussian widths.
 const FIRST_STEP: f64 = 0.5;
+/// The pole-limited first step is this multiple of the one that makes the
+/// pole's residue term `e^{−φ(c)}·e^{−2πd/h}` alias below `e^{−37}`. That
+/// term treats the pole as isolated; but near its preimage the integrand
+/// is itself about as large as the residue, and the trapezoid error is
+/// bounded by the integrand on lines short of the pole, far smaller in
+/// deep tails (`φ(c)` in the hundreds). The step only decides where the
+/// halving starts: aliasing at `h` and `2h` differs by `e^{πd/h}`, so two
+/// levels cannot agree on it. 3 had the fewest nodes on the benchmark
+/// inputs among 1, 1.5, 2, 3 and 5 (46.4, 41.3, 40.4, 38.4, 38.7), with the
+/// same accuracy and fewer fallbacks on wide-range inputs.
+const POLE_STEP_FACTOR: f64 = 3.0;
 /// Halvings of the step before giving up.
 const HALVINGS: usize = 4;
 /// Node moduli below `e^{−TRUNCATION}` of the largest end the sum.
@@ -349,7 +360,8 @@ fn invert_at<const N: usize>(
     };
     let zero = node(0.0);
     let width_theta = w_t / (mu * nu);
-    // Aliasing of the pole: e^{−φ(c)}·d·e^{−2πd/h} ≤ e^{−37}, d the
+    // Aliasing of the pole: e^{−φ(c)}·d·e^{−2πd/h} ≤ e^{−37} (relaxed by
+    // POLE_STEP_FACTOR: only where to start), d the
     // pole's distance from the real θ axis in widths: the root of
     // s(θ) = 0 nearest to it with 1 − θ cot θ ≈ θ²/3, i.e. of
     // Aθ² − iBθ + c = 0, A = μ/(6λ_max), B = μν/(2λ_max) (for c < 0 the
@@ -366,7 +378,8 @@ fn invert_at<const N: usize>(
         2.0 * c / ((quad_b * quad_b + 4.0 * quad_a * c).sqrt() + quad_b)
     };
     let distance = root / width_theta;
-    let step_widths = FIRST_STEP.min(2.0 * PI * distance / (37.0 - phi_c + distance.max(1.0).ln()));
+    let step_widths = FIRST_STEP
+        .min(POLE_STEP_FACTOR * 2.0 * PI * distance / (37.0 - phi_c + distance.max(1.0).ln()));
     let mut h = (step_widths * width_theta).min(PI / 16.0);
     let negligible = (-TRUNCATION).exp();
     let mut reference = zero[4].max(zero[..4].iter().map(|v| v.abs()).fold(0.0, f64::max));
@@ -486,8 +499,9 @@ mod tests {
     // Guards the speed premise of the 3-D fast path: on the benchmark's
     // inputs (`benches/covariance.rs`, same generator and seed) the contour
     // rule certifies at least 90 % of the inputs (the rest go to the nested
-    // Fejér rule) with at most 55 nodes on average (46 measured; 58 before
-    // the offset crossing near the pole), and what it certifies
+    // Fejér rule) with at most 45 nodes on average (38 measured; 58 before
+    // the offset crossing near the pole, 46 before POLE_STEP_FACTOR), and
+    // what it certifies
     // agrees with the adaptive routine to 1e-12 (p, q relative; the gradient
     // relative to its norm). Accuracy over wider ranges is checked through
     // the public function in `tests/covariance_fast.rs` and the reference
@@ -515,7 +529,7 @@ mod tests {
         }
         let mean_nodes = nodes as f64 / certified as f64;
         assert!(
-            certified * 10 >= count * 9 && mean_nodes <= 55.0 && worst <= 1e-12,
+            certified * 10 >= count * 9 && mean_nodes <= 45.0 && worst <= 1e-12,
             "certified {certified} of {count}, mean nodes {mean_nodes:.1}, worst error {worst:.1e}"
         );
     }
