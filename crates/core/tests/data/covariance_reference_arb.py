@@ -109,7 +109,13 @@ PREC = 224
 TOL = arb("1e-30")
 # a row whose self-check fails at TOL is recomputed (both orders) at this
 RETRY_TOL = arb("1e-40")
-COND_PREC = 70
+# 96 bits: the adaptive rule's smallest accepted difference is TOL x floor
+# = 1e-14 x 1e-12 of the panel moduli (components that cancel, e.g. the
+# Hessian's (y^2/l^2 - 1/l) terms), which 70 bits (noise ~1e-21) cannot
+# resolve: the condition pass of the p-tail row c262 bisected without end
+# at 70 bits (>15 min) and took 1.5 s at 95. The 41 rows of lines 192-232
+# were made at 70 bits (env COND_PREC=70 reproduces them).
+COND_PREC = int(os.environ.get("COND_PREC", "96"))
 SELF_CHECK = arb("1e-45")
 RADIUS_CHECK = arb("1e-50")
 N_HI = 48
@@ -286,7 +292,12 @@ def level(c, r, m, s, lam):
 
     ts = [arb(-1)]
     for y in breakpoints(r, m, s):
-        ts.append(2 * ((y / r).asin() / 3).sin())
+        t = 2 * ((y / r).asin() / 3).sin()
+        # a chord breakpoint within rounding of +-r (inner mean ~1e-16 off
+        # its axis, j = 0: y = sqrt(r^2 - 1e-32)) has y/r overlapping +-1
+        # and asin NaN; such a panel would have zero width: dropped
+        if t.is_finite() and -1 < t < 1:
+            ts.append(t)
     ts.append(arb(1))
     ng = k
     per = 1 + (k - 1) + (k - 1) * k // 2
