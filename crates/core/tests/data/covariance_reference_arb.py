@@ -109,6 +109,10 @@ PREC = 224
 TOL = arb("1e-30")
 # a row whose self-check fails at TOL is recomputed (both orders) at this
 RETRY_TOL = arb("1e-40")
+# a row that passes the self-check but not the rounding-radius check (the
+# p-tail row c270: orders agree to 1.5e-57, radius 1e-48 relative) is
+# recomputed, both orders, at TOL and this precision
+RETRY_PREC = 320
 # 96 bits: the adaptive rule's smallest accepted difference is TOL x floor
 # = 1e-14 x 1e-12 of the panel moduli (components that cancel, e.g. the
 # Hessian's (y^2/l^2 - 1/l) terms), which 70 bits (noise ~1e-21) cannot
@@ -558,11 +562,24 @@ def fmt(x):
 
 def row(case):
     n, g, S, R, ratio, regime = case
+    global PREC
     cp, cq, use_q = conds(g, S, R)
-    for tol in (TOL, RETRY_TOL):
+    base = PREC
+    tol = TOL
+    try:
         p, q, grad, checks, radii, evals = values(g, S, R, use_q, tol)
-        if passed(checks, radii):
-            break
+        if not passed(checks, radii):
+            if all(bool(v <= SELF_CHECK) for v in checks.values()):
+                # only arb's rounding radius is over RADIUS_CHECK (both
+                # orders agree): recompute both orders at RETRY_PREC bits
+                PREC = RETRY_PREC
+            else:
+                tol = RETRY_TOL
+            p, q, grad, checks, radii, evals = values(g, S, R, use_q, tol)
+        prec = PREC
+    finally:
+        PREC = base
+    evals = (evals, prec)
     with mp.workprec(200):
         cpm, cqm = to_mpf(cp), to_mpf(cq)
         cells = [
@@ -681,7 +698,7 @@ def main(argv):
             print(f"{name} {case}: FAILED {e!r}", file=sys.stderr, flush=True)
             continue
         ok = passed(checks, radii)
-        tol, evals = evals
+        tol, (evals, prec) = evals
         extra = ""
         if imhof is not None:
             with mp.workprec(PREC):
@@ -696,7 +713,7 @@ def main(argv):
                     *(mp.nstr(x, 2) for x in d), imhof[7], imhof[8]
                 )
         print(
-            f"{name} n=3 {case[5]} ratio {case[4]:g}: {time.time() - t0:.1f} s, TOL {float(tol):.0e}, evals {evals[0]}+{evals[1]}, "
+            f"{name} n=3 {case[5]} ratio {case[4]:g}: {time.time() - t0:.1f} s, TOL {float(tol):.0e}, {prec} bits, evals {evals[0]}+{evals[1]}, "
             + " ".join(f"{k} {float(v):.1e}" for k, v in checks.items())
             + " radius "
             + " ".join(f"{k} {float(v):.1e}" for k, v in radii.items())
