@@ -35,7 +35,10 @@ p, q, gradient agreeing to 5e-60 in one order, while the other order at
 TOL 1e-24 was off by 1e-41 (so 1e-30, where both orders agree to 2e-59).
 That power is not guaranteed (a q-tail row at ratio 1e6 disagreed by 2e-43
 in p at TOL 1e-30, in a run made before the eigenvector fix below), so a row whose self-check fails at TOL is recomputed,
-both orders, at RETRY_TOL = 1e-40 and written only if that passes.
+both orders, at RETRY_TOL = 1e-40 and written only if that passes; a row
+whose orders agree but whose arb radius is over the limit (rounding in
+the tails of the p-tail rows at ratio 1e4 and 1e6) is recomputed, both
+orders, at TOL and RETRY_PREC = 320 bits instead.
 This is nested conditional quadrature, not an inversion of
 the characteristic function, and shares no code with the Rust crate (which
 integrates 2-D slices by a chord rule inside a Fejer rule).
@@ -44,8 +47,9 @@ Why arb (python-flint 0.9) rather than mpmath: the cost of a 3-D row is
 (outer nodes) x (middle nodes) closed-form evaluations, some 10^5-10^6.
 arb's erfc at 220 bits takes 4-9 us against about 1 ms for mpmath's at 75
 digits, and its arithmetic is 5-10x cheaper, so a row takes seconds to
-minutes instead of an hour (committed rows: median 10 s, at most 129 s; the
-p-tail, q-tail and degenerate cases tried took over 240 s). Two further gains: (1) arb tracks the rounding error of
+minutes instead of an hour (first 41 rows: median 10 s, at most 129 s;
+the tail and degenerate rows of the second round 10 s to 800 s, after the
+condition-pass fix below). Two further gains: (1) arb tracks the rounding error of
 every operation (ball radius), so the working precision need not be
 padded blindly: PREC = 224 bits (67 digits), plus, in the closed-form axis,
 log2(s/r) + log2(|m|/r) + 10 bits where the CDF difference cancels (as in
@@ -66,8 +70,10 @@ the gradient is below 1e-50 relative. Failing rows are reported on stderr
 and not written.
 
 Condition numbers (printed to 6 digits; they only set the test tolerance):
-as in the conditional generator, from a pass at COND_PREC = 70 bits (21
-digits), TOL 1e-14, 24/16 Gauss-Legendre nodes, with the Hessian H in g:
+as in the conditional generator, from a pass at COND_PREC = 96 bits (29
+digits; the first 41 rows at 70, which cannot resolve the acceptance
+threshold TOL x floor = 1e-26 and made the condition pass of tail rows
+bisect without end), TOL 1e-14, 24/16 Gauss-Legendre nodes, with the Hessian H in g:
 cond = (sum_i |g_i dp/dg_i| + |R dp/dR| + sum_ij |Sigma_ij| |H_ij| / 2) / p,
 R dp/dR = -g . grad p - tr(Sigma H), and the same over q; the form (p or q)
 chosen by a first pass for p and q only at TOL 1e-10.
