@@ -35,7 +35,10 @@ p, q, gradient agreeing to 5e-60 in one order, while the other order at
 TOL 1e-24 was off by 1e-41 (so 1e-30, where both orders agree to 2e-59).
 That power is not guaranteed (a q-tail row at ratio 1e6 disagreed by 2e-43
 in p at TOL 1e-30, in a run made before the eigenvector fix below), so a row whose self-check fails at TOL is recomputed,
-both orders, at RETRY_TOL = 1e-40 and written only if that passes.
+both orders, at RETRY_TOL = 1e-40 and written only if that passes; a row
+whose orders agree but whose arb radius is over the limit (rounding in
+the tails of the p-tail rows at ratio 1e4 and 1e6) is recomputed, both
+orders, at TOL and RETRY_PREC = 320 bits instead.
 This is nested conditional quadrature, not an inversion of
 the characteristic function, and shares no code with the Rust crate (which
 integrates 2-D slices by a chord rule inside a Fejer rule).
@@ -44,8 +47,9 @@ Why arb (python-flint 0.9) rather than mpmath: the cost of a 3-D row is
 (outer nodes) x (middle nodes) closed-form evaluations, some 10^5-10^6.
 arb's erfc at 220 bits takes 4-9 us against about 1 ms for mpmath's at 75
 digits, and its arithmetic is 5-10x cheaper, so a row takes seconds to
-minutes instead of an hour (committed rows: median 10 s, at most 129 s; the
-p-tail, q-tail and degenerate cases tried took over 240 s). Two further gains: (1) arb tracks the rounding error of
+minutes instead of an hour (first 41 rows: median 10 s, at most 129 s;
+the tail and degenerate rows of the second round 10 s to 800 s, after the
+condition-pass fix below). Two further gains: (1) arb tracks the rounding error of
 every operation (ball radius), so the working precision need not be
 padded blindly: PREC = 224 bits (67 digits), plus, in the closed-form axis,
 log2(s/r) + log2(|m|/r) + 10 bits where the CDF difference cancels (as in
@@ -66,8 +70,10 @@ the gradient is below 1e-50 relative. Failing rows are reported on stderr
 and not written.
 
 Condition numbers (printed to 6 digits; they only set the test tolerance):
-as in the conditional generator, from a pass at COND_PREC = 70 bits (21
-digits), TOL 1e-14, 24/16 Gauss-Legendre nodes, with the Hessian H in g:
+as in the conditional generator, from a pass at COND_PREC = 96 bits (29
+digits; the first 41 rows at 70, which cannot resolve the acceptance
+threshold TOL x floor = 1e-26 and made the condition pass of tail rows
+bisect without end), TOL 1e-14, 24/16 Gauss-Legendre nodes, with the Hessian H in g:
 cond = (sum_i |g_i dp/dg_i| + |R dp/dR| + sum_ij |Sigma_ij| |H_ij| / 2) / p,
 R dp/dR = -g . grad p - tr(Sigma H), and the same over q; the form (p or q)
 chosen by a first pass for p and q only at TOL 1e-10.
@@ -109,7 +115,17 @@ PREC = 224
 TOL = arb("1e-30")
 # a row whose self-check fails at TOL is recomputed (both orders) at this
 RETRY_TOL = arb("1e-40")
-COND_PREC = 70
+# a row that passes the self-check but not the rounding-radius check (the
+# p-tail row c270: orders agree to 1.5e-57, radius 1e-48 relative) is
+# recomputed, both orders, at TOL and this precision
+RETRY_PREC = 320
+# 96 bits: the adaptive rule's smallest accepted difference is TOL x floor
+# = 1e-14 x 1e-12 of the panel moduli (components that cancel, e.g. the
+# Hessian's (y^2/l^2 - 1/l) terms), which 70 bits (noise ~1e-21) cannot
+# resolve: the condition pass of the p-tail row c262 bisected without end
+# at 70 bits (>15 min) and took 1.5 s at 95. The 41 rows of lines 192-232
+# were made at 70 bits (env COND_PREC=70 reproduces them).
+COND_PREC = int(os.environ.get("COND_PREC", "96"))
 SELF_CHECK = arb("1e-45")
 RADIUS_CHECK = arb("1e-50")
 N_HI = 48
@@ -286,7 +302,12 @@ def level(c, r, m, s, lam):
 
     ts = [arb(-1)]
     for y in breakpoints(r, m, s):
-        ts.append(2 * ((y / r).asin() / 3).sin())
+        t = 2 * ((y / r).asin() / 3).sin()
+        # a chord breakpoint within rounding of +-r (inner mean ~1e-16 off
+        # its axis, j = 0: y = sqrt(r^2 - 1e-32)) has y/r overlapping +-1
+        # and asin NaN; such a panel would have zero width: dropped
+        if t.is_finite() and -1 < t < 1:
+            ts.append(t)
     ts.append(arb(1))
     ng = k
     per = 1 + (k - 1) + (k - 1) * k // 2
@@ -547,11 +568,24 @@ def fmt(x):
 
 def row(case):
     n, g, S, R, ratio, regime = case
+    global PREC
     cp, cq, use_q = conds(g, S, R)
-    for tol in (TOL, RETRY_TOL):
+    base = PREC
+    tol = TOL
+    try:
         p, q, grad, checks, radii, evals = values(g, S, R, use_q, tol)
-        if passed(checks, radii):
-            break
+        if not passed(checks, radii):
+            if all(bool(v <= SELF_CHECK) for v in checks.values()):
+                # only arb's rounding radius is over RADIUS_CHECK (both
+                # orders agree): recompute both orders at RETRY_PREC bits
+                PREC = RETRY_PREC
+            else:
+                tol = RETRY_TOL
+            p, q, grad, checks, radii, evals = values(g, S, R, use_q, tol)
+        prec = PREC
+    finally:
+        PREC = base
+    evals = (evals, prec)
     with mp.workprec(200):
         cpm, cqm = to_mpf(cp), to_mpf(cq)
         cells = [
@@ -670,7 +704,7 @@ def main(argv):
             print(f"{name} {case}: FAILED {e!r}", file=sys.stderr, flush=True)
             continue
         ok = passed(checks, radii)
-        tol, evals = evals
+        tol, (evals, prec) = evals
         extra = ""
         if imhof is not None:
             with mp.workprec(PREC):
@@ -685,7 +719,7 @@ def main(argv):
                     *(mp.nstr(x, 2) for x in d), imhof[7], imhof[8]
                 )
         print(
-            f"{name} n=3 {case[5]} ratio {case[4]:g}: {time.time() - t0:.1f} s, TOL {float(tol):.0e}, evals {evals[0]}+{evals[1]}, "
+            f"{name} n=3 {case[5]} ratio {case[4]:g}: {time.time() - t0:.1f} s, TOL {float(tol):.0e}, {prec} bits, evals {evals[0]}+{evals[1]}, "
             + " ".join(f"{k} {float(v):.1e}" for k, v in checks.items())
             + " radius "
             + " ".join(f"{k} {float(v):.1e}" for k, v in radii.items())
