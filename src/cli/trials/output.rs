@@ -97,44 +97,37 @@ impl<'a> Output<'a> {
         end: &StudyEnd,
         timings: Option<serde_json::Value>,
     ) -> Result<()> {
-        if let Some((path, writer)) = &mut self.csv {
-            writer
-                .flush()
-                .with_context(|| format!("{}: cannot write", path.display()))?;
-        }
-        let recorded = serde_json::json!(self.recorded);
-        if let Some(out) = &mut self.json {
-            if self.rows_written == 0 {
-                write!(out, "]")?;
-            } else {
-                write!(out, "\n  ]")?;
-            }
-            write_entry(out, "complete", &serde_json::json!(end.complete))?;
-            write_entry(out, "recorded", &recorded)?;
-            write_entry(out, "summary", &serde_json::to_value(&end.summaries)?)?;
-            if let Some(timings) = timings {
-                write_entry(out, "timings", &timings)?;
-            }
-            writeln!(out, "\n}}")?;
-            out.flush()?;
-        }
-        Ok(())
+        let mut entries = vec![
+            ("complete", serde_json::json!(end.complete)),
+            ("recorded", serde_json::json!(self.recorded)),
+            ("summary", serde_json::to_value(&end.summaries)?),
+        ];
+        entries.extend(timings.map(|t| ("timings", t)));
+        self.close(&entries)
     }
-}
 
-impl Output<'_> {
     /// Ends the outputs of a study that failed part-way: flushes the CSV
     /// and closes the JSON document with `complete: false`, `error` and
     /// `recorded` (module doc); a study that failed before its first line
     /// of JSON (bad options, an unreadable shard) writes none. The caller
     /// still reports `error`.
     pub(super) fn abort(&mut self, error: &anyhow::Error) -> Result<()> {
+        let message = crate::cli::error_lines(error).join(": ");
+        self.close(&[
+            ("complete", serde_json::json!(false)),
+            ("error", serde_json::json!(message)),
+            ("recorded", serde_json::json!(self.recorded)),
+        ])
+    }
+
+    /// Flushes the CSV and, if its header was written, closes the JSON
+    /// document: the `rows` array, then `entries` in order.
+    fn close(&mut self, entries: &[(&str, serde_json::Value)]) -> Result<()> {
         if let Some((path, writer)) = &mut self.csv {
             writer
                 .flush()
                 .with_context(|| format!("{}: cannot write", path.display()))?;
         }
-        let recorded = serde_json::json!(self.recorded);
         if let Some(out) = &mut self.json
             && self.begun
         {
@@ -143,10 +136,9 @@ impl Output<'_> {
             } else {
                 write!(out, "\n  ]")?;
             }
-            write_entry(out, "complete", &serde_json::json!(false))?;
-            let message = crate::cli::error_lines(error).join(": ");
-            write_entry(out, "error", &serde_json::json!(message))?;
-            write_entry(out, "recorded", &recorded)?;
+            for (key, value) in entries {
+                write_entry(out, key, value)?;
+            }
             writeln!(out, "\n}}")?;
             out.flush()?;
         }
