@@ -80,7 +80,13 @@
 //! z_j(c))^{−1/2}` with `z_j = 1 − 2λ_j s`, `u_j = 1/z_j` and `ψ_c = φ(c) + ½
 //! Σ ln z_j(c)`: principal square roots (for `θ ≥ 0`, `Im z_j ≥ 0`, so each
 //! factor stays off the branch cut) instead of logarithms and arguments,
-//! one exponential and one sine–cosine per node (about 100 ns).
+//! one exponential and two sine–cosines per node (the contour's `θ` and the
+//! phase). Nodes are computed [`LANES`] at a time, lane by lane with the
+//! same operations and the branch-free `exp`/`sin_cos` of `lanes`, which
+//! the compiler vectorises: a node costs about 45 ns, against 70 ns one at
+//! a time with the library's functions, whose calls kept consecutive nodes
+//! from overlapping. The first level's nodes past the stopping one are
+//! discarded (at most `LANES − 1`).
 //!
 //! **Cost** (`BENCHMARKS.md`): about 38 nodes on the benchmark inputs (a
 //! first level of 12–25; 70–200 in `q`-tails whose saddle point sits
@@ -89,7 +95,6 @@
 //! the nested Fejér rule it precedes; all 64 benchmark inputs certify.
 
 use super::covariance_fast::unscale;
-use nalgebra::Complex;
 use std::f64::consts::PI;
 
 /// A saddle point less than `OFFSET_ABOVE` Gaussian widths right of the pole
@@ -201,43 +206,147 @@ fn saddle<const N: usize>(lambda: &[f64; N], a: &[f64; N], s_b: f64) -> Option<f
     None
 }
 
-/// The principal square root of `z` (branch cut on the negative real axis),
-/// without cancellation.
-#[inline]
-fn principal_sqrt(z: Complex<f64>) -> Complex<f64> {
-    let modulus = (z.re * z.re + z.im * z.im).sqrt();
-    if z.re >= 0.0 {
-        let t = (0.5 * (modulus + z.re)).sqrt();
-        if t == 0.0 {
-            return Complex::new(0.0, 0.0);
-        }
-        Complex::new(t, 0.5 * z.im / t)
-    } else {
-        let t = (0.5 * (modulus - z.re)).sqrt();
-        Complex::new(0.5 * z.im.abs() / t, t.copysign(z.im))
-    }
+/// Nodes evaluated in a batch (module doc, "Node"; lanes computed alike).
+const LANES: usize = 4;
+
+/// The contour and the terms of one evaluation (units `R = 1`).
+struct Contour<const N: usize> {
+    /// `λ_j/R²`.
+    lam: [f64; N],
+    /// `(m_j/R)²`.
+    a: [f64; N],
+    /// `m_j/R`.
+    mr: [f64; N],
+    /// `1/z_j(c)`.
+    z_c_inverse: [f64; N],
+    /// `ψ_c = φ(c) + ½ Σ ln z_j(c)`.
+    psi_c: f64,
+    /// The crossing.
+    c: f64,
+    /// Talbot's `μ`.
+    mu: f64,
+    /// Talbot's `ν`.
+    nu: f64,
+    /// `1/(2λ_max)`.
+    to_s: f64,
 }
 
-/// `1 − θ cot θ` and its derivative `(θ − sin θ cos θ)/sin²θ` for `θ ∈
-/// [0, π)`, by their Taylor series below `θ = 0.1` (both cancel there;
-/// truncation below 1e-17 relative).
+/// `[Im f for V, Im of the gradient integrands (N ≤ 3), node modulus
+/// bound]` at the nodes `theta` (each in `[0, π)`), lane by lane with the
+/// same operations (module doc, "Node"), so that the compiler vectorises
+/// them and a node's value does not depend on its lane.
 #[inline]
-fn one_minus_theta_cot(theta: f64) -> (f64, f64) {
-    if theta < 0.1 {
-        let t2 = theta * theta;
-        let value = t2
+fn nodes<const N: usize, const L: usize>(k: &Contour<N>, theta: [f64; L]) -> [[f64; 5]; L] {
+    let (sin, cos) = super::lanes::sin_cos(theta);
+    let mut s_re = [0.0; L];
+    let mut s_im = [0.0; L];
+    let mut ds_re = [0.0; L];
+    let ds_im = -k.mu * k.nu * k.to_s;
+    let mut e_re = [0.0; L];
+    let mut e_im = [0.0; L];
+    let mut root_re = [1.0; L];
+    let mut root_im = [0.0; L];
+    let mut u_re = [[0.0; L]; 3];
+    let mut u_im = [[0.0; L]; 3];
+    for l in 0..L {
+        let t = theta[l];
+        // 1 − θ cot θ and its derivative (θ − sin θ cos θ)/sin²θ, by their
+        // Taylor series below θ = 0.1 (both cancel there; truncation below
+        // 1e-17 relative).
+        let t2 = t * t;
+        let series_value = t2
             * (1.0 / 3.0
                 + t2 * (1.0 / 45.0
                     + t2 * (2.0 / 945.0 + t2 * (1.0 / 4725.0 + t2 * (2.0 / 93555.0)))));
-        let slope = theta
+        let series_slope = t
             * (2.0 / 3.0
                 + t2 * (4.0 / 45.0
                     + t2 * (12.0 / 945.0 + t2 * (8.0 / 4725.0 + t2 * (20.0 / 93555.0)))));
-        (value, slope)
-    } else {
-        let (sin, cos) = theta.sin_cos();
-        (1.0 - theta * cos / sin, (theta - sin * cos) / (sin * sin))
+        let inverse_sin = 1.0 / sin[l];
+        let value = 1.0 - t * cos[l] * inverse_sin;
+        let slope = (t - sin[l] * cos[l]) * inverse_sin * inverse_sin;
+        let (bend, bend_slope) = if t < 0.1 {
+            (series_value, series_slope)
+        } else {
+            (value, slope)
+        };
+        // s = c + μ(1 − θ cot θ)/(2λ_max) − iμνθ/(2λ_max), formed without σ
+        // so that s(0) = c exactly.
+        s_re[l] = k.c + k.mu * bend * k.to_s;
+        s_im[l] = -k.mu * k.nu * t * k.to_s;
+        ds_re[l] = k.mu * bend_slope * k.to_s;
+        e_re[l] = -s_re[l] - k.psi_c;
+        e_im[l] = -s_im[l];
     }
+    for j in 0..N {
+        let (lam, a, zc) = (k.lam[j], k.a[j], k.z_c_inverse[j]);
+        for l in 0..L {
+            // z_j = 1 − 2λ_j s, u_j = 1/z_j; exponent += a_j s u_j; root *=
+            // principal √(z_j/z_j(c)) (Im z_j ≥ 0 for θ ≥ 0: continuous
+            // along the contour).
+            let z_re = 1.0 - 2.0 * lam * s_re[l];
+            let z_im = -2.0 * lam * s_im[l];
+            let norm = z_re * z_re + z_im * z_im;
+            let inverse_norm = 1.0 / norm;
+            let (ur, ui) = (z_re * inverse_norm, -z_im * inverse_norm);
+            u_re[j][l] = ur;
+            u_im[j][l] = ui;
+            let (su_re, su_im) = (s_re[l] * ur - s_im[l] * ui, s_re[l] * ui + s_im[l] * ur);
+            e_re[l] += su_re * a;
+            e_im[l] += su_im * a;
+            // Principal square root of w = z·zc (zc > 0), without
+            // cancellation: t = √((|w| + |Re w|)/2), the other part
+            // |Im w|/(2t).
+            let (w_re, w_im) = (z_re * zc, z_im * zc);
+            let modulus = norm.sqrt() * zc;
+            let big = (0.5 * (modulus + w_re.abs())).sqrt();
+            let small = 0.5 * w_im.abs() / big;
+            let (r_re, r_abs_im) = if w_re >= 0.0 {
+                (big, small)
+            } else {
+                (small, big)
+            };
+            let r_im = r_abs_im.copysign(w_im);
+            let (p_re, p_im) = (
+                root_re[l] * r_re - root_im[l] * r_im,
+                root_re[l] * r_im + root_im[l] * r_re,
+            );
+            root_re[l] = p_re;
+            root_im[l] = p_im;
+        }
+    }
+    let modulus = super::lanes::exp(e_re);
+    let (sin_phase, cos_phase) = super::lanes::sin_cos(e_im);
+    let mut out = [[0.0; 5]; L];
+    for l in 0..L {
+        let root_norm = root_re[l] * root_re[l] + root_im[l] * root_im[l];
+        let inverse_root_norm = 1.0 / root_norm;
+        let (ir_re, ir_im) = (
+            root_re[l] * inverse_root_norm,
+            -root_im[l] * inverse_root_norm,
+        );
+        // e^{φ(s) − φ(c)} ds.
+        let (x_re, x_im) = (modulus[l] * cos_phase[l], modulus[l] * sin_phase[l]);
+        let (y_re, y_im) = (x_re * ir_re - x_im * ir_im, x_re * ir_im + x_im * ir_re);
+        let (f_re, f_im) = (
+            y_re * ds_re[l] - y_im * ds_im,
+            y_re * ds_im + y_im * ds_re[l],
+        );
+        let node_modulus = modulus[l] * inverse_root_norm.sqrt();
+        // f/s.
+        let inverse_s_norm = 1.0 / (s_re[l] * s_re[l] + s_im[l] * s_im[l]);
+        out[l][0] = (f_im * s_re[l] - f_re * s_im[l]) * inverse_s_norm;
+        // The node's modulus bound in L1 norms (no square roots).
+        let mut largest = 0.0f64;
+        for j in 0..N {
+            let (ur, ui) = (u_re[j][l], u_im[j][l]);
+            out[l][1 + j] = (f_re * ui + f_im * ur) * 2.0 * k.mr[j];
+            largest = largest.max((ur.abs() + ui.abs()) * k.mr[j].abs());
+        }
+        let inverse_s = 1.0 / (s_re[l].abs().max(s_im[l].abs()));
+        out[l][4] = node_modulus * (ds_re[l].abs() + ds_im.abs()) * (inverse_s + 2.0 * largest);
+    }
+    out
 }
 
 /// `P(Σ y_j² ≤ R²)`, `y_j ~ N(m_j, λ_j)`, every `λ_j > 0`, `N ≤ 3`, by the
@@ -318,47 +427,18 @@ fn invert_at<const N: usize>(
     if !(w.is_finite() && nu.is_finite() && nu > 0.0 && phi_c.is_finite() && t_c > 0.0) {
         return None;
     }
-    // [Im f for V, Im of the gradient integrands (3), node modulus bound].
-    let node = |theta: f64| -> [f64; 5] {
-        // s = (1 − t)/(2λ_max) = c + μ(1 − θ cot θ)/(2λ_max) − iμνθ/(2λ_max),
-        // formed without σ so that s(0) = c exactly.
-        let (bend, bend_slope) = one_minus_theta_cot(theta);
-        let s = Complex::new(c + mu * bend * to_s, -mu * nu * theta * to_s);
-        let ds = Complex::new(mu * bend_slope * to_s, -mu * nu * to_s);
-        // e^{φ(s) − φ(c)} = e^{Σ a_j s u_j − s − ψ_c} Π (z_j(s)/z_j(c))^{−1/2},
-        // ψ_c the non-logarithmic part of φ(c); principal square roots
-        // (Im z_j ≥ 0 for θ ≥ 0, so each is continuous along the contour).
-        let mut exponent = -s - psi_c;
-        let mut root = Complex::new(1.0, 0.0);
-        let mut u = [Complex::new(0.0, 0.0); 3];
-        for j in 0..N {
-            let z = Complex::new(1.0 - 2.0 * lam[j] * s.re, -2.0 * lam[j] * s.im);
-            let norm = z.norm_sqr();
-            let inverse = Complex::new(z.re / norm, -z.im / norm);
-            u[j] = inverse;
-            exponent += s * inverse * a[j];
-            root *= principal_sqrt(z * z_c_inverse[j]);
-        }
-        let modulus = exponent.re.exp();
-        let (sin_phase, cos_phase) = exponent.im.sin_cos();
-        let root_norm = root.norm_sqr();
-        let inverse_root = Complex::new(root.re / root_norm, -root.im / root_norm);
-        let e_ds = Complex::new(modulus * cos_phase, modulus * sin_phase) * inverse_root * ds;
-        let modulus = modulus / root_norm.sqrt();
-        let mut out = [0.0; 5];
-        out[0] = (e_ds / s).im;
-        // The node's modulus bound in L1 norms (no square roots).
-        let l1 = |z: Complex<f64>| z.re.abs() + z.im.abs();
-        let mut largest = 0.0f64;
-        for j in 0..N {
-            out[1 + j] = (e_ds * u[j]).im * 2.0 * mr[j];
-            largest = largest.max(l1(u[j]) * mr[j].abs());
-        }
-        let inverse_s = 1.0 / (s.re.abs().max(s.im.abs()));
-        out[4] = modulus * l1(ds) * (inverse_s + 2.0 * largest);
-        out
+    let contour = Contour {
+        lam,
+        a,
+        mr,
+        z_c_inverse,
+        psi_c,
+        c,
+        mu,
+        nu,
+        to_s,
     };
-    let zero = node(0.0);
+    let [zero] = nodes(&contour, [0.0]);
     let width_theta = w_t / (mu * nu);
     // Aliasing of the pole: e^{−φ(c)}·d·e^{−2πd/h} ≤ e^{−37} (relaxed by
     // POLE_STEP_FACTOR: only where to start), d the
@@ -383,25 +463,30 @@ fn invert_at<const N: usize>(
     let mut h = (step_widths * width_theta).min(PI / 16.0);
     let negligible = (-TRUNCATION).exp();
     let mut reference = zero[4].max(zero[..4].iter().map(|v| v.abs()).fold(0.0, f64::max));
-    // values[i] is the node at θ = (i + 1) h.
-    let mut values: Vec<[f64; 5]> = Vec::with_capacity(32);
-    loop {
-        let theta = (values.len() + 1) as f64 * h;
-        if theta >= PI {
-            break;
-        }
-        let v = node(theta);
-        reference = reference.max(v[4]);
-        values.push(v);
-        if (theta > 3.0 * width_theta && v[4] < negligible * reference) || values.len() >= MAX_NODES
-        {
-            break;
+    // values[i] is the node at θ = (i + 1) h, computed LANES at a time
+    // (nodes past the stopping one are discarded).
+    let mut values: Vec<[f64; 5]> = Vec::with_capacity(64);
+    'first: loop {
+        let base = values.len();
+        let thetas: [f64; LANES] = std::array::from_fn(|l| (base + l + 1) as f64 * h);
+        let batch = nodes(&contour, thetas);
+        for (theta, v) in thetas.into_iter().zip(batch) {
+            if theta >= PI {
+                break 'first;
+            }
+            reference = reference.max(v[4]);
+            values.push(v);
+            if (theta > 3.0 * width_theta && v[4] < negligible * reference)
+                || values.len() >= MAX_NODES
+            {
+                break 'first;
+            }
         }
     }
     if values.len() >= MAX_NODES {
         return None;
     }
-    let mut nodes = values.len() + 1;
+    let mut nodes_used = values.len() + 1;
     // The rounding floor of the node values: each exponent, of size about
     // |ψ_c| + |c| + Σ m_j²|c u_j(c)|, is rounded to a relative eps, which is
     // an absolute error of the exponential's relative accuracy; levels that
@@ -473,20 +558,33 @@ fn invert_at<const N: usize>(
             if !(chernoff && gradient_ok && valid) {
                 return None;
             }
-            return Some(Inverted { p, q, d_m, nodes });
+            return Some(Inverted {
+                p,
+                q,
+                d_m,
+                nodes: nodes_used,
+            });
         }
         if halving == HALVINGS {
             break;
         }
         h /= 2.0;
         let count = ((reach / h).ceil() as usize).max(2 * values.len());
+        // The new nodes sit at the even indices i, θ = (i + 1) h.
+        let fresh: Vec<f64> = (0..count).step_by(2).map(|i| (i + 1) as f64 * h).collect();
+        let mut computed = Vec::with_capacity(fresh.len() + LANES);
+        for chunk in fresh.chunks(LANES) {
+            let thetas: [f64; LANES] =
+                std::array::from_fn(|l| chunk.get(l).copied().unwrap_or(chunk[0]));
+            computed.extend_from_slice(&nodes(&contour, thetas)[..chunk.len()]);
+        }
+        nodes_used += fresh.len();
         let mut finer = Vec::with_capacity(count);
         for i in 0..count {
             if i % 2 == 1 {
                 finer.push(values[i / 2]);
             } else {
-                finer.push(node((i + 1) as f64 * h));
-                nodes += 1;
+                finer.push(computed[i / 2]);
             }
         }
         values = finer;

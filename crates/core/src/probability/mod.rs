@@ -42,6 +42,7 @@ mod covariance_contour;
 mod covariance_fast;
 #[cfg(test)]
 mod cross_checks;
+mod lanes;
 mod neumann;
 mod series;
 mod small_peak;
