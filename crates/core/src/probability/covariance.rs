@@ -8,7 +8,7 @@
 //!
 //! The ball is rotation invariant, so in the eigenbasis of `Σ = V Λ Vᵀ`
 //! (`λ₁ ≤ λ₂ ≤ λ₃`; 2-D: one exact Jacobi rotation, `symmetric_eigen2`;
-//! 3-D: nalgebra's `SymmetricEigen`) the coordinates
+//! 3-D: cyclic Jacobi rotations, `symmetric_eigen3`) the coordinates
 //! `Y = Vᵀ X` are independent normals with means `m = Vᵀ g` and variances
 //! `λ_j`. Conditioning on the coordinate with the **smallest** variance,
 //! `y₁`, leaves the others' probability of the slice in closed form (2-D:
@@ -145,7 +145,7 @@
 
 use super::covariance_fast::{self as fast, unscale};
 use super::{ProbabilityError, collision_probability};
-use nalgebra::{Matrix2, Matrix3, SVector, SymmetricEigen, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix3, SVector, Vector2, Vector3};
 use thiserror::Error;
 
 /// `p`, `q = 1 − p` and `∂p/∂g` at one point.
@@ -353,6 +353,78 @@ pub(crate) fn symmetric_eigen2(sigma: &Matrix2<f64>) -> ([f64; 2], [Vector2<f64>
     )
 }
 
+/// Most cyclic sweeps of [`symmetric_eigen3`] (convergence is quadratic:
+/// 3–5 sweeps on the tests' matrices, eigenvalue ratios up to 1e12).
+const JACOBI_SWEEPS: usize = 16;
+
+/// Eigenvalues (unsorted) and unit eigenvectors (as columns, the `j`-th
+/// vector for the `j`-th value) of a symmetric 3×3 matrix by cyclic Jacobi
+/// rotations, each the exact 2×2 rotation of [`symmetric_eigen2`] on the
+/// pair `(p, q)`. A pair is skipped once `|a_pq| ≤ eps/2·√|a_pp a_qq|`,
+/// the criterion under which Jacobi's method gives the eigenvalues of a
+/// positive definite matrix to high relative accuracy (Demmel and
+/// Veselić, SIAM J. Matrix Anal. Appl. 13, 1992), and the sweeps stop when
+/// a sweep skips every pair; [`JACOBI_SWEEPS`] bounds them (the result is
+/// then the last iterate, orthonormal to rounding, with off-diagonal
+/// residue below its quadratic convergence's reach). It replaces
+/// nalgebra's `SymmetricEigen` (tridiagonal QR) here: about 0.3 against
+/// 0.5 µs in the 3-D benchmark's profile, and a backward error of 7 rather
+/// than 19 eps on the unit test's matrices.
+pub(crate) fn symmetric_eigen3(sigma: &Matrix3<f64>) -> ([f64; 3], [Vector3<f64>; 3]) {
+    let mut a = [[0.0; 3]; 3];
+    for (row, entries) in a.iter_mut().enumerate() {
+        for (column, entry) in entries.iter_mut().enumerate() {
+            *entry = sigma[(row, column)];
+        }
+    }
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _ in 0..JACOBI_SWEEPS {
+        let mut rotated = false;
+        for (p, q, r) in [(0, 1, 2), (0, 2, 1), (1, 2, 0)] {
+            let apq = a[p][q];
+            if apq == 0.0 || apq.abs() <= 0.5 * f64::EPSILON * (a[p][p] * a[q][q]).abs().sqrt() {
+                continue;
+            }
+            rotated = true;
+            let tau = (a[q][q] - a[p][p]) / (2.0 * apq);
+            // √(1 + τ²) without overflow (|τ| > 1e150: |τ| to rounding).
+            let root = if tau.abs() < 1e150 {
+                (1.0 + tau * tau).sqrt()
+            } else {
+                tau.abs()
+            };
+            let t = if tau == 0.0 {
+                1.0
+            } else {
+                tau.signum() / (tau.abs() + root)
+            };
+            let cs = 1.0 / (1.0 + t * t).sqrt();
+            let sn = t * cs;
+            a[p][p] -= t * apq;
+            a[q][q] += t * apq;
+            a[p][q] = 0.0;
+            a[q][p] = 0.0;
+            let (g, h) = (a[r][p], a[r][q]);
+            a[r][p] = cs * g - sn * h;
+            a[p][r] = a[r][p];
+            a[r][q] = sn * g + cs * h;
+            a[q][r] = a[r][q];
+            for row in &mut v {
+                let (g, h) = (row[p], row[q]);
+                row[p] = cs * g - sn * h;
+                row[q] = sn * g + cs * h;
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    (
+        [a[0][0], a[1][1], a[2][2]],
+        std::array::from_fn(|j| Vector3::new(v[0][j], v[1][j], v[2][j])),
+    )
+}
+
 /// `P(|X| ≤ R)`, `1 − P` and `∂P/∂g` for `X ~ N(g, Σ)` in 3-D; inputs,
 /// limits and failures as [`collision_probability_cov2`]. The outer
 /// integral over the smallest-variance axis nests the 2-D routine for each
@@ -387,9 +459,9 @@ fn cov3(
     if let Some(result) = isotropic::<3>(offset, &sigma, radius)? {
         return Ok(result);
     }
-    let eigen = SymmetricEigen::new(sigma);
-    let (order, lambda) = sorted_eigenvalues(eigen.eigenvalues.as_slice())?;
-    let vectors: [Vector3<f64>; 3] = order.map(|j| eigen.eigenvectors.column(j).into_owned());
+    let (values, columns) = symmetric_eigen3(&sigma);
+    let (order, lambda) = sorted_eigenvalues(&values)?;
+    let vectors: [Vector3<f64>; 3] = order.map(|j| columns[j]);
     let m = vectors.map(|v| v.dot(offset));
     let s = lambda.map(f64::sqrt);
     if let Some(result) = far_tail::<3>(offset.norm(), radius, s[2]) {
@@ -1019,5 +1091,113 @@ fn adaptive(
         }
         panels.push(panel(&mut f, p.a, mid));
         panels.push(panel(&mut f, mid, p.b));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::symmetric_eigen3;
+    use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
+    use rand::{RngExt, SeedableRng, rngs::StdRng};
+
+    /// `Σ = R diag(λ) Rᵀ`, symmetrised, for a random rotation.
+    fn rotated(rng: &mut StdRng, lambda: [f64; 3]) -> Matrix3<f64> {
+        let rot = Rotation3::from_euler_angles(
+            rng.random_range(0.0..6.3),
+            rng.random_range(0.0..6.3),
+            rng.random_range(0.0..6.3),
+        )
+        .into_inner();
+        let sigma = rot * Matrix3::from_diagonal(&Vector3::from(lambda)) * rot.transpose();
+        0.5 * (sigma + sigma.transpose())
+    }
+
+    // Guards the 3×3 Jacobi eigen-solver that replaced nalgebra's in the
+    // 3-D collision probability, on 20 000 random matrices with eigenvalue
+    // ratios log-uniform up to 1e12 (a third with two eigenvalues equal to
+    // 1e-9 relative, a third with a zero eigenvalue): backward error `max
+    // |Σ − V Λ Vᵀ| ≤ 16 eps |Σ|_max` and orthonormality `max |VᵀV − I| ≤
+    // 16 eps` (about one eps per rotation; measured 7.3 and 7.0 eps, where
+    // nalgebra's `SymmetricEigen` has 18.6 and 9.0), and the sorted
+    // eigenvalues as close to nalgebra's as two backward-stable results
+    // can be (Weyl's bound, below).
+    #[test]
+    fn jacobi_eigen_decomposes_symmetric_matrices() {
+        let mut rng = StdRng::seed_from_u64(33);
+        let (mut backward, mut orthogonal, mut versus) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut backward_theirs, mut orthogonal_theirs) = (0.0f64, 0.0f64);
+        for i in 0..20_000 {
+            let top = 10f64.powf(rng.random_range(-3.0..3.0));
+            let ratio = 10f64.powf(rng.random_range(0.0..12.0));
+            let middle = 10f64.powf(rng.random_range(0.0..=ratio.log10()));
+            let lambda = match i % 3 {
+                0 => [top / ratio, top / middle, top],
+                1 => [top / ratio, top * (1.0 + 1e-9), top],
+                _ => [0.0, top / middle, top],
+            };
+            let sigma = rotated(&mut rng, lambda);
+            let scale = sigma.abs().max();
+            let (values, columns) = symmetric_eigen3(&sigma);
+            let v = Matrix3::from_columns(&columns);
+            let rebuilt = v * Matrix3::from_diagonal(&Vector3::from(values)) * v.transpose();
+            backward = backward.max((rebuilt - sigma).abs().max() / scale);
+            orthogonal = orthogonal.max((v.transpose() * v - Matrix3::identity()).abs().max());
+            let mut ours = values;
+            ours.sort_by(f64::total_cmp);
+            let eigen = SymmetricEigen::new(sigma);
+            let rebuilt_theirs = eigen.eigenvectors
+                * Matrix3::from_diagonal(&eigen.eigenvalues)
+                * eigen.eigenvectors.transpose();
+            backward_theirs = backward_theirs.max((rebuilt_theirs - sigma).abs().max() / scale);
+            orthogonal_theirs = orthogonal_theirs.max(
+                (eigen.eigenvectors.transpose() * eigen.eigenvectors - Matrix3::identity())
+                    .abs()
+                    .max(),
+            );
+            let theirs = eigen.eigenvalues;
+            let mut theirs = [theirs[0], theirs[1], theirs[2]];
+            theirs.sort_by(f64::total_cmp);
+            for j in 0..3 {
+                versus = versus.max((ours[j] - theirs[j]).abs() / scale);
+            }
+        }
+        let eps = f64::EPSILON;
+        println!(
+            "ours: backward {:.1} eps, orthogonality {:.1} eps; nalgebra: {:.1}, {:.1}; apart {:.1} eps",
+            backward / eps,
+            orthogonal / eps,
+            backward_theirs / eps,
+            orthogonal_theirs / eps,
+            versus / eps
+        );
+        // Weyl: the eigenvalues of two perturbations of Σ differ by at most
+        // the sum of the perturbations' 2-norms, ≤ 3 times their largest
+        // entries for a 3×3 matrix.
+        assert!(
+            backward <= 16.0 * eps
+                && orthogonal <= 16.0 * eps
+                && versus <= 3.0 * (backward + backward_theirs),
+            "backward {:.1} eps, orthogonality {:.1} eps, against nalgebra {:.1} eps",
+            backward / eps,
+            orthogonal / eps,
+            versus / eps
+        );
+    }
+
+    // Guards the exact cases: a diagonal matrix is returned as it is (no
+    // rotation), with the identity's columns; a 2×2 block rotates exactly
+    // as `symmetric_eigen2` does.
+    #[test]
+    fn jacobi_eigen_is_exact_on_diagonal_and_block_matrices() {
+        let (values, columns) =
+            symmetric_eigen3(&Matrix3::from_diagonal(&Vector3::new(3.0, 1e-300, 7.0)));
+        assert_eq!(values, [3.0, 1e-300, 7.0]);
+        assert_eq!(columns, [Vector3::x(), Vector3::y(), Vector3::z()]);
+        let block = Matrix3::new(2.0, 0.5, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0, 4.0);
+        let (values, columns) = symmetric_eigen3(&block);
+        let (two, vectors) = super::symmetric_eigen2(&nalgebra::Matrix2::new(2.0, 0.5, 0.5, 1.0));
+        assert_eq!(values, [two[0], two[1], 4.0]);
+        assert_eq!(columns[0], Vector3::new(vectors[0][0], vectors[0][1], 0.0));
+        assert_eq!(columns[1], Vector3::new(vectors[1][0], vectors[1][1], 0.0));
     }
 }

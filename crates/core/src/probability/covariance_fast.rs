@@ -790,7 +790,7 @@ pub(crate) struct BenchmarkCase3 {
 /// benchmark's premises.
 #[cfg(test)]
 pub(crate) fn benchmark_inputs3() -> Vec<BenchmarkCase3> {
-    use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
+    use nalgebra::{Matrix3, Rotation3, Vector3};
     use rand::{RngExt, SeedableRng, rngs::StdRng};
     let mut rng = StdRng::seed_from_u64(54321);
     (0..64)
@@ -810,16 +810,18 @@ pub(crate) fn benchmark_inputs3() -> Vec<BenchmarkCase3> {
             let sigma = 0.5 * (sigma + sigma.transpose());
             let d = rng.random_range(0.0..5.0) * s_min * ratio.sqrt();
             let g = rot * Vector3::new(d, 0.0, 0.0);
-            let e = SymmetricEigen::new(sigma);
+            // The decomposition the public function uses, so that m and λ
+            // are the ones it passes to the contour rule.
+            let (values, columns) = crate::probability::covariance::symmetric_eigen3(&sigma);
             let mut order = [0usize, 1, 2];
-            order.sort_by(|&x, &y| e.eigenvalues[x].total_cmp(&e.eigenvalues[y]));
-            let vectors = order.map(|j| e.eigenvectors.column(j).into_owned());
+            order.sort_by(|&x, &y| values[x].total_cmp(&values[y]));
+            let vectors = order.map(|j| columns[j]);
             BenchmarkCase3 {
                 g,
                 sigma,
                 vectors,
                 m: vectors.map(|c| c.dot(&g)),
-                lambda: order.map(|j| e.eigenvalues[j]),
+                lambda: order.map(|j| values[j]),
             }
         })
         .collect()
