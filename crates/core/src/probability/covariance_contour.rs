@@ -171,17 +171,6 @@ fn derivatives<const N: usize>(lambda: &[f64; N], a: &[f64; N], s: f64) -> [f64;
     d
 }
 
-/// `φ(s) = K(s) − s` at a real `s < s_b`.
-#[inline]
-fn phi_real<const N: usize>(lambda: &[f64; N], a: &[f64; N], s: f64) -> f64 {
-    let mut v = -s;
-    for j in 0..N {
-        let z = 1.0 - 2.0 * lambda[j] * s;
-        v += -0.5 * z.ln() + a[j] * s / z;
-    }
-    v
-}
-
 /// The saddle point `K'(ŝ) = 1` by Newton's method on `ln K'` (increasing
 /// and convex: from the right of the root the iterates decrease to it; a
 /// step past `s_b` is replaced by the midpoint). `None` if it does not
@@ -405,7 +394,12 @@ fn invert_at<const N: usize>(
     };
     let d = derivatives(&lam, &a, c);
     let w = 1.0 / d[1].sqrt();
-    let phi_c = phi_real(&lam, &a, c);
+    // z_j(c), ψ_c = φ(c) + ½ Σ ln z_j(c) = Σ a_j c/z_j(c) − c, and φ(c) from
+    // it with one logarithm.
+    let z_c: [f64; N] = std::array::from_fn(|j| 1.0 - 2.0 * lam[j] * c);
+    let z_c_inverse: [f64; N] = z_c.map(|z| 1.0 / z);
+    let psi_c = (0..N).map(|j| a[j] * c * z_c_inverse[j]).sum::<f64>() - c;
+    let phi_c = psi_c - 0.5 * z_c.iter().product::<f64>().ln();
     // The contour (module doc).
     let t_c = 1.0 - 2.0 * lam_max * c;
     let w_t = 2.0 * lam_max * w;
@@ -421,9 +415,6 @@ fn invert_at<const N: usize>(
         .max(3.0 * height * height / (2.0 * curvature_radius * PI * PI));
     let nu = (2.0 * curvature_radius / (3.0 * mu)).sqrt();
     let to_s = 1.0 / (2.0 * lam_max);
-    let z_c_inverse: [f64; N] = std::array::from_fn(|j| 1.0 / (1.0 - 2.0 * lam[j] * c));
-    // ψ_c = φ(c) + ½ Σ ln z_j(c).
-    let psi_c = phi_c - 0.5 * z_c_inverse.iter().map(|v| v.ln()).sum::<f64>();
     if !(w.is_finite() && nu.is_finite() && nu > 0.0 && phi_c.is_finite() && t_c > 0.0) {
         return None;
     }
@@ -570,24 +561,28 @@ fn invert_at<const N: usize>(
         }
         h /= 2.0;
         let count = ((reach / h).ceil() as usize).max(2 * values.len());
-        // The new nodes sit at the even indices i, θ = (i + 1) h.
-        let fresh: Vec<f64> = (0..count).step_by(2).map(|i| (i + 1) as f64 * h).collect();
-        let mut computed = Vec::with_capacity(fresh.len() + LANES);
-        for chunk in fresh.chunks(LANES) {
-            let thetas: [f64; LANES] =
-                std::array::from_fn(|l| chunk.get(l).copied().unwrap_or(chunk[0]));
-            computed.extend_from_slice(&nodes(&contour, thetas)[..chunk.len()]);
-        }
-        nodes_used += fresh.len();
-        let mut finer = Vec::with_capacity(count);
-        for i in 0..count {
+        // In place: the old nodes move to the odd indices (from the back,
+        // so that none is overwritten before it moves), the new ones, at
+        // the even indices i (θ = (i + 1) h), are computed LANES at a time.
+        values.resize(count, [0.0; 5]);
+        for i in (1..count).rev() {
             if i % 2 == 1 {
-                finer.push(values[i / 2]);
-            } else {
-                finer.push(computed[i / 2]);
+                values[i] = values[i / 2];
             }
         }
-        values = finer;
+        let mut first = 0;
+        while first < count {
+            let thetas: [f64; LANES] =
+                std::array::from_fn(|l| (first + 2 * l + 1).min(count) as f64 * h);
+            let batch = nodes(&contour, thetas);
+            for (l, v) in batch.into_iter().enumerate() {
+                if first + 2 * l < count {
+                    values[first + 2 * l] = v;
+                }
+            }
+            first += 2 * LANES;
+        }
+        nodes_used += count.div_ceil(2);
     }
     None
 }
