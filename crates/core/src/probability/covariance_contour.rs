@@ -235,6 +235,7 @@ fn nodes<const N: usize, const L: usize>(k: &Contour<N>, theta: [f64; L]) -> [[f
     let mut e_im = [0.0; L];
     let mut root_re = [1.0; L];
     let mut root_im = [0.0; L];
+    let mut flip = [false; L];
     let mut u_re = [[0.0; L]; 3];
     let mut u_im = [[0.0; L]; 3];
     for l in 0..L {
@@ -283,26 +284,39 @@ fn nodes<const N: usize, const L: usize>(k: &Contour<N>, theta: [f64; L]) -> [[f
             let (su_re, su_im) = (s_re[l] * ur - s_im[l] * ui, s_re[l] * ui + s_im[l] * ur);
             e_re[l] += su_re * a;
             e_im[l] += su_im * a;
-            // Principal square root of w = z·zc (zc > 0), without
-            // cancellation: t = √((|w| + |Re w|)/2), the other part
-            // |Im w|/(2t).
+            // W = Π_j z_j·zc_j, and whether Σ arg(z_j zc_j) ≥ π (each arg is
+            // in [0, π) for θ ≥ 0): then √W's principal value is the negated
+            // product of the principal roots (below).
             let (w_re, w_im) = (z_re * zc, z_im * zc);
-            let modulus = norm.sqrt() * zc;
-            let big = (0.5 * (modulus + w_re.abs())).sqrt();
-            let small = 0.5 * w_im.abs() / big;
-            let (r_re, r_abs_im) = if w_re >= 0.0 {
-                (big, small)
-            } else {
-                (small, big)
-            };
-            let r_im = r_abs_im.copysign(w_im);
             let (p_re, p_im) = (
-                root_re[l] * r_re - root_im[l] * r_im,
-                root_re[l] * r_im + root_im[l] * r_re,
+                root_re[l] * w_re - root_im[l] * w_im,
+                root_re[l] * w_im + root_im[l] * w_re,
             );
             root_re[l] = p_re;
             root_im[l] = p_im;
+            if j > 0 {
+                flip[l] |= p_im < 0.0;
+            }
         }
+    }
+    // Π_j √(z_j zc_j) = ±√W (principal root, without cancellation: t =
+    // √((|W| + |Re W|)/2), the other part |Im W|/(2t)); the sign is − when
+    // the arguments sum to π or more, i.e. when a partial product (of the
+    // first two, or all three) lies in the lower half-plane.
+    for l in 0..L {
+        let (w_re, w_im) = (root_re[l], root_im[l]);
+        let modulus = (w_re * w_re + w_im * w_im).sqrt();
+        let big = (0.5 * (modulus + w_re.abs())).sqrt();
+        let small = 0.5 * w_im.abs() / big;
+        let (r_re, r_abs_im) = if w_re >= 0.0 {
+            (big, small)
+        } else {
+            (small, big)
+        };
+        let r_im = r_abs_im.copysign(w_im);
+        let sign = if flip[l] { -1.0 } else { 1.0 };
+        root_re[l] = sign * r_re;
+        root_im[l] = sign * r_im;
     }
     let modulus = super::lanes::exp(e_re);
     let (sin_phase, cos_phase) = super::lanes::sin_cos(e_im);
