@@ -22,9 +22,10 @@ const SHIFT: f64 = 6_755_399_441_055_744.0;
 #[inline]
 pub(crate) fn exp<const L: usize>(x: [f64; L]) -> [f64; L] {
     const LOG2_E: f64 = std::f64::consts::LOG2_E;
-    // fdlibm's split of ln 2: `k·LN2_HI` is exact for |k| < 2¹¹.
-    const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    // fdlibm's split of ln 2 (0x3fe62e42fee00000, 0x3dea39ef35793c76):
+    // `k·LN2_HI` is exact for |k| < 2¹¹.
+    const LN2_HI: f64 = 0.6931471803691238;
+    const LN2_LO: f64 = 1.9082149292705877e-10;
     let mut out = [0.0; L];
     let mut large = false;
     for l in 0..L {
@@ -70,29 +71,30 @@ const REDUCTION_LIMIT: f64 = 823_550.0;
 #[inline]
 pub(crate) fn sin_cos<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
-    // fdlibm's 33-bit parts of π/2: k·P1 and k·P2 are exact for |k| < 2²⁰.
-    const P1: f64 = 1.570_796_326_734_125_614_17;
-    const P2: f64 = 6.077_100_506_303_965_976_60e-11;
-    const P3: f64 = 2.022_266_248_711_166_455_80e-21;
+    // fdlibm's 33-bit parts of π/2 (pio2_1, pio2_2, pio2_3): k·P1 and k·P2
+    // are exact for |k| < 2²⁰.
+    const P1: f64 = 1.5707963267341256;
+    const P2: f64 = 6.077100506303966e-11;
+    const P3: f64 = 2.0222662487111665e-21;
     // fdlibm's __kernel_sin and __kernel_cos coefficients.
-    const S1: f64 = -1.666_666_666_666_663_243_48e-1;
-    const S2: f64 = 8.333_333_333_322_489_461_24e-3;
-    const S3: f64 = -1.984_126_982_985_794_931_34e-4;
-    const S4: f64 = 2.755_731_370_707_006_767_89e-6;
-    const S5: f64 = -2.505_076_025_340_686_341_95e-8;
-    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
-    const C1: f64 = 4.166_666_666_666_660_190_37e-2;
-    const C2: f64 = -1.388_888_888_887_410_957_49e-3;
-    const C3: f64 = 2.480_158_728_947_672_941_78e-5;
-    const C4: f64 = -2.755_731_435_139_066_330_35e-7;
-    const C5: f64 = 2.087_572_321_298_174_827_90e-9;
-    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    const S1: f64 = -0.16666666666666632;
+    const S2: f64 = 0.00833333333332249;
+    const S3: f64 = -0.0001984126982985795;
+    const S4: f64 = 2.7557313707070068e-06;
+    const S5: f64 = -2.5050760253406863e-08;
+    const S6: f64 = 1.58969099521155e-10;
+    const C1: f64 = 0.0416666666666666;
+    const C2: f64 = -0.001388888888887411;
+    const C3: f64 = 2.480158728947673e-05;
+    const C4: f64 = -2.7557314351390663e-07;
+    const C5: f64 = 2.087572321298175e-09;
+    const C6: f64 = -1.1359647557788195e-11;
     let mut sin = [0.0; L];
     let mut cos = [0.0; L];
     let mut large = false;
     for l in 0..L {
         let v = x[l];
-        large |= !(v.abs() < REDUCTION_LIMIT);
+        large |= v.abs() >= REDUCTION_LIMIT || v.is_nan();
         let shifted = v * TWO_OVER_PI + SHIFT;
         let k = shifted - SHIFT;
         let quadrant = shifted.to_bits() & 3;
@@ -112,7 +114,7 @@ pub(crate) fn sin_cos<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     }
     if large {
         for l in 0..L {
-            if !(x[l].abs() < REDUCTION_LIMIT) {
+            if x[l].abs() >= REDUCTION_LIMIT || x[l].is_nan() {
                 (sin[l], cos[l]) = x[l].sin_cos();
             }
         }
@@ -165,6 +167,7 @@ mod tests {
             [0.0, 0.0, 709.5f64.exp(), f64::INFINITY]
         );
         assert_eq!(super::exp([0.0])[0], 1.0);
+        assert!(super::exp([f64::NAN])[0].is_nan());
     }
 
     // Guards the lane `sin_cos` against the standard library: within 2 ulp
@@ -201,6 +204,8 @@ mod tests {
             worst[0],
             worst[1]
         );
+        let (s, c) = super::sin_cos([f64::NAN]);
+        assert!(s[0].is_nan() && c[0].is_nan());
         let big = [1e6, -3e7, 1e300, 0.5];
         let (s, c) = super::sin_cos(big);
         for l in 0..4 {
