@@ -91,8 +91,9 @@
 //! **Cost** (`BENCHMARKS.md`): about 38 nodes on the benchmark inputs (a
 //! first level of 12–25; 70–200 in `q`-tails whose saddle point sits
 //! `1/√2` widths from the largest eigenvalue's branch point, as it does
-//! wherever that eigenvalue dominates the upper tail), against 46 µs for
-//! the nested Fejér rule it precedes; all 64 benchmark inputs certify.
+//! wherever that eigenvalue dominates the upper tail), ≈ 2.4 µs a call
+//! with the eigen-decomposition, against 46 µs for the nested Fejér rule
+//! it precedes; all 64 benchmark inputs certify.
 
 use super::covariance_fast::unscale;
 use std::f64::consts::PI;
