@@ -78,12 +78,14 @@
 //!
 //! **Node.** `e^{φ(s) − φ(c)} = e^{Σ_j m_j² s u_j − s − ψ_c} Π_j (z_j(s)/
 //! z_j(c))^{−1/2}` with `z_j = 1 − 2λ_j s`, `u_j = 1/z_j` and `ψ_c = φ(c) + ½
-//! Σ ln z_j(c)`: principal square roots (for `θ ≥ 0`, `Im z_j ≥ 0`, so each
-//! factor stays off the branch cut) instead of logarithms and arguments,
-//! one exponential and two sine–cosines per node (the contour's `θ` and the
-//! phase). Nodes are computed [`LANES`] at a time, lane by lane with the
+//! Σ ln z_j(c)`: square roots instead of logarithms and arguments — for `θ
+//! ≥ 0`, `Im z_j ≥ 0`, so each factor's principal root is continuous along
+//! the contour, and their product is the principal root of `W = Π_j
+//! z_j/z_j(c)`, negated when the arguments sum to π or more (read off the
+//! half-planes of the partial products): one square root, one exponential
+//! and two sine–cosines per node (the contour's `θ` and the phase). Nodes are computed [`LANES`] at a time, lane by lane with the
 //! same operations and the branch-free `exp`/`sin_cos` of `lanes`, which
-//! the compiler vectorises: a node costs about 45 ns, against 70 ns one at
+//! the compiler vectorises: a node costs about 35 ns, against 70 ns one at
 //! a time with the library's functions, whose calls kept consecutive nodes
 //! from overlapping. The first level's nodes past the stopping one are
 //! discarded (at most `LANES − 1`).
