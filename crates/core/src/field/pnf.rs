@@ -3,7 +3,7 @@
 //!
 //! Per obstacle `i ≥ 1`: `β_i(q) = ℓ_i − p_i(q)`, `p_i = F_n(|q − q_i|; R_i, s_i²)`,
 //! `R_i = r_r + r_i`, `s_i² = σ_r² + σ_i²`, the level `ℓ_i` from the
-//! [`Threshold`](crate::threshold::Threshold) (`Δ`, or `p_Δ` in confidence
+//! [`Threshold`] (`Δ`, or `p_Δ` in confidence
 //! mode) — the obstacle's own one under a risk allocation
 //! ([`Scene::obstacle_threshold`]). `∇β_i = −∇p_i = −(∂F/∂d)·(q − q_i)/|q − q_i|` (zero when
 //! `q = q_i`), with `∂F/∂d` = [`CollisionProbability::derivative`](crate::probability::CollisionProbability).
