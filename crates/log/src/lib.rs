@@ -13,7 +13,7 @@
 //! schema names are in [`topics`].
 //!
 //! Message types and schemas come from the `foxglove` crate; bytes go
-//! through `mcap::Writer`. [`inspect`] reads a file back (also a truncated
+//! through `mcap::Writer`. [`inspect()`] reads a file back (also a truncated
 //! one). [`live`] serves the same messages over the Foxglove WebSocket
 //! protocol while a run plays. The simulator's types never appear here: callers fill the plain
 //! structures of [`frame`].

@@ -133,7 +133,7 @@ pub const FIELD_CACHE_CAPACITY: usize = 4096;
 /// [`FIELD_CACHE_CAPACITY`] fields are kept.
 ///
 /// A cache must only be shared by controllers with equal
-/// [`ControllerConfig`]s; [`Controller::with_cache`] checks this.
+/// [`ControllerConfig`]s; [`Controller::with_cache`](super::Controller::with_cache) checks this.
 #[derive(Debug, Clone, Default)]
 pub struct FieldCache<const N: usize> {
     inner: std::sync::Arc<std::sync::Mutex<CacheInner<N>>>,

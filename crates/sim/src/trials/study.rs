@@ -15,7 +15,7 @@ use pnf_core::threshold::Threshold;
 pub struct TrialRow {
     /// Trial index in `0..N`.
     pub index: u64,
-    /// The run seed, [`trial_seed`]`(S, index)`.
+    /// The run seed, [`trial_seed`](super::trial_seed)`(S, index)`.
     pub seed: u64,
     /// The controller.
     pub controller: ControllerKind,
