@@ -57,14 +57,9 @@ pub fn run(command: &TrialsCommand, interrupted: Arc<AtomicBool>) -> Result<Stat
         } => {
             let started = Instant::now();
             let mut output = Output::open(*json, csv.as_deref(), false, None)?;
-            let (end, recorded) = match merge::merge_files(files, &mut output) {
-                Ok(merged) => merged,
-                Err(error) => {
-                    // As for a study (`run_trials`): close what was begun.
-                    let _ = output.abort(&error);
-                    return Err(error);
-                }
-            };
+            // As for a study (`run_trials`): close what was begun.
+            let (end, recorded) =
+                merge::merge_files(files, &mut output).map_err(|error| output.abort(error))?;
             output.recorded = recorded;
             finish(&mut output, &end, *json, *timings, started.elapsed(), false)?;
             if end.complete || *allow_incomplete {
@@ -135,18 +130,11 @@ fn run_trials(args: &TrialsArgs, interrupted: Arc<AtomicBool>) -> Result<Status>
         recording,
     )?;
     let started = Instant::now();
-    let end = match stream_study(&scenario, &options, &hooks, &mut output) {
-        Ok(end) => end,
-        Err(error) => {
-            bar.finish();
-            // The rows so far stay readable (a closed JSON document); the
-            // error is reported once, by the caller. A failure to close
-            // the document (stdout gone) would only hide it.
-            let _ = output.abort(&error);
-            return Err(error);
-        }
-    };
+    let end = stream_study(&scenario, &options, &hooks, &mut output);
     bar.finish();
+    // On failure the rows so far stay readable (a closed JSON document);
+    // the error is reported once, by the caller.
+    let end = end.map_err(|error| output.abort(error))?;
     let elapsed = started.elapsed();
     finish(&mut output, &end, args.json, args.timings, elapsed, true)?;
     if let Some(path) = &args.plot {

@@ -106,18 +106,20 @@ impl<'a> Output<'a> {
         self.close(&entries)
     }
 
-    /// Ends the outputs of a study that failed part-way: flushes the CSV
-    /// and closes the JSON document with `complete: false`, `error` and
-    /// `recorded` (module doc); a study that failed before its first line
-    /// of JSON (bad options, an unreadable shard) writes none. The caller
-    /// still reports `error`.
-    pub(super) fn abort(&mut self, error: &anyhow::Error) -> Result<()> {
-        let message = crate::cli::error_lines(error).join(": ");
-        self.close(&[
+    /// Ends the outputs of a study that failed part-way and hands `error`
+    /// back for the caller to report: flushes the CSV and closes the JSON
+    /// document with `complete: false`, `error` and `recorded` (module
+    /// doc); a study that failed before its first line of JSON (bad
+    /// options, an unreadable shard) writes none. A failure to close (stdout
+    /// gone) is ignored: it would only hide `error`.
+    pub(super) fn abort(&mut self, error: anyhow::Error) -> anyhow::Error {
+        let message = crate::cli::error_lines(&error).join(": ");
+        let _ = self.close(&[
             ("complete", serde_json::json!(false)),
             ("error", serde_json::json!(message)),
             ("recorded", serde_json::json!(self.recorded)),
-        ])
+        ]);
+        error
     }
 
     /// Flushes the CSV and, if its header was written, closes the JSON

@@ -138,7 +138,7 @@
 //! routine (`collision_probability_cov2/3_adaptive`) on 6000 random inputs
 //! in and beyond the benchmark range and checks the routing boundaries.
 //!
-//! Cost (`BENCHMARKS.md`, quiet machine): about 0.93 µs in 2-D and 3.9 µs
+//! Cost (`BENCHMARKS.md`, quiet machine): about 0.93 µs in 2-D and 2.4 µs
 //! in 3-D on the benchmark range (the nested 3-D rule alone: ~46 µs); the
 //! adaptive fallback, a few hundred integrand samples in 2-D (~100 µs),
 //! milliseconds in 3-D (it nests the 2-D routine).
@@ -337,6 +337,16 @@ pub(crate) fn symmetric_eigen2(sigma: &Matrix2<f64>) -> ([f64; 2], [Vector2<f64>
     if b == 0.0 {
         return ([a, c], [Vector2::x(), Vector2::y()]);
     }
+    let (t, cs, sn) = jacobi_rotation(a, b, c);
+    (
+        [a - t * b, c + t * b],
+        [Vector2::new(cs, -sn), Vector2::new(sn, cs)],
+    )
+}
+
+/// The exact Jacobi rotation `(t, cs, sn)` that diagonalises `[[a, b], [b,
+/// c]]`, `b ≠ 0` ([`symmetric_eigen2`]).
+fn jacobi_rotation(a: f64, b: f64, c: f64) -> (f64, f64, f64) {
     let tau = (c - a) / (2.0 * b);
     // √(1 + τ²) without overflow (|τ| > 1e150: √(1 + τ²) = |τ| to rounding).
     let root = if tau.abs() < 1e150 {
@@ -346,11 +356,7 @@ pub(crate) fn symmetric_eigen2(sigma: &Matrix2<f64>) -> ([f64; 2], [Vector2<f64>
     };
     let t = tau.signum() / (tau.abs() + root);
     let cs = 1.0 / (1.0 + t * t).sqrt();
-    let sn = t * cs;
-    (
-        [a - t * b, c + t * b],
-        [Vector2::new(cs, -sn), Vector2::new(sn, cs)],
-    )
+    (t, cs, t * cs)
 }
 
 /// Most cyclic sweeps of [`symmetric_eigen3`] (convergence is quadratic:
@@ -386,20 +392,7 @@ pub(crate) fn symmetric_eigen3(sigma: &Matrix3<f64>) -> ([f64; 3], [Vector3<f64>
                 continue;
             }
             rotated = true;
-            let tau = (a[q][q] - a[p][p]) / (2.0 * apq);
-            // √(1 + τ²) without overflow (|τ| > 1e150: |τ| to rounding).
-            let root = if tau.abs() < 1e150 {
-                (1.0 + tau * tau).sqrt()
-            } else {
-                tau.abs()
-            };
-            let t = if tau == 0.0 {
-                1.0
-            } else {
-                tau.signum() / (tau.abs() + root)
-            };
-            let cs = 1.0 / (1.0 + t * t).sqrt();
-            let sn = t * cs;
+            let (t, cs, sn) = jacobi_rotation(a[p][p], apq, a[q][q]);
             a[p][p] -= t * apq;
             a[q][q] += t * apq;
             a[p][q] = 0.0;

@@ -83,11 +83,12 @@
 //! the contour, and their product is the principal root of `W = Π_j
 //! z_j/z_j(c)`, negated when the arguments sum to π or more (read off the
 //! half-planes of the partial products): one square root, one exponential
-//! and two sine–cosines per node (the contour's `θ` and the phase). Nodes are computed [`LANES`] at a time, lane by lane with the
-//! same operations and the branch-free `exp`/`sin_cos` of `lanes`, which
-//! the compiler vectorises: a node costs about 35 ns, against 70 ns one at
-//! a time with the library's functions, whose calls kept consecutive nodes
-//! from overlapping. The first level's nodes past the stopping one are
+//! and two sine–cosines per node (the contour's `θ` and the phase). Nodes
+//! are computed [`LANES`] at a time, lane by lane with the same operations
+//! and the branch-free `exp`/`sin_cos` of `lanes`, which the compiler
+//! vectorises: a node costs about 35 ns, against 70 ns one at a time with
+//! the library's functions, whose calls kept consecutive nodes from
+//! overlapping. The first level's nodes past the stopping one are
 //! discarded (at most `LANES − 1`).
 //!
 //! **Cost** (`BENCHMARKS.md`): about 38 nodes on the benchmark inputs (a
@@ -274,9 +275,7 @@ fn nodes<const N: usize, const L: usize>(k: &Contour<N>, theta: [f64; L]) -> [[f
     for j in 0..N {
         let (lam, a, zc) = (k.lam[j], k.a[j], k.z_c_inverse[j]);
         for l in 0..L {
-            // z_j = 1 − 2λ_j s, u_j = 1/z_j; exponent += a_j s u_j; root *=
-            // principal √(z_j/z_j(c)) (Im z_j ≥ 0 for θ ≥ 0: continuous
-            // along the contour).
+            // z_j = 1 − 2λ_j s, u_j = 1/z_j; exponent += a_j s u_j.
             let z_re = 1.0 - 2.0 * lam * s_re[l];
             let z_im = -2.0 * lam * s_im[l];
             let norm = z_re * z_re + z_im * z_im;
@@ -582,10 +581,8 @@ fn invert_at<const N: usize>(
         // so that none is overwritten before it moves), the new ones, at
         // the even indices i (θ = (i + 1) h), are computed LANES at a time.
         values.resize(count, [0.0; 5]);
-        for i in (1..count).rev() {
-            if i % 2 == 1 {
-                values[i] = values[i / 2];
-            }
+        for i in (1..count).step_by(2).rev() {
+            values[i] = values[i / 2];
         }
         let mut first = 0;
         while first < count {

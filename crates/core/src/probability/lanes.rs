@@ -67,6 +67,13 @@ pub(crate) fn exp<const L: usize>(x: [f64; L]) -> [f64; L] {
 /// Largest `|x|` reduced by the three-part π/2 (`|k| < 2¹⁹`).
 const REDUCTION_LIMIT: f64 = 823_550.0;
 
+/// Whether `sin_cos` leaves `x` to the standard library (beyond the
+/// reduction's reach, or NaN).
+#[inline]
+fn beyond_reduction(x: f64) -> bool {
+    x.abs() >= REDUCTION_LIMIT || x.is_nan()
+}
+
 /// `(sin x, cos x)` in every lane (module doc: accuracy and limits).
 #[inline]
 pub(crate) fn sin_cos<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
@@ -94,7 +101,7 @@ pub(crate) fn sin_cos<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     let mut large = false;
     for l in 0..L {
         let v = x[l];
-        large |= v.abs() >= REDUCTION_LIMIT || v.is_nan();
+        large |= beyond_reduction(v);
         let shifted = v * TWO_OVER_PI + SHIFT;
         let k = shifted - SHIFT;
         let quadrant = shifted.to_bits() & 3;
@@ -114,7 +121,7 @@ pub(crate) fn sin_cos<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     }
     if large {
         for l in 0..L {
-            if x[l].abs() >= REDUCTION_LIMIT || x[l].is_nan() {
+            if beyond_reduction(x[l]) {
                 (sin[l], cos[l]) = x[l].sin_cos();
             }
         }
