@@ -348,6 +348,15 @@ pub(crate) fn symmetric_eigen2(sigma: &Matrix2<f64>) -> ([f64; 2], [Vector2<f64>
 /// c]]`, `b ≠ 0` ([`symmetric_eigen2`]).
 fn jacobi_rotation(a: f64, b: f64, c: f64) -> (f64, f64, f64) {
     let tau = (c - a) / (2.0 * b);
+    if tau.abs() >= TAU_SMALL_ROTATION {
+        // A small rotation (the last sweeps of `symmetric_eigen3`): the
+        // general formulas below give these values exactly — τ² ≥ 2^54, so
+        // 1 + τ² rounds to fl(τ²), whose square root is |τ| exactly; then
+        // t² ≤ 2^−56, so 1 + t² rounds to 1 — without their two square
+        // roots and a division.
+        let t = tau.signum() / (tau.abs() + tau.abs());
+        return (t, 1.0, t);
+    }
     // √(1 + τ²) without overflow (|τ| > 1e150: √(1 + τ²) = |τ| to rounding).
     let root = if tau.abs() < 1e150 {
         (1.0 + tau * tau).sqrt()
@@ -358,6 +367,10 @@ fn jacobi_rotation(a: f64, b: f64, c: f64) -> (f64, f64, f64) {
     let cs = 1.0 / (1.0 + t * t).sqrt();
     (t, cs, t * cs)
 }
+
+/// `|τ|` from which [`jacobi_rotation`]'s general formulas round to the
+/// small rotation `t = 1/(2τ)`, `cs = 1` (2^27).
+const TAU_SMALL_ROTATION: f64 = 134_217_728.0;
 
 /// Most cyclic sweeps of [`symmetric_eigen3`] (convergence is quadratic:
 /// 3–5 sweeps on the tests' matrices, eigenvalue ratios up to 1e12).
@@ -1114,6 +1127,55 @@ mod tests {
     // nalgebra's `SymmetricEigen` has 18.6 and 9.0), and the sorted
     // eigenvalues as close to nalgebra's as two backward-stable results
     // can be (Weyl's bound, below).
+    // Guards the shortcut of `jacobi_rotation` for small rotations (|τ| ≥
+    // 2^27): it must return exactly what the general formulas return, bit
+    // for bit, so that the shortcut changes speed only. 10⁵ random τ
+    // log-uniform in [2^27, 1e160] of either sign, and the boundary 2^27
+    // itself, against the formulas written out; and at τ = 2^24, a factor 8
+    // below the boundary, the general formulas do give cs < 1, so the
+    // threshold is not far above where the rounding argument holds.
+    #[test]
+    fn small_jacobi_rotations_are_the_general_formulas() {
+        let general = |a: f64, b: f64, c: f64| {
+            let tau: f64 = (c - a) / (2.0 * b);
+            let root = if tau.abs() < 1e150 {
+                (1.0 + tau * tau).sqrt()
+            } else {
+                tau.abs()
+            };
+            let t = tau.signum() / (tau.abs() + root);
+            let cs = 1.0 / (1.0 + t * t).sqrt();
+            (t, cs, t * cs)
+        };
+        let bits = |(t, cs, sn): (f64, f64, f64)| [t.to_bits(), cs.to_bits(), sn.to_bits()];
+        let mut rng = StdRng::seed_from_u64(27);
+        let mut cases: Vec<(f64, f64, f64)> = (0..100_000)
+            .map(|_| {
+                let tau = 10f64.powf(rng.random_range(27.0 * 2f64.log10()..160.0))
+                    * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                let b = 10f64.powf(rng.random_range(-5.0..5.0));
+                let a = rng.random_range(0.0..1.0);
+                (a, b, a + 2.0 * b * tau)
+            })
+            .collect();
+        cases.push((0.0, 0.5, super::TAU_SMALL_ROTATION));
+        cases.push((0.0, -0.5, super::TAU_SMALL_ROTATION));
+        let mut taken = 0;
+        for (a, b, c) in cases {
+            if ((c - a) / (2.0 * b)).abs() >= super::TAU_SMALL_ROTATION {
+                taken += 1;
+            }
+            assert_eq!(
+                bits(super::jacobi_rotation(a, b, c)),
+                bits(general(a, b, c)),
+                "a {a:e} b {b:e} c {c:e}"
+            );
+        }
+        assert!(taken > 99_000, "only {taken} small rotations");
+        let below = general(0.0, 0.5, 2f64.powi(24));
+        assert!(below.1 < 1.0, "cs {} at τ = 2^24", below.1);
+    }
+
     #[test]
     fn jacobi_eigen_decomposes_symmetric_matrices() {
         let mut rng = StdRng::seed_from_u64(33);

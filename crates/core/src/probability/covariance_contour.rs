@@ -191,7 +191,8 @@ fn saddle<const N: usize>(lambda: &[f64; N], a: &[f64; N], s_b: f64) -> Option<f
         if !next.is_finite() {
             return None;
         }
-        if (next - s).abs() * d[1].sqrt() < 1e-3 || f.abs() < 1e-13 {
+        // |next − s|·√K'' < 1e-3, squared (no square root on the chain).
+        if (next - s) * (next - s) * d[1] < 1e-6 || f.abs() < 1e-13 {
             return Some(next);
         }
         s = next;
@@ -224,12 +225,59 @@ struct Contour<const N: usize> {
     to_s: f64,
 }
 
+impl<const N: usize> Contour<N> {
+    /// The node at `θ = 0` in closed form: there `s = c`, `ds/dθ =
+    /// −iμν/(2λ_max)` and the scaled integrand `e^{φ(c) − φ(c)}` is 1
+    /// exactly (what [`nodes`] computes up to the rounding of its exponent).
+    fn node_at_crossing(&self) -> [f64; 5] {
+        let ds_im = -self.mu * self.nu * self.to_s;
+        let mut out = [0.0; 5];
+        // Im(i·ds_im/c) and Im(i·ds_im·2m_j/z_j(c)).
+        out[0] = ds_im / self.c;
+        let mut largest = 0.0f64;
+        for j in 0..N {
+            out[1 + j] = ds_im * self.z_c_inverse[j] * 2.0 * self.mr[j];
+            largest = largest.max(self.z_c_inverse[j].abs() * self.mr[j].abs());
+        }
+        out[4] = ds_im.abs() * (1.0 / self.c.abs() + 2.0 * largest);
+        out
+    }
+}
+
+/// [`nodes_portable`], compiled for AVX2 where the processor has it (four
+/// lanes in one register rather than two: ≈ 11 % of a 3-D call in the
+/// benchmark). Both compile the same IEEE operations — AVX2 adds no fused
+/// multiply–add, and Rust forms none unasked — so the values are the same
+/// bit for bit (test `avx2_nodes_are_the_portable_nodes`).
+#[allow(unsafe_code)]
+#[inline]
+fn nodes<const N: usize, const L: usize>(k: &Contour<N>, theta: [f64; L]) -> [[f64; 5]; L] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor supports AVX2 (checked just above, by the
+        // standard library's cached CPUID query), the one requirement for
+        // calling a function compiled for it.
+        return unsafe { nodes_avx2(k, theta) };
+    }
+    nodes_portable(k, theta)
+}
+
+/// [`nodes_portable`] compiled with AVX2 enabled.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn nodes_avx2<const N: usize, const L: usize>(k: &Contour<N>, theta: [f64; L]) -> [[f64; 5]; L] {
+    nodes_portable(k, theta)
+}
+
 /// `[Im f for V, Im of the gradient integrands (N ≤ 3), node modulus
 /// bound]` at the nodes `theta` (each in `[0, π)`), lane by lane with the
 /// same operations (module doc, "Node"), so that the compiler vectorises
 /// them and a node's value does not depend on its lane.
-#[inline]
-fn nodes<const N: usize, const L: usize>(k: &Contour<N>, theta: [f64; L]) -> [[f64; 5]; L] {
+#[inline(always)]
+fn nodes_portable<const N: usize, const L: usize>(
+    k: &Contour<N>,
+    theta: [f64; L],
+) -> [[f64; 5]; L] {
     let (sin, cos) = super::lanes::sin_cos(theta);
     let mut s_re = [0.0; L];
     let mut s_im = [0.0; L];
@@ -396,7 +444,8 @@ fn invert_at<const N: usize>(
     }
     let s_b = 0.5 / lam_max;
     let s_hat = saddle(&lam, &a, s_b)?;
-    let w_hat = 1.0 / derivatives(&lam, &a, s_hat)[1].sqrt();
+    let d_hat = derivatives(&lam, &a, s_hat);
+    let w_hat = 1.0 / d_hat[1].sqrt();
     let offset = allow_offset && s_hat < OFFSET_ABOVE * w_hat && s_hat > -OFFSET_BELOW * w_hat;
     *offset_used = offset;
     if !allow_offset && s_hat.abs() < 0.25 * w_hat {
@@ -408,7 +457,11 @@ fn invert_at<const N: usize>(
     } else {
         s_hat
     };
-    let d = derivatives(&lam, &a, c);
+    let d = if offset {
+        derivatives(&lam, &a, c)
+    } else {
+        d_hat
+    };
     let w = 1.0 / d[1].sqrt();
     // z_j(c), ψ_c = φ(c) + ½ Σ ln z_j(c) = Σ a_j c/z_j(c) − c, and φ(c) from
     // it with one logarithm.
@@ -445,7 +498,7 @@ fn invert_at<const N: usize>(
         nu,
         to_s,
     };
-    let [zero] = nodes(&contour, [0.0]);
+    let zero = contour.node_at_crossing();
     let width_theta = w_t / (mu * nu);
     // Aliasing of the pole: e^{−φ(c)}·d·e^{−2πd/h} ≤ e^{−37} (relaxed by
     // POLE_STEP_FACTOR: only where to start), d the
@@ -508,23 +561,25 @@ fn invert_at<const N: usize>(
     let reach = values.len() as f64 * h;
     for halving in 0..=HALVINGS {
         // V = −(h/π) [½ Im f(0) + Σ_k Im f(kh)] at steps h and 2h.
-        let level = |stride: usize| -> [f64; 4] {
-            let mut sum: [f64; 4] = std::array::from_fn(|t| 0.5 * zero[t]);
-            let mut i = stride - 1;
-            while i < values.len() {
-                for (acc, v) in sum.iter_mut().zip(values[i]) {
-                    *acc += v;
-                }
-                i += stride;
-            }
-            sum.map(|v| -v * h * stride as f64 / PI)
-        };
-        let (full, half) = (level(1), level(2));
+        // The full level (step h), the half level (2h: the odd indices, θ =
+        // 2kh) and the term moduli, in one pass.
+        let mut full: [f64; 4] = std::array::from_fn(|t| 0.5 * zero[t]);
+        let mut half = full;
         let mut moduli = [0.5 * zero[0].abs(), 0.0];
-        for v in &values {
+        for (i, v) in values.iter().enumerate() {
+            for (acc, x) in full.iter_mut().zip(v) {
+                *acc += x;
+            }
+            if i % 2 == 1 {
+                for (acc, x) in half.iter_mut().zip(v) {
+                    *acc += x;
+                }
+            }
             moduli[0] += v[0].abs();
             moduli[1] += v[1].abs() + v[2].abs() + v[3].abs();
         }
+        let full = full.map(|v| -v * h / PI);
+        let half = half.map(|v| -v * h * 2.0 / PI);
         let moduli = moduli.map(|v| v * h / PI);
         let (scale, p, q) = if c > 0.0 {
             let q = unscale(full[0], phi_c);
@@ -639,5 +694,107 @@ mod tests {
             certified * 10 >= count * 9 && mean_nodes <= 45.0 && worst <= 1e-12,
             "certified {certified} of {count}, mean nodes {mean_nodes:.1}, worst error {worst:.1e}"
         );
+    }
+
+    /// A contour with random terms (eigenvalues 1e-3…10, offsets −10…10),
+    /// crossing either side of the pole, and Talbot parameters 0.1…10.
+    fn random_contour(rng: &mut rand::rngs::StdRng) -> super::Contour<3> {
+        use rand::RngExt;
+        let lam: [f64; 3] = std::array::from_fn(|_| 10f64.powf(rng.random_range(-3.0..1.0)));
+        let mr: [f64; 3] = std::array::from_fn(|_| rng.random_range(-10.0..10.0));
+        let a = mr.map(|v| v * v);
+        let lam_max = lam.iter().copied().fold(0.0, f64::max);
+        let s_b = 0.5 / lam_max;
+        let c = rng.random_range(-2.0 * s_b..0.9 * s_b);
+        let z_c_inverse: [f64; 3] = std::array::from_fn(|j| 1.0 / (1.0 - 2.0 * lam[j] * c));
+        let psi_c = (0..3).map(|j| a[j] * c * z_c_inverse[j]).sum::<f64>() - c;
+        super::Contour {
+            lam,
+            a,
+            mr,
+            z_c_inverse,
+            psi_c,
+            c,
+            mu: 10f64.powf(rng.random_range(-1.0..1.0)),
+            nu: 10f64.powf(rng.random_range(-1.0..1.0)),
+            to_s: s_b,
+        }
+    }
+
+    // Guards the closed-form node at θ = 0 (`node_at_crossing`): on 20 000
+    // random contours it equals the general node formula at θ = 0 within
+    // the rounding of that formula's exponent, 16·eps·(1 + |c| + |ψ_c| +
+    // Σ a_j|c/z_j(c)|) relative to the node's modulus bound (the closed
+    // form takes the scaled integrand as 1 exactly).
+    #[test]
+    fn crossing_node_is_the_general_node_at_zero() {
+        use rand::SeedableRng;
+        let mut rng = rand::rngs::StdRng::seed_from_u64(1812);
+        let mut worst = 0.0f64;
+        for _ in 0..20_000 {
+            let k = random_contour(&mut rng);
+            let closed = k.node_at_crossing();
+            let [general] = super::nodes(&k, [0.0]);
+            let exponent_size = 1.0
+                + k.c.abs()
+                + k.psi_c.abs()
+                + (0..3)
+                    .map(|j| k.a[j] * (k.c * k.z_c_inverse[j]).abs())
+                    .sum::<f64>();
+            let tolerance = 16.0 * f64::EPSILON * exponent_size;
+            for (x, y) in closed.iter().zip(general) {
+                let error = (x - y).abs() / closed[4];
+                worst = worst.max(error / tolerance);
+                assert!(error <= tolerance, "c {}: {x:e} against {y:e}", k.c);
+            }
+        }
+        // Not vacuous: the bound is approached within a factor 1000.
+        assert!(worst > 1e-3, "largest error/tolerance {worst:e}");
+    }
+
+    // Guards the claim that the AVX2 build of the node batches changes
+    // speed only, never a bit of a result (determinism across machines:
+    // golden digests recorded on a processor without AVX2 must hold on one
+    // with it). On 20 000 random contours (eigenvalues 1e-3…10, offsets
+    // 0…10, crossings either side of the pole, Talbot parameters 0.1…10)
+    // every output of the dispatched batch, four lanes and one, equals the
+    // portable code's exactly (`to_bits`; NaN only as NaN). On a processor
+    // without AVX2 both sides are the portable code and the test holds
+    // trivially (the machines this project is built and checked on have
+    // AVX2).
+    #[test]
+    fn avx2_nodes_are_the_portable_nodes() {
+        use rand::{RngExt, SeedableRng, rngs::StdRng};
+        let same = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
+        let mut rng = StdRng::seed_from_u64(20_261_218);
+        let mut compared = 0usize;
+        for _ in 0..20_000 {
+            let contour = random_contour(&mut rng);
+            let theta: [f64; super::LANES] =
+                std::array::from_fn(|_| rng.random_range(0.0..std::f64::consts::PI));
+            let (dispatched, portable) = (
+                super::nodes(&contour, theta),
+                super::nodes_portable(&contour, theta),
+            );
+            let ([one], [one_portable]) = (
+                super::nodes(&contour, [theta[0]]),
+                super::nodes_portable(&contour, [theta[0]]),
+            );
+            for (x, y) in dispatched
+                .iter()
+                .zip(&portable)
+                .chain([(&one, &one_portable)])
+            {
+                for (u, v) in x.iter().zip(y) {
+                    assert!(
+                        same(*u, *v),
+                        "contour {} θ {theta:?}: {u:e} against {v:e}",
+                        contour.c
+                    );
+                    compared += 1;
+                }
+            }
+        }
+        assert_eq!(compared, 20_000 * (super::LANES + 1) * 5);
     }
 }
