@@ -352,19 +352,18 @@ fn jacobi_rotation(a: f64, b: f64, c: f64) -> (f64, f64, f64) {
         // A small rotation (the last sweeps of `symmetric_eigen3`): the
         // general formulas below give these values exactly — τ² ≥ 2^54, so
         // 1 + τ² rounds to fl(τ²), whose square root is |τ| exactly; then
-        // t² ≤ 2^−56, so 1 + t² rounds to 1 — without their two square
-        // roots and a division.
+        // sum = 2|τ| and sum/(2·root) = 1 — without their two square roots
+        // and two divisions (and without τ² overflowing).
         let t = tau.signum() / (tau.abs() + tau.abs());
         return (t, 1.0, t);
     }
-    // √(1 + τ²) without overflow (|τ| > 1e150: √(1 + τ²) = |τ| to rounding).
-    let root = if tau.abs() < 1e150 {
-        (1.0 + tau * tau).sqrt()
-    } else {
-        tau.abs()
-    };
-    let t = tau.signum() / (tau.abs() + root);
-    let cs = 1.0 / (1.0 + t * t).sqrt();
+    // |τ| < 2^27: τ² does not overflow.
+    let root = (1.0 + tau * tau).sqrt();
+    let sum = tau.abs() + root;
+    let t = tau.signum() / sum;
+    // 1 + t² = 2·root/sum exactly, so cs = 1/√(1 + t²) = √(sum/(2·root)),
+    // whose division runs beside t's instead of after it.
+    let cs = (sum / (2.0 * root)).sqrt();
     (t, cs, t * cs)
 }
 
@@ -387,7 +386,7 @@ const JACOBI_SWEEPS: usize = 16;
 /// then the last iterate, orthonormal to rounding, with off-diagonal
 /// residue below its quadratic convergence's reach). It replaces
 /// nalgebra's `SymmetricEigen` (tridiagonal QR) here: about 0.3 against
-/// 0.5 µs in the 3-D benchmark's profile, and a backward error of 7 rather
+/// 0.5 µs in the 3-D benchmark's profile, and a backward error of 6 rather
 /// than 19 eps on the unit test's matrices.
 pub(crate) fn symmetric_eigen3(sigma: &Matrix3<f64>) -> ([f64; 3], [Vector3<f64>; 3]) {
     let mut a = [[0.0; 3]; 3];
@@ -1123,7 +1122,7 @@ mod tests {
     // ratios log-uniform up to 1e12 (a third with two eigenvalues equal to
     // 1e-9 relative, a third with a zero eigenvalue): backward error `max
     // |Σ − V Λ Vᵀ| ≤ 16 eps |Σ|_max` and orthonormality `max |VᵀV − I| ≤
-    // 16 eps` (about one eps per rotation; measured 7.3 and 7.0 eps, where
+    // 16 eps` (about one eps per rotation; measured 6.2 and 5.5 eps, where
     // nalgebra's `SymmetricEigen` has 18.6 and 9.0), and the sorted
     // eigenvalues as close to nalgebra's as two backward-stable results
     // can be (Weyl's bound, below).
@@ -1138,13 +1137,16 @@ mod tests {
     fn small_jacobi_rotations_are_the_general_formulas() {
         let general = |a: f64, b: f64, c: f64| {
             let tau: f64 = (c - a) / (2.0 * b);
+            // (|τ| ≥ 1e150: √(1 + τ²) is |τ| to rounding, and τ² would
+            // overflow.)
             let root = if tau.abs() < 1e150 {
                 (1.0 + tau * tau).sqrt()
             } else {
                 tau.abs()
             };
-            let t = tau.signum() / (tau.abs() + root);
-            let cs = 1.0 / (1.0 + t * t).sqrt();
+            let sum = tau.abs() + root;
+            let t = tau.signum() / sum;
+            let cs = (sum / (2.0 * root)).sqrt();
             (t, cs, t * cs)
         };
         let bits = |(t, cs, sn): (f64, f64, f64)| [t.to_bits(), cs.to_bits(), sn.to_bits()];

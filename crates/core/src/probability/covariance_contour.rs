@@ -130,8 +130,13 @@ const FIRST_STEP: f64 = 0.5;
 const POLE_STEP_FACTOR: f64 = 3.0;
 /// Halvings of the step before giving up.
 const HALVINGS: usize = 4;
-/// Node moduli below `e^{−TRUNCATION}` of the largest end the sum.
-const TRUNCATION: f64 = 41.0;
+/// Node moduli below `e^{−TRUNCATION}` of the largest end the sum: 37 >
+/// 53·ln 2, so the nodes dropped (a fast-decaying tail, about one node's
+/// worth) weigh less than the rounding, `eps/2`, of the largest one already
+/// in the sum. (41 before; 37 takes 1.4 fewer nodes on the benchmark
+/// inputs, with the same worst errors on 4000 random and 2000 wide-range
+/// inputs.)
+const TRUNCATION: f64 = 37.0;
 /// Beyond `θ = π/2` the factor `e^{t/(2λ_max)}` is below `e^{−WRAP_DEPTH}`.
 const WRAP_DEPTH: f64 = 5.0;
 /// Largest growth exponent allowed from another term's essential
@@ -141,6 +146,14 @@ const CLEARANCE_BUDGET: f64 = 4.0;
 const MIN_CURVATURE_RADIUS: f64 = 2.0;
 /// Largest ratio of the summed term moduli to the result (rounding).
 const MAX_CANCELLATION: f64 = 100.0;
+/// The saddle point's Newton iteration stops after a step below this many
+/// Gaussian widths: convergence is quadratic by then, so the iterate
+/// returned is within about a hundredth of a width, and the crossing need
+/// not be closer (it is a choice of contour, not part of the result: the
+/// two-level certificate holds for any crossing). 1e-3 before; 0.1 takes
+/// 4.4 rather than 5.5 iterations on the benchmark inputs, with the same
+/// node count.
+const SADDLE_STEP: f64 = 0.1;
 /// Newton iterations for the saddle point.
 const MAX_NEWTON: usize = 60;
 /// Most nodes on `(0, π)`.
@@ -177,8 +190,8 @@ fn derivatives<const N: usize>(lambda: &[f64; N], a: &[f64; N], s: f64) -> [f64;
 
 /// The saddle point `K'(ŝ) = 1` by Newton's method on `ln K'` (increasing
 /// and convex: from the right of the root the iterates decrease to it; a
-/// step past `s_b` is replaced by the midpoint). `None` if it does not
-/// settle to a thousandth of the Gaussian width.
+/// step past `s_b` is replaced by the midpoint), until a step is below
+/// [`SADDLE_STEP`] Gaussian widths. `None` if it does not settle.
 fn saddle<const N: usize>(lambda: &[f64; N], a: &[f64; N], s_b: f64) -> Option<f64> {
     let mut s = 0.0f64;
     for _ in 0..MAX_NEWTON {
@@ -191,8 +204,9 @@ fn saddle<const N: usize>(lambda: &[f64; N], a: &[f64; N], s_b: f64) -> Option<f
         if !next.is_finite() {
             return None;
         }
-        // |next − s|·√K'' < 1e-3, squared (no square root on the chain).
-        if (next - s) * (next - s) * d[1] < 1e-6 || f.abs() < 1e-13 {
+        // |next − s|·√K'' < SADDLE_STEP, squared (no square root on the
+        // chain).
+        if (next - s) * (next - s) * d[1] < SADDLE_STEP * SADDLE_STEP || f.abs() < 1e-13 {
             return Some(next);
         }
         s = next;
@@ -431,6 +445,28 @@ fn invert_at<const N: usize>(
     allow_offset: bool,
     offset_used: &mut bool,
 ) -> Option<Inverted<N>> {
+    // The node buffer of this thread, taken for the call (a nested call
+    // would find it empty and allocate its own) and put back with its
+    // capacity, so that a call allocates nothing once the buffer has grown.
+    thread_local! {
+        static NODE_BUFFER: std::cell::Cell<Vec<[f64; 5]>> = const { std::cell::Cell::new(Vec::new()) };
+    }
+    let mut values = NODE_BUFFER.take();
+    values.clear();
+    let result = invert_with(m, lambda, radius, allow_offset, offset_used, &mut values);
+    NODE_BUFFER.set(values);
+    result
+}
+
+/// [`invert_at`] with the node buffer `values` (empty on entry).
+fn invert_with<const N: usize>(
+    m: [f64; N],
+    lambda: [f64; N],
+    radius: f64,
+    allow_offset: bool,
+    offset_used: &mut bool,
+    values: &mut Vec<[f64; 5]>,
+) -> Option<Inverted<N>> {
     if N > 3 {
         return None;
     }
@@ -525,7 +561,6 @@ fn invert_at<const N: usize>(
     let mut reference = zero[4].max(zero[..4].iter().map(|v| v.abs()).fold(0.0, f64::max));
     // values[i] is the node at θ = (i + 1) h, computed LANES at a time
     // (nodes past the stopping one are discarded).
-    let mut values: Vec<[f64; 5]> = Vec::with_capacity(64);
     'first: loop {
         let base = values.len();
         let thetas: [f64; LANES] = std::array::from_fn(|l| (base + l + 1) as f64 * h);
