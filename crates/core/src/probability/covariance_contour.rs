@@ -154,6 +154,9 @@ const MAX_CANCELLATION: f64 = 100.0;
 /// 4.4 rather than 5.5 iterations on the benchmark inputs, with the same
 /// node count.
 const SADDLE_STEP: f64 = 0.1;
+/// `|K' − 1|` below which the saddle point's Newton iteration works on `K'
+/// − 1` rather than `ln K'`.
+const SADDLE_NEAR: f64 = 0.25;
 /// Newton iterations for the saddle point.
 const MAX_NEWTON: usize = 60;
 /// Most nodes on `(0, π)`.
@@ -190,14 +193,23 @@ fn derivatives<const N: usize>(lambda: &[f64; N], a: &[f64; N], s: f64) -> [f64;
 
 /// The saddle point `K'(ŝ) = 1` by Newton's method on `ln K'` (increasing
 /// and convex: from the right of the root the iterates decrease to it; a
-/// step past `s_b` is replaced by the midpoint), until a step is below
-/// [`SADDLE_STEP`] Gaussian widths. `None` if it does not settle.
+/// step past `s_b` is replaced by the midpoint) — on `K' − 1` itself once
+/// `K'` is within [`SADDLE_NEAR`] of 1, where both converge alike and no
+/// logarithm is needed — until a step is below [`SADDLE_STEP`] Gaussian
+/// widths. `None` if it does not settle.
 fn saddle<const N: usize>(lambda: &[f64; N], a: &[f64; N], s_b: f64) -> Option<f64> {
     let mut s = 0.0f64;
     for _ in 0..MAX_NEWTON {
         let d = derivatives(lambda, a, s);
-        let f = d[0].ln();
-        let mut next = s - f * d[0] / d[1];
+        // The Newton step's numerator: f/(df/dK') for f = ln K' or K' − 1.
+        let excess = d[0] - 1.0;
+        let (f, numerator) = if excess.abs() < SADDLE_NEAR {
+            (excess, excess)
+        } else {
+            let f = d[0].ln();
+            (f, f * d[0])
+        };
+        let mut next = s - numerator / d[1];
         if next >= s_b {
             next = 0.5 * (s + s_b);
         }
