@@ -304,6 +304,17 @@ fn nodes_portable<const N: usize, const L: usize>(
     k: &Contour<N>,
     theta: [f64; L],
 ) -> [[f64; 5]; L] {
+    let soa = nodes_by_component(k, theta);
+    std::array::from_fn(|l| std::array::from_fn(|t| soa[t][l]))
+}
+
+/// [`nodes_portable`]'s values by component (`[component][lane]`), so that
+/// each is stored as one vector.
+#[inline(always)]
+fn nodes_by_component<const N: usize, const L: usize>(
+    k: &Contour<N>,
+    theta: [f64; L],
+) -> [[f64; L]; 5] {
     let (sin, cos) = super::lanes::sin_cos(theta);
     let mut s_re = [0.0; L];
     let mut s_im = [0.0; L];
@@ -396,7 +407,7 @@ fn nodes_portable<const N: usize, const L: usize>(
     }
     let modulus = super::lanes::exp(e_re);
     let (sin_phase, cos_phase) = super::lanes::sin_cos(e_im);
-    let mut out = [[0.0; 5]; L];
+    let mut out = [[0.0; L]; 5];
     for l in 0..L {
         let root_norm = root_re[l] * root_re[l] + root_im[l] * root_im[l];
         let inverse_root_norm = 1.0 / root_norm;
@@ -414,16 +425,16 @@ fn nodes_portable<const N: usize, const L: usize>(
         let node_modulus = modulus[l] * inverse_root_norm.sqrt();
         // f/s.
         let inverse_s_norm = 1.0 / (s_re[l] * s_re[l] + s_im[l] * s_im[l]);
-        out[l][0] = (f_im * s_re[l] - f_re * s_im[l]) * inverse_s_norm;
+        out[0][l] = (f_im * s_re[l] - f_re * s_im[l]) * inverse_s_norm;
         // The node's modulus bound in L1 norms (no square roots).
         let mut largest = 0.0f64;
         for j in 0..N {
             let (ur, ui) = (u_re[j][l], u_im[j][l]);
-            out[l][1 + j] = (f_re * ui + f_im * ur) * 2.0 * k.mr[j];
+            out[1 + j][l] = (f_re * ui + f_im * ur) * 2.0 * k.mr[j];
             largest = largest.max((ur.abs() + ui.abs()) * k.mr[j].abs());
         }
         let inverse_s = 1.0 / (s_re[l].abs().max(s_im[l].abs()));
-        out[l][4] = node_modulus * (ds_re[l].abs() + ds_im.abs()) * (inverse_s + 2.0 * largest);
+        out[4][l] = node_modulus * (ds_re[l].abs() + ds_im.abs()) * (inverse_s + 2.0 * largest);
     }
     out
 }
