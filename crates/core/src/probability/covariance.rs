@@ -138,7 +138,7 @@
 //! routine (`collision_probability_cov2/3_adaptive`) on 6000 random inputs
 //! in and beyond the benchmark range and checks the routing boundaries.
 //!
-//! Cost (`BENCHMARKS.md`, quiet machine): about 0.93 µs in 2-D and 2.4 µs
+//! Cost (`BENCHMARKS.md`, quiet machine): about 0.93 µs in 2-D and 1.85 µs
 //! in 3-D on the benchmark range (the nested 3-D rule alone: ~46 µs); the
 //! adaptive fallback, a few hundred integrand samples in 2-D (~100 µs),
 //! milliseconds in 3-D (it nests the 2-D routine).

@@ -86,17 +86,21 @@
 //! and two sine–cosines per node (the contour's `θ` and the phase). Nodes
 //! are computed [`LANES`] at a time, lane by lane with the same operations
 //! and the branch-free `exp`/`sin_cos` of `lanes`, which the compiler
-//! vectorises: a node costs about 35 ns, against 70 ns one at a time with
+//! vectorises (each output component stored as one vector), compiled for
+//! AVX2 where the processor has it (run-time dispatch, bit-identical
+//! results): a node costs about 30 ns, against 70 ns one at a time with
 //! the library's functions, whose calls kept consecutive nodes from
 //! overlapping. The first level's nodes past the stopping one are
-//! discarded (at most `LANES − 1`).
+//! discarded (at most `LANES − 1`). The node at `θ = 0` is taken in
+//! closed form (the scaled integrand is 1 there).
 //!
-//! **Cost** (`BENCHMARKS.md`): about 38 nodes on the benchmark inputs (a
+//! **Cost** (`BENCHMARKS.md`): about 37 nodes on the benchmark inputs (a
 //! first level of 12–25; 70–200 in `q`-tails whose saddle point sits
 //! `1/√2` widths from the largest eigenvalue's branch point, as it does
-//! wherever that eigenvalue dominates the upper tail), ≈ 2.4 µs a call
-//! with the eigen-decomposition, against 46 µs for the nested Fejér rule
-//! it precedes; all 64 benchmark inputs certify.
+//! wherever that eigenvalue dominates the upper tail), ≈ 1.85 µs a call
+//! with the eigen-decomposition (≈ 0.23 µs) and the saddle point (≈ 0.14
+//! µs), against 46 µs for the nested Fejér rule it precedes; all 64
+//! benchmark inputs certify.
 
 use super::covariance_fast::unscale;
 use std::f64::consts::PI;
