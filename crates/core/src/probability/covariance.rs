@@ -385,8 +385,8 @@ const JACOBI_SWEEPS: usize = 16;
 /// a sweep skips every pair; [`JACOBI_SWEEPS`] bounds them (the result is
 /// then the last iterate, orthonormal to rounding, with off-diagonal
 /// residue below its quadratic convergence's reach). It replaces
-/// nalgebra's `SymmetricEigen` (tridiagonal QR) here: about 0.3 against
-/// 0.5 µs in the 3-D benchmark's profile, and a backward error of 6 rather
+/// nalgebra's `SymmetricEigen` (tridiagonal QR) here: about 0.23 against
+/// 0.5 µs on the 3-D benchmark's matrices, and a backward error of 6 rather
 /// than 19 eps on the unit test's matrices.
 pub(crate) fn symmetric_eigen3(sigma: &Matrix3<f64>) -> ([f64; 3], [Vector3<f64>; 3]) {
     let mut a = [[0.0; 3]; 3];
@@ -1117,15 +1117,6 @@ mod tests {
         0.5 * (sigma + sigma.transpose())
     }
 
-    // Guards the 3×3 Jacobi eigen-solver that replaced nalgebra's in the
-    // 3-D collision probability, on 20 000 random matrices with eigenvalue
-    // ratios log-uniform up to 1e12 (a third with two eigenvalues equal to
-    // 1e-9 relative, a third with a zero eigenvalue): backward error `max
-    // |Σ − V Λ Vᵀ| ≤ 16 eps |Σ|_max` and orthonormality `max |VᵀV − I| ≤
-    // 16 eps` (about one eps per rotation; measured 6.2 and 5.5 eps, where
-    // nalgebra's `SymmetricEigen` has 18.6 and 9.0), and the sorted
-    // eigenvalues as close to nalgebra's as two backward-stable results
-    // can be (Weyl's bound, below).
     // Guards the shortcut of `jacobi_rotation` for small rotations (|τ| ≥
     // 2^27): it must return exactly what the general formulas return, bit
     // for bit, so that the shortcut changes speed only. 10⁵ random τ
@@ -1178,6 +1169,15 @@ mod tests {
         assert!(below.1 < 1.0, "cs {} at τ = 2^24", below.1);
     }
 
+    // Guards the 3×3 Jacobi eigen-solver that replaced nalgebra's in the
+    // 3-D collision probability, on 20 000 random matrices with eigenvalue
+    // ratios log-uniform up to 1e12 (a third with two eigenvalues equal to
+    // 1e-9 relative, a third with a zero eigenvalue): backward error `max
+    // |Σ − V Λ Vᵀ| ≤ 16 eps |Σ|_max` and orthonormality `max |VᵀV − I| ≤
+    // 16 eps` (about one eps per rotation; measured 6.2 and 5.5 eps, where
+    // nalgebra's `SymmetricEigen` has 18.6 and 9.0), and the sorted
+    // eigenvalues as close to nalgebra's as two backward-stable results
+    // can be (Weyl's bound, below).
     #[test]
     fn jacobi_eigen_decomposes_symmetric_matrices() {
         let mut rng = StdRng::seed_from_u64(33);
