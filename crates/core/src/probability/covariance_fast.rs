@@ -785,31 +785,19 @@ pub(crate) struct BenchmarkCase3 {
     pub lambda: [f64; 3],
 }
 
-/// The 64 3-D inputs of `benches/covariance.rs` (same generator and seed),
-/// with their eigen-decomposition, for the tests that guard the
-/// benchmark's premises.
+/// The benchmark's input generators (`benches/support/covariance_inputs.rs`,
+/// shared with `benches/covariance.rs`).
+#[cfg(test)]
+#[path = "../../benches/support/covariance_inputs.rs"]
+pub(crate) mod benchmark_inputs;
+
+/// The 64 3-D inputs of `benches/covariance.rs` with their
+/// eigen-decomposition, for the tests that guard the benchmark's premises.
 #[cfg(test)]
 pub(crate) fn benchmark_inputs3() -> Vec<BenchmarkCase3> {
-    use nalgebra::{Matrix3, Rotation3, Vector3};
-    use rand::{RngExt, SeedableRng, rngs::StdRng};
-    let mut rng = StdRng::seed_from_u64(54321);
-    (0..64)
-        .map(|_| {
-            let s_min: f64 = rng.random_range(0.1..1.0);
-            let ratio = 10f64.powf(rng.random_range(0.0..2.0));
-            let mid = 10f64.powf(rng.random_range(0.0..ratio.log10()));
-            let rot = Rotation3::from_euler_angles(
-                rng.random_range(0.0..6.3),
-                rng.random_range(0.0..6.3),
-                rng.random_range(0.0..6.3),
-            )
-            .into_inner();
-            let v = s_min * s_min;
-            let lambda = Matrix3::from_diagonal(&Vector3::new(v, v * mid, v * ratio));
-            let sigma = rot * lambda * rot.transpose();
-            let sigma = 0.5 * (sigma + sigma.transpose());
-            let d = rng.random_range(0.0..5.0) * s_min * ratio.sqrt();
-            let g = rot * Vector3::new(d, 0.0, 0.0);
+    benchmark_inputs::inputs3()
+        .into_iter()
+        .map(|(g, sigma)| {
             // The decomposition the public function uses, so that m and λ
             // are the ones it passes to the contour rule.
             let (values, columns) = crate::probability::covariance::symmetric_eigen3(&sigma);
@@ -909,24 +897,12 @@ mod tests {
     }
 
     // Guards the benchmark's premise: every input of
-    // `benches/covariance.rs` (same generators and seeds) is certified by
+    // `benches/covariance.rs` (the same generators) is certified by
     // the fast path, none falls back to the adaptive routine.
     #[test]
     fn benchmark_inputs_take_the_fast_path() {
-        use nalgebra::{Matrix2, Rotation2, Vector2};
-        use rand::{RngExt, SeedableRng, rngs::StdRng};
-        let mut rng = StdRng::seed_from_u64(12345);
         let mut fails = 0;
-        for _ in 0..256 {
-            let s_min: f64 = rng.random_range(0.1..1.0);
-            let ratio = 10f64.powf(rng.random_range(0.0..2.0));
-            let rot = Rotation2::new(rng.random_range(0.0..6.3)).into_inner();
-            let lambda = Matrix2::new(s_min * s_min, 0.0, 0.0, s_min * s_min * ratio);
-            let sigma = rot * lambda * rot.transpose();
-            let sigma = 0.5 * (sigma + sigma.transpose());
-            let d = rng.random_range(0.0..5.0) * s_min * ratio.sqrt();
-            let angle: f64 = rng.random_range(0.0..6.3);
-            let g = Vector2::new(d * angle.cos(), d * angle.sin());
+        for (g, sigma) in super::benchmark_inputs::inputs2() {
             let (values, columns) = crate::probability::covariance::symmetric_eigen2(&sigma);
             let (a, b) = if values[0] <= values[1] {
                 (0, 1)
