@@ -121,7 +121,7 @@
 //!   `Σ λ_j (Z_j + b_j)²` on a Talbot-type contour through the saddle point
 //!   (`covariance_contour`, whose module doc has the method and its
 //!   certification): a 1-D integral, so its cost does not grow as `σ₁/R`
-//!   shrinks; about 38 nodes on the benchmark range. Where it cannot certify
+//!   shrinks; about 37 nodes on the benchmark range. Where it cannot certify
 //!   (none of the benchmark inputs; some far outside that range), the
 //!   nested rule below.
 //! * **3-D** — Fejér's second rule in `y₁ ∈ (−R, R)` (nodes `R cos(kπ/N)`):

@@ -721,12 +721,12 @@ fn invert_with<const N: usize>(
 #[cfg(test)]
 mod tests {
     // Guards the speed premise of the 3-D fast path: on the benchmark's
-    // inputs (`benches/covariance.rs`, same generator and seed) the contour
-    // rule certifies at least 90 % of the inputs (the rest go to the nested
-    // Fejér rule) with at most 45 nodes on average (38 measured; 58 before
-    // the offset crossing near the pole, 46 before POLE_STEP_FACTOR), and
-    // what it certifies
-    // agrees with the adaptive routine to 1e-12 (p, q relative; the gradient
+    // inputs (`benches/support/covariance_inputs.rs`) the contour rule
+    // certifies at least 90 % of the inputs (the rest go to the nested
+    // Fejér rule) with at most 45 nodes on average (37.1 measured; 38.4
+    // before the truncation at e^{−37}, 58 before the offset crossing near
+    // the pole, 46 before POLE_STEP_FACTOR), and what it certifies agrees
+    // with the adaptive routine to 1e-12 (p, q relative; the gradient
     // relative to its norm). Accuracy over wider ranges is checked through
     // the public function in `tests/covariance_fast.rs` and the reference
     // table in `tests/covariance.rs`.
