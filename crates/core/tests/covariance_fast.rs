@@ -15,7 +15,10 @@
 //! to 1e6-conditioned makes both routines' gradients less certain) of
 //! `max(|∇p|, p/σ_max)` (the second term is the
 //! size of `∫|∂p/∂m|`, the scale both routines control their gradient
-//! error against, which stays finite where symmetry makes `∇p` vanish).
+//! error against, which stays finite where symmetry makes `∇p` vanish);
+//! where p is below `1e-290`, absolute `1e-9·max(that scale, 1e-300)`, as
+//! for p. Norms are scaled (`scaled_norm`): squared tail gradients
+//! underflow, which had made the comparison vacuous below ~1e-154.
 
 use nalgebra::{Matrix2, Matrix3, Rotation2, Rotation3, Vector2, Vector3};
 use pnf_core::probability::{
@@ -31,6 +34,17 @@ fn relative(got: f64, want: f64) -> f64 {
     } else {
         ((got - want) / want).abs()
     }
+}
+
+/// Euclidean norm, scaled by the largest component so that it does not
+/// underflow: deep tails have gradients far below 1e-154, whose squares
+/// would be 0 (and made the gradient comparison vacuous there).
+fn scaled_norm(v: impl Iterator<Item = f64> + Clone) -> f64 {
+    let largest = v.clone().fold(0.0f64, |m, x| m.max(x.abs()));
+    if largest == 0.0 || !largest.is_finite() {
+        return largest;
+    }
+    largest * v.map(|x| (x / largest) * (x / largest)).sum::<f64>().sqrt()
 }
 
 /// Whether `got` is within tolerance of `want` (see the file doc).
@@ -61,20 +75,21 @@ fn check(
 ) {
     let ep = relative(fast.0, exact.0);
     let eq = relative(fast.1, exact.1);
-    let diff: f64 = fast
-        .2
-        .iter()
-        .zip(&exact.2)
-        .map(|(a, b)| (a - b) * (a - b))
-        .sum::<f64>()
-        .sqrt();
-    let norm: f64 = exact.2.iter().map(|a| a * a).sum::<f64>().sqrt();
-    let eg = diff / norm.max(exact.0 / largest_std).max(f64::MIN_POSITIVE);
+    let diff = scaled_norm(fast.2.iter().zip(&exact.2).map(|(a, b)| a - b));
+    let norm = scaled_norm(exact.2.iter().copied());
+    let scale = norm.max(exact.0 / largest_std);
+    let eg = diff / scale.max(f64::MIN_POSITIVE);
+    // Where p is subnormal or nearly so, absolute as for p (file doc).
+    let gradient_ok = if exact.0 < 1e-290 {
+        diff <= 1e-9 * scale.max(1e-300)
+    } else {
+        eg <= gradient_tolerance
+    };
     worst.p = worst.p.max(ep);
     worst.q = worst.q.max(eq);
     worst.g = worst.g.max(eg);
     worst.count += 1;
-    if !value_ok(fast.0, exact.0) || !value_ok(fast.1, exact.1) || eg > gradient_tolerance {
+    if !value_ok(fast.0, exact.0) || !value_ok(fast.1, exact.1) || !gradient_ok {
         failures.push(format!(
             "{label}: p {:e} vs {:e} ({ep:.1e}), q {:e} vs {:e} ({eq:.1e}), grad {eg:.1e}",
             fast.0, exact.0, fast.1, exact.1
@@ -510,14 +525,8 @@ impl SweepCount {
                 self.note(format!("{label}: {name} result not sane {v:?}"));
             }
         }
-        let diff = fast
-            .2
-            .iter()
-            .zip(&exact.2)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            .sqrt();
-        let norm = exact.2.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let diff = scaled_norm(fast.2.iter().zip(&exact.2).map(|(a, b)| a - b));
+        let norm = scaled_norm(exact.2.iter().copied());
         let scale = norm.max(exact.0 / largest_std).max(1e-300);
         // The gradient: 1e-11 (as beyond the benchmark range in the tests
         // above) or the tolerance of p.
