@@ -227,17 +227,9 @@ fn covariance_rows_match_the_reference_table_through_text() {
         let got: Vec<f64> = out[6].split(';').map(parse).collect();
         let want: Vec<f64> = r[6].split(';').map(parse).collect();
         assert_eq!(got.len(), want.len());
-        // Norms scaled by the largest component: tail rows have gradients
-        // down to 1e-300, whose squares would underflow to 0 (and make
-        // this check vacuous there).
-        let norm = |v: &[f64]| {
-            let largest = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            if largest == 0.0 {
-                0.0
-            } else {
-                largest * v.iter().map(|x| (x / largest).powi(2)).sum::<f64>().sqrt()
-            }
-        };
+        // Norms by `hypot`: tail rows have gradients down to 1e-300, whose
+        // squares would underflow to 0 (and make this check vacuous there).
+        let norm = |v: &[f64]| v.iter().fold(0.0, |n: f64, x| n.hypot(*x));
         let diff: Vec<f64> = got.iter().zip(&want).map(|(a, b)| a - b).collect();
         assert!(
             norm(&diff) <= tol(cond_p.max(cond_q)) * norm(&want),

@@ -98,19 +98,11 @@ fn relative(got: f64, want: f64) -> f64 {
     }
 }
 
-/// Euclidean norm, scaled by the largest component so that it neither
-/// underflows nor overflows: tail rows have gradients down to 1e-300,
-/// whose squares would be 0 (and made the gradient check vacuous there).
+/// Euclidean norm by `hypot`, which neither underflows nor overflows: tail
+/// rows have gradients down to 1e-300, whose squares would be 0 (and made
+/// the gradient check vacuous there).
 fn norm(v: &[f64]) -> f64 {
-    let largest = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    if largest == 0.0 || !largest.is_finite() {
-        return largest;
-    }
-    largest
-        * v.iter()
-            .map(|x| (x / largest) * (x / largest))
-            .sum::<f64>()
-            .sqrt()
+    v.iter().fold(0.0, |n, x| n.hypot(*x))
 }
 
 /// Checks every row of `text` (a covariance table) against

@@ -17,8 +17,9 @@
 //! size of `∫|∂p/∂m|`, the scale both routines control their gradient
 //! error against, which stays finite where symmetry makes `∇p` vanish);
 //! where p is below `1e-290`, absolute `1e-9·max(that scale, 1e-300)`, as
-//! for p. Norms are scaled (`scaled_norm`): squared tail gradients
-//! underflow, which had made the comparison vacuous below ~1e-154.
+//! for p. Norms are taken by `hypot` (`gradient_norm`): squared tail
+//! gradients underflow, which had made the comparison vacuous below
+//! ~1e-154.
 
 use nalgebra::{Matrix2, Matrix3, Rotation2, Rotation3, Vector2, Vector3};
 use pnf_core::probability::{
@@ -36,15 +37,11 @@ fn relative(got: f64, want: f64) -> f64 {
     }
 }
 
-/// Euclidean norm, scaled by the largest component so that it does not
-/// underflow: deep tails have gradients far below 1e-154, whose squares
-/// would be 0 (and made the gradient comparison vacuous there).
-fn scaled_norm(v: impl Iterator<Item = f64> + Clone) -> f64 {
-    let largest = v.clone().fold(0.0f64, |m, x| m.max(x.abs()));
-    if largest == 0.0 || !largest.is_finite() {
-        return largest;
-    }
-    largest * v.map(|x| (x / largest) * (x / largest)).sum::<f64>().sqrt()
+/// Euclidean norm by `hypot`, which does not underflow: deep tails have
+/// gradients far below 1e-154, whose squares would be 0 (and made the
+/// gradient comparison vacuous there).
+fn gradient_norm(v: impl Iterator<Item = f64>) -> f64 {
+    v.fold(0.0, f64::hypot)
 }
 
 /// Whether `got` is within tolerance of `want` (see the file doc).
@@ -75,8 +72,8 @@ fn check(
 ) {
     let ep = relative(fast.0, exact.0);
     let eq = relative(fast.1, exact.1);
-    let diff = scaled_norm(fast.2.iter().zip(&exact.2).map(|(a, b)| a - b));
-    let norm = scaled_norm(exact.2.iter().copied());
+    let diff = gradient_norm(fast.2.iter().zip(&exact.2).map(|(a, b)| a - b));
+    let norm = gradient_norm(exact.2.iter().copied());
     let scale = norm.max(exact.0 / largest_std);
     let eg = diff / scale.max(f64::MIN_POSITIVE);
     // Where p is subnormal or nearly so, absolute as for p (file doc).
@@ -525,8 +522,8 @@ impl SweepCount {
                 self.note(format!("{label}: {name} result not sane {v:?}"));
             }
         }
-        let diff = scaled_norm(fast.2.iter().zip(&exact.2).map(|(a, b)| a - b));
-        let norm = scaled_norm(exact.2.iter().copied());
+        let diff = gradient_norm(fast.2.iter().zip(&exact.2).map(|(a, b)| a - b));
+        let norm = gradient_norm(exact.2.iter().copied());
         let scale = norm.max(exact.0 / largest_std).max(1e-300);
         // The gradient: 1e-11 (as beyond the benchmark range in the tests
         // above) or the tolerance of p.

@@ -450,28 +450,6 @@ pub(crate) fn invert<const N: usize>(
     lambda: [f64; N],
     radius: f64,
 ) -> Option<Inverted<N>> {
-    let mut was_offset = false;
-    invert_at(m, lambda, radius, true, &mut was_offset).or_else(|| {
-        // An offset crossing refused (e.g. its terms cancel where the
-        // contour passes an essential singularity): the saddle-point
-        // contour instead, with its pole-limited step.
-        if was_offset {
-            invert_at(m, lambda, radius, false, &mut was_offset)
-        } else {
-            None
-        }
-    })
-}
-
-/// [`invert`] with the offset crossing allowed (`allow_offset`) or not;
-/// `offset_used` reports whether it was used.
-fn invert_at<const N: usize>(
-    m: [f64; N],
-    lambda: [f64; N],
-    radius: f64,
-    allow_offset: bool,
-    offset_used: &mut bool,
-) -> Option<Inverted<N>> {
     // The node buffer of this thread, taken for the call (a nested call
     // would find it empty and allocate its own) and put back with its
     // capacity, so that a call allocates nothing once the buffer has grown.
@@ -479,14 +457,22 @@ fn invert_at<const N: usize>(
         static NODE_BUFFER: std::cell::Cell<Vec<[f64; 5]>> = const { std::cell::Cell::new(Vec::new()) };
     }
     let mut values = NODE_BUFFER.take();
-    values.clear();
-    let result = invert_with(m, lambda, radius, allow_offset, offset_used, &mut values);
+    let mut was_offset = false;
+    let mut result = invert_at(m, lambda, radius, true, &mut was_offset, &mut values);
+    if result.is_none() && was_offset {
+        // An offset crossing refused (e.g. its terms cancel where the
+        // contour passes an essential singularity): the saddle-point
+        // contour instead, with its pole-limited step.
+        result = invert_at(m, lambda, radius, false, &mut was_offset, &mut values);
+    }
     NODE_BUFFER.set(values);
     result
 }
 
-/// [`invert_at`] with the node buffer `values` (empty on entry).
-fn invert_with<const N: usize>(
+/// [`invert`] with the offset crossing allowed (`allow_offset`) or not;
+/// `offset_used` reports whether it was used; `values` is the node buffer
+/// (its contents on entry are discarded).
+fn invert_at<const N: usize>(
     m: [f64; N],
     lambda: [f64; N],
     radius: f64,
@@ -494,6 +480,7 @@ fn invert_with<const N: usize>(
     offset_used: &mut bool,
     values: &mut Vec<[f64; 5]>,
 ) -> Option<Inverted<N>> {
+    values.clear();
     if N > 3 {
         return None;
     }
